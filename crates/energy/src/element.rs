@@ -1,0 +1,104 @@
+//! The one trait every energy term implements, and the optional faster forms a term may add.
+
+use nalgebra::{Matrix3, SVector, Vector3};
+
+use crate::scalar::Scalar;
+
+/// A sum of per-element energies over fixed-size stencils of `N` vertices: `N = 1` (vertex terms such as
+/// gravity), `2` (edges, springs), `3` (triangles, membranes) or `4` (hinges, bending).
+///
+/// An element says, in code, which global vertices it touches ([`element_vertices`]) and in which order
+/// its kernel ([`element_energy`]) reads them: `x[k]` is the position of `element_vertices(e)[k]`. That
+/// pair is the only place where local becomes global; assembly reads it, never a comment.
+///
+/// The kernel is generic over [`Scalar`], so that the same source line gives the `f64` value and, through
+/// num-dual, the exact gradient and Hessian. Rest data (areas, inverse rest edge matrices, rest angles,
+/// rest lengths) is computed once when the term is built and read by the kernel.
+///
+/// Units: energy in joules when positions are in metres and parameters in SI. Sign: the gradient of the
+/// energy is minus the force.
+///
+/// [`element_vertices`]: ElementEnergy::element_vertices
+/// [`element_energy`]: ElementEnergy::element_energy
+pub trait ElementEnergy<const N: usize>: Send + Sync {
+    /// The term's kind, as a scene file names it (`"stvk"`, `"hinge"`, `"springs"`, ...).
+    fn name(&self) -> &'static str;
+
+    /// The number of elements.
+    fn num_elements(&self) -> usize;
+
+    /// The global vertex ids of element `e`, in the order [`ElementEnergy::element_energy`] reads them.
+    fn element_vertices(&self, e: usize) -> [u32; N];
+
+    /// The energy of element `e` when its vertices are at `x` (local order).
+    ///
+    /// Returns `+inf` (never NaN) for a configuration that has no valid energy, for instance a collapsed
+    /// triangle under a neo-Hookean law; the differentiating layer reports it as such to the caller.
+    fn element_energy<T: Scalar>(&self, e: usize, x: &[Vector3<T>; N]) -> T;
+
+    /// Whether the term is internal: invariant under rigid motions, so its forces sum to zero. External
+    /// potentials (gravity) return `false`.
+    fn is_internal(&self) -> bool {
+        true
+    }
+}
+
+/// Value, gradient and Hessian of one element, in its local vertex order.
+///
+/// `gradient[a] = dE/dx_a` (a 3-vector, minus the force on local vertex `a`), `hessian[a][b] =
+/// d^2E / dx_a dx_b` (a 3x3 block; `hessian[b][a]` is its transpose).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElementDerivatives<const N: usize> {
+    pub value: f64,
+    pub gradient: [Vector3<f64>; N],
+    pub hessian: [[Matrix3<f64>; N]; N],
+}
+
+impl<const N: usize> ElementDerivatives<N> {
+    /// All zero.
+    pub fn zero() -> Self {
+        ElementDerivatives { value: 0.0, gradient: [Vector3::zeros(); N], hessian: [[Matrix3::zeros(); N]; N] }
+    }
+}
+
+/// An element energy that depends on the positions only through `R` reduced coordinates:
+/// `E(x) = psi(q)`, `q = phi(x)`. Membranes depend on `x` only through the deformation gradient `F`
+/// (`R = 6`, `phi` affine), the discrete-shells hinge only through its dihedral angle (`R = 1`).
+///
+/// The point is speed with the same definition: AD then runs in `R` variables instead of `3N`, and the
+/// chain rule gives `grad_x E = J^T grad_q psi` and `H_x = J^T H_q J + sum_k (dpsi/dq_k) d^2 q_k/dx^2`,
+/// with `J = dq/dx`. A term implementing this trait must define `element_energy` as
+/// `reduced_energy(e, &reduced_coordinates(e, x))`, so that plain and reduced AD differentiate one
+/// function (the tests compare them).
+pub trait ReducedEnergy<const N: usize, const R: usize>: ElementEnergy<N> {
+    /// `q = phi(x)`, generic so that plain AD differentiates through it.
+    fn reduced_coordinates<T: Scalar>(&self, e: usize, x: &[Vector3<T>; N]) -> SVector<T, R>;
+
+    /// `psi(q)`: the element energy as a function of the reduced coordinates.
+    fn reduced_energy<T: Scalar>(&self, e: usize, q: &SVector<T, R>) -> T;
+
+    /// `phi` and its derivatives at `x`, in `f64` (hand-derived or closed form: this is where the speed
+    /// comes from). `hessian` is `None` when `phi` is affine.
+    fn reduced_map(&self, e: usize, x: &[Vector3<f64>; N]) -> ReducedMap<N, R>;
+}
+
+/// `q = phi(x)` with its Jacobian and, for a non-affine map, its Hessians.
+#[derive(Clone, Debug)]
+pub struct ReducedMap<const N: usize, const R: usize> {
+    /// The reduced coordinates.
+    pub q: SVector<f64, R>,
+    /// `jacobian[k][a] = dq_k / dx_a`.
+    pub jacobian: [[Vector3<f64>; N]; R],
+    /// `hessian[k][a][b] = d^2 q_k / dx_a dx_b`; `None` when `phi` is affine (all zero).
+    pub hessian: Option<Box<[[[Matrix3<f64>; N]; N]; R]>>,
+}
+
+/// Hand-derived value, gradient and Hessian: a third opinion beside AD and finite differences, for terms
+/// whose derivatives are short enough to check by eye (springs, gravity, quadratic bending).
+pub trait HandDerived<const N: usize>: ElementEnergy<N> {
+    /// Value and gradient of element `e`.
+    fn hand_gradient(&self, e: usize, x: &[Vector3<f64>; N]) -> (f64, [Vector3<f64>; N]);
+
+    /// Value, gradient and Hessian of element `e`.
+    fn hand_hessian(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N>;
+}

@@ -1,0 +1,36 @@
+//! # drape-mesh: triangle meshes and their topology
+//!
+//! A cloth in drape is a triangle mesh in its rest configuration. This crate holds that mesh and the
+//! connectivity every other crate reads, and knows nothing of physics.
+//!
+//! **Validated once, trusted after.** [`TriMesh::new`] rejects every mesh the energies cannot handle,
+//! each defect with its own [`MeshError`] that names the vertex, edge or triangle at fault: index out of
+//! range, repeated vertex, duplicate triangle, degenerate triangle (a scale-free area tolerance,
+//! [`AREA_TOLERANCE`]), non-manifold edge, inconsistent orientation, non-finite coordinates and
+//! unreferenced vertices. Code downstream never re-checks.
+//!
+//! **Topology only where asked.** The edge table is built during validation, because it is what detects
+//! non-manifold and mis-oriented edges. Hinges (interior edges with their four vertices, in the one order
+//! that every bending energy reads, see [`Hinge`]), the boundary and the one-ring tables are built on
+//! first request and kept ([`TriMesh::built_topology`] tells which exist). A scene without bending never
+//! builds hinges.
+//!
+//! **Flat tables, not nested vectors.** Per-vertex incidence (faces, edges, hinges, neighbours) is stored in
+//! compressed-row form ([`Csr`]): two allocations per table instead of one per vertex, and a one-ring query
+//! is a slice. Indices are `u32`: half the memory of `usize`, and 4 billion vertices is beyond any cloth.
+//!
+//! **I/O that other tools read.** OBJ in and out, VTU (XML, version 1.0, uncompressed ASCII with
+//! round-tripping float formatting) and PVD out, each written to a temporary file and renamed, so a crash or
+//! a full disk never leaves a half-written file under the final name.
+
+mod csr;
+mod error;
+pub mod generators;
+mod topology;
+mod trimesh;
+
+pub use csr::Csr;
+pub use error::{GeneratorError, MeshError};
+pub use generators::{Diagonal, Grid, Plane};
+pub use topology::{Boundary, Edges, Hinge, Hinges, NO_FACE, OneRing};
+pub use trimesh::{AREA_TOLERANCE, BuiltTopology, TriMesh};
