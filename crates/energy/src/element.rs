@@ -57,7 +57,11 @@ pub struct ElementDerivatives<const N: usize> {
 impl<const N: usize> ElementDerivatives<N> {
     /// All zero.
     pub fn zero() -> Self {
-        ElementDerivatives { value: 0.0, gradient: [Vector3::zeros(); N], hessian: [[Matrix3::zeros(); N]; N] }
+        ElementDerivatives {
+            value: 0.0,
+            gradient: [Vector3::zeros(); N],
+            hessian: [[Matrix3::zeros(); N]; N],
+        }
     }
 }
 

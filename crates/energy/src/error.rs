@@ -7,7 +7,12 @@ use thiserror::Error;
 pub enum EnergyError {
     /// A parameter outside its allowed range.
     #[error("{term}: {parameter} = {value} is out of range; allowed: {allowed}")]
-    InvalidParameter { term: &'static str, parameter: &'static str, value: f64, allowed: &'static str },
+    InvalidParameter {
+        term: &'static str,
+        parameter: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
 
     /// The mesh lacks data the term needs (for instance material coordinates).
     #[error("{term}: {what}")]
@@ -15,5 +20,9 @@ pub enum EnergyError {
 
     /// An element's rest state is unusable (for instance a spring of zero rest length).
     #[error("{term}: element {element} has an invalid rest state: {why}")]
-    InvalidRest { term: &'static str, element: usize, why: String },
+    InvalidRest {
+        term: &'static str,
+        element: usize,
+        why: String,
+    },
 }

@@ -24,17 +24,41 @@ pub struct PlaneStress {
 
 impl PlaneStress {
     /// Checks the ranges; `term` names the energy in the error.
-    pub fn new(term: &'static str, young: f64, poisson: f64, thickness: f64) -> Result<PlaneStress, EnergyError> {
+    pub fn new(
+        term: &'static str,
+        young: f64,
+        poisson: f64,
+        thickness: f64,
+    ) -> Result<PlaneStress, EnergyError> {
         if !(young.is_finite() && young > 0.0) {
-            return Err(EnergyError::InvalidParameter { term, parameter: "young", value: young, allowed: "a finite modulus > 0 (Pa)" });
+            return Err(EnergyError::InvalidParameter {
+                term,
+                parameter: "young",
+                value: young,
+                allowed: "a finite modulus > 0 (Pa)",
+            });
         }
         if !(poisson.is_finite() && (0.0..0.5).contains(&poisson)) {
-            return Err(EnergyError::InvalidParameter { term, parameter: "poisson", value: poisson, allowed: "0 <= poisson < 0.5" });
+            return Err(EnergyError::InvalidParameter {
+                term,
+                parameter: "poisson",
+                value: poisson,
+                allowed: "0 <= poisson < 0.5",
+            });
         }
         if !(thickness.is_finite() && thickness > 0.0) {
-            return Err(EnergyError::InvalidParameter { term, parameter: "thickness", value: thickness, allowed: "a finite thickness > 0 (m)" });
+            return Err(EnergyError::InvalidParameter {
+                term,
+                parameter: "thickness",
+                value: thickness,
+                allowed: "a finite thickness > 0 (m)",
+            });
         }
-        Ok(PlaneStress { young, poisson, thickness })
+        Ok(PlaneStress {
+            young,
+            poisson,
+            thickness,
+        })
     }
 
     /// Plane-stress `(lambda*, mu)` in Pa.

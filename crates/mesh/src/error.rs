@@ -7,39 +7,71 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MeshError {
     /// No vertices or no triangles.
-    #[error("the mesh is empty ({vertices} vertices, {triangles} triangles): a cloth needs at least one triangle")]
+    #[error(
+        "the mesh is empty ({vertices} vertices, {triangles} triangles): a cloth needs at least one triangle"
+    )]
     Empty { vertices: usize, triangles: usize },
 
     /// A coordinate is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite coordinate {value:?}: every position must be a finite number")]
+    #[error(
+        "vertex {vertex} has a non-finite coordinate {value:?}: every position must be a finite number"
+    )]
     NonFiniteCoordinate { vertex: u32, value: [f64; 3] },
 
     /// A material (UV) coordinate is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite material coordinate {value:?}: every UV must be a finite number")]
+    #[error(
+        "vertex {vertex} has a non-finite material coordinate {value:?}: every UV must be a finite number"
+    )]
     NonFiniteMaterialCoordinate { vertex: u32, value: [f64; 2] },
 
     /// The number of material coordinates differs from the number of vertices.
-    #[error("{uv} material coordinates given for {vertices} vertices: give exactly one UV per vertex")]
+    #[error(
+        "{uv} material coordinates given for {vertices} vertices: give exactly one UV per vertex"
+    )]
     MaterialCoordinateCount { uv: usize, vertices: usize },
 
     /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} refers to vertex {index}, but the mesh has only {vertices} vertices (valid ids are 0..{vertices})")]
-    IndexOutOfRange { triangle: u32, index: u64, vertices: usize },
+    #[error(
+        "triangle {triangle} refers to vertex {index}, but the mesh has only {vertices} vertices (valid ids are 0..{vertices})"
+    )]
+    IndexOutOfRange {
+        triangle: u32,
+        index: u64,
+        vertices: usize,
+    },
 
     /// A triangle names the same vertex twice.
-    #[error("triangle {triangle} {vertices:?} uses vertex {vertex} more than once: a triangle needs three distinct vertices")]
-    RepeatedVertex { triangle: u32, vertices: [u32; 3], vertex: u32 },
+    #[error(
+        "triangle {triangle} {vertices:?} uses vertex {vertex} more than once: a triangle needs three distinct vertices"
+    )]
+    RepeatedVertex {
+        triangle: u32,
+        vertices: [u32; 3],
+        vertex: u32,
+    },
 
     /// Two triangles have the same three vertices.
-    #[error("triangles {first} and {second} have the same vertices {vertices:?}: remove the duplicate")]
-    DuplicateTriangle { first: u32, second: u32, vertices: [u32; 3] },
+    #[error(
+        "triangles {first} and {second} have the same vertices {vertices:?}: remove the duplicate"
+    )]
+    DuplicateTriangle {
+        first: u32,
+        second: u32,
+        vertices: [u32; 3],
+    },
 
     /// A triangle's rest area is zero or negligible against the square of its longest edge.
     #[error(
         "triangle {triangle} {vertices:?} is degenerate: its {space} area {area:e} is below {tolerance:e} x (longest edge)^2; \
          remove it or move its vertices apart"
     )]
-    DegenerateTriangle { triangle: u32, vertices: [u32; 3], space: &'static str, area: f64, tolerance: f64 },
+    DegenerateTriangle {
+        triangle: u32,
+        vertices: [u32; 3],
+        space: &'static str,
+        area: f64,
+        tolerance: f64,
+    },
 
     /// More than two triangles share an edge.
     #[error("edge ({}, {}) is shared by {} triangles {triangles:?}: a cloth surface allows at most two (non-manifold edge)", edge[0], edge[1], triangles.len())]
@@ -71,7 +103,17 @@ pub struct GeneratorError {
 }
 
 impl GeneratorError {
-    pub(crate) fn new(generator: &'static str, parameter: &'static str, value: impl std::fmt::Display, allowed: &'static str) -> Self {
-        GeneratorError { generator, parameter, value: value.to_string(), allowed }
+    pub(crate) fn new(
+        generator: &'static str,
+        parameter: &'static str,
+        value: impl std::fmt::Display,
+        allowed: &'static str,
+    ) -> Self {
+        GeneratorError {
+            generator,
+            parameter,
+            value: value.to_string(),
+            allowed,
+        }
     }
 }

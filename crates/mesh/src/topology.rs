@@ -58,7 +58,10 @@ impl Edges {
                 let slot = if forward { 0 } else { 1 };
                 if f[slot] != NO_FACE {
                     let (from, to) = if forward { (a, b) } else { (b, a) };
-                    return Err(MeshError::InconsistentOrientation { edge: [from, to], triangles: [f[slot], t as u32] });
+                    return Err(MeshError::InconsistentOrientation {
+                        edge: [from, to],
+                        triangles: [f[slot], t as u32],
+                    });
                 }
                 f[slot] = t as u32;
                 triangle_edges[t][k] = e;
@@ -67,7 +70,11 @@ impl Edges {
             faces.push(f);
             i = j;
         }
-        Ok(Edges { vertices, faces, triangle_edges })
+        Ok(Edges {
+            vertices,
+            faces,
+            triangle_edges,
+        })
     }
 
     /// The number of unique edges.
@@ -136,10 +143,22 @@ impl Hinges {
             if fa == NO_FACE || fb == NO_FACE {
                 continue;
             }
-            let opposite = |t: u32| *triangles[t as usize].iter().find(|&&v| v != a && v != b).expect("triangle has 3 distinct vertices");
-            hinges.push(Hinge { vertices: [a, b, opposite(fa), opposite(fb)], faces: [fa, fb], edge: e as u32 });
+            let opposite = |t: u32| {
+                *triangles[t as usize]
+                    .iter()
+                    .find(|&&v| v != a && v != b)
+                    .expect("triangle has 3 distinct vertices")
+            };
+            hinges.push(Hinge {
+                vertices: [a, b, opposite(fa), opposite(fb)],
+                faces: [fa, fb],
+                edge: e as u32,
+            });
         }
-        let pairs = hinges.iter().enumerate().flat_map(|(h, hinge)| hinge.vertices.map(|v| (v, h as u32)));
+        let pairs = hinges
+            .iter()
+            .enumerate()
+            .flat_map(|(h, hinge)| hinge.vertices.map(|v| (v, h as u32)));
         let per_vertex = Csr::from_pairs(n, pairs);
         Hinges { hinges, per_vertex }
     }
@@ -175,7 +194,10 @@ pub struct Boundary {
 
 impl Boundary {
     pub(crate) fn build(n: usize, edges: &Edges) -> Boundary {
-        let be: Vec<u32> = (0..edges.len()).filter(|&e| !edges.is_interior(e)).map(|e| e as u32).collect();
+        let be: Vec<u32> = (0..edges.len())
+            .filter(|&e| !edges.is_interior(e))
+            .map(|e| e as u32)
+            .collect();
         let mut is_boundary = vec![false; n];
         for &e in &be {
             for v in edges.vertices()[e as usize] {
@@ -183,7 +205,11 @@ impl Boundary {
             }
         }
         let vertices = (0..n as u32).filter(|&v| is_boundary[v as usize]).collect();
-        Boundary { edges: be, vertices, is_boundary }
+        Boundary {
+            edges: be,
+            vertices,
+            is_boundary,
+        }
     }
 
     /// Boundary edge ids, ascending.
@@ -213,14 +239,27 @@ pub struct OneRing {
 
 impl OneRing {
     pub(crate) fn build(n: usize, triangles: &[[u32; 3]], edges: &Edges) -> OneRing {
-        let faces = Csr::from_pairs(n, triangles.iter().enumerate().flat_map(|(t, tri)| tri.map(|v| (v, t as u32))));
+        let faces = Csr::from_pairs(
+            n,
+            triangles
+                .iter()
+                .enumerate()
+                .flat_map(|(t, tri)| tri.map(|v| (v, t as u32))),
+        );
         let ev = edges.vertices();
-        let edge_pairs = ev.iter().enumerate().flat_map(|(e, &[a, b])| [(a, e as u32), (b, e as u32)]);
+        let edge_pairs = ev
+            .iter()
+            .enumerate()
+            .flat_map(|(e, &[a, b])| [(a, e as u32), (b, e as u32)]);
         let edges_csr = Csr::from_pairs(n, edge_pairs);
         // Neighbours in ascending order: edges are sorted by (a, b), so for vertex v the neighbours b > v
         // come in order from its "a" edges but the neighbours a < v are interleaved; sort each row.
         let mut neighbours = Csr::from_pairs(n, ev.iter().flat_map(|&[a, b]| [(a, b), (b, a)]));
         neighbours.sort_rows();
-        OneRing { faces, edges: edges_csr, neighbours }
+        OneRing {
+            faces,
+            edges: edges_csr,
+            neighbours,
+        }
     }
 }

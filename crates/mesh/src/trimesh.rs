@@ -48,7 +48,10 @@ impl TriMesh {
     /// One [`MeshError`] per defect class, naming the first offending element: empty mesh, non-finite
     /// coordinate, index out of range, repeated vertex, duplicate triangle, degenerate triangle
     /// ([`AREA_TOLERANCE`]), non-manifold edge, inconsistent orientation, unreferenced vertices.
-    pub fn new(positions: Vec<Vector3<f64>>, triangles: Vec<[u32; 3]>) -> Result<TriMesh, MeshError> {
+    pub fn new(
+        positions: Vec<Vector3<f64>>,
+        triangles: Vec<[u32; 3]>,
+    ) -> Result<TriMesh, MeshError> {
         Self::build(positions, triangles, None)
     }
 
@@ -69,23 +72,39 @@ impl TriMesh {
     ) -> Result<TriMesh, MeshError> {
         let n = positions.len();
         if n == 0 || triangles.is_empty() {
-            return Err(MeshError::Empty { vertices: n, triangles: triangles.len() });
+            return Err(MeshError::Empty {
+                vertices: n,
+                triangles: triangles.len(),
+            });
         }
         if n >= u32::MAX as usize {
-            return Err(MeshError::IndexOutOfRange { triangle: 0, index: n as u64, vertices: n });
+            return Err(MeshError::IndexOutOfRange {
+                triangle: 0,
+                index: n as u64,
+                vertices: n,
+            });
         }
         for (v, p) in positions.iter().enumerate() {
             if !p.iter().all(|c| c.is_finite()) {
-                return Err(MeshError::NonFiniteCoordinate { vertex: v as u32, value: [p.x, p.y, p.z] });
+                return Err(MeshError::NonFiniteCoordinate {
+                    vertex: v as u32,
+                    value: [p.x, p.y, p.z],
+                });
             }
         }
         if let Some(uv) = &uv {
             if uv.len() != n {
-                return Err(MeshError::MaterialCoordinateCount { uv: uv.len(), vertices: n });
+                return Err(MeshError::MaterialCoordinateCount {
+                    uv: uv.len(),
+                    vertices: n,
+                });
             }
             for (v, p) in uv.iter().enumerate() {
                 if !p.iter().all(|c| c.is_finite()) {
-                    return Err(MeshError::NonFiniteMaterialCoordinate { vertex: v as u32, value: [p.x, p.y] });
+                    return Err(MeshError::NonFiniteMaterialCoordinate {
+                        vertex: v as u32,
+                        value: [p.x, p.y],
+                    });
                 }
             }
         }
@@ -93,31 +112,58 @@ impl TriMesh {
         for (t, tri) in triangles.iter().enumerate() {
             for &i in tri {
                 if i as usize >= n {
-                    return Err(MeshError::IndexOutOfRange { triangle: t as u32, index: i as u64, vertices: n });
+                    return Err(MeshError::IndexOutOfRange {
+                        triangle: t as u32,
+                        index: i as u64,
+                        vertices: n,
+                    });
                 }
                 used[i as usize] = true;
             }
             let [a, b, c] = *tri;
             if a == b || a == c {
-                return Err(MeshError::RepeatedVertex { triangle: t as u32, vertices: *tri, vertex: a });
+                return Err(MeshError::RepeatedVertex {
+                    triangle: t as u32,
+                    vertices: *tri,
+                    vertex: a,
+                });
             }
             if b == c {
-                return Err(MeshError::RepeatedVertex { triangle: t as u32, vertices: *tri, vertex: b });
+                return Err(MeshError::RepeatedVertex {
+                    triangle: t as u32,
+                    vertices: *tri,
+                    vertex: b,
+                });
             }
         }
         if let Some(first) = used.iter().position(|u| !u) {
             let count = used.iter().filter(|u| !**u).count();
-            return Err(MeshError::UnreferencedVertices { first: first as u32, count });
+            return Err(MeshError::UnreferencedVertices {
+                first: first as u32,
+                count,
+            });
         }
         find_duplicate_triangles(&triangles)?;
         for (t, tri) in triangles.iter().enumerate() {
             let [a, b, c] = tri.map(|i| positions[i as usize]);
-            check_area(t, tri, "rest", (b - a).cross(&(c - a)).norm() / 2.0, [a - b, b - c, c - a].map(|e| e.norm_squared()))?;
+            check_area(
+                t,
+                tri,
+                "rest",
+                (b - a).cross(&(c - a)).norm() / 2.0,
+                [a - b, b - c, c - a].map(|e| e.norm_squared()),
+            )?;
             if let Some(uv) = &uv {
                 let [a, b, c] = tri.map(|i| uv[i as usize]);
                 let (e1, e2) = (b - a, c - a);
                 let area = (e1.x * e2.y - e1.y * e2.x).abs() / 2.0;
-                check_area(t, tri, "UV", area, [a - b, b - c, c - a].map(|e| e.norm_squared()))?;
+                check_area(
+                    t,
+                    tri,
+                    "UV",
+                    area,
+                    [a - b, b - c, c - a].map(|e| e.norm_squared()),
+                )?;
             }
         }
         let edges = Edges::build(n, &triangles)?;
@@ -175,17 +221,20 @@ impl TriMesh {
 
     /// Interior edges with their four vertices (built on first call).
     pub fn hinges(&self) -> &Hinges {
-        self.hinges.get_or_init(|| Hinges::build(self.num_vertices(), &self.triangles, &self.edges))
+        self.hinges
+            .get_or_init(|| Hinges::build(self.num_vertices(), &self.triangles, &self.edges))
     }
 
     /// Boundary edges and vertices (built on first call).
     pub fn boundary(&self) -> &Boundary {
-        self.boundary.get_or_init(|| Boundary::build(self.num_vertices(), &self.edges))
+        self.boundary
+            .get_or_init(|| Boundary::build(self.num_vertices(), &self.edges))
     }
 
     /// Per-vertex incident faces, edges and neighbours (built on first call).
     pub fn one_ring(&self) -> &OneRing {
-        self.one_ring.get_or_init(|| OneRing::build(self.num_vertices(), &self.triangles, &self.edges))
+        self.one_ring
+            .get_or_init(|| OneRing::build(self.num_vertices(), &self.triangles, &self.edges))
     }
 
     /// Triangles incident to vertex `v`, ascending.
@@ -223,15 +272,30 @@ impl TriMesh {
     }
 
     /// The same mesh with new material coordinates, validated again.
-    pub fn with_material_coordinates(&self, uv: Option<Vec<Vector2<f64>>>) -> Result<TriMesh, MeshError> {
+    pub fn with_material_coordinates(
+        &self,
+        uv: Option<Vec<Vector2<f64>>>,
+    ) -> Result<TriMesh, MeshError> {
         Self::build(self.positions.clone(), self.triangles.clone(), uv)
     }
 }
 
-fn check_area(t: usize, tri: &[u32; 3], space: &'static str, area: f64, edges_sq: [f64; 3]) -> Result<(), MeshError> {
+fn check_area(
+    t: usize,
+    tri: &[u32; 3],
+    space: &'static str,
+    area: f64,
+    edges_sq: [f64; 3],
+) -> Result<(), MeshError> {
     let l2 = edges_sq.into_iter().fold(0.0, f64::max);
     if !(area > AREA_TOLERANCE * l2) {
-        return Err(MeshError::DegenerateTriangle { triangle: t as u32, vertices: *tri, space, area, tolerance: AREA_TOLERANCE });
+        return Err(MeshError::DegenerateTriangle {
+            triangle: t as u32,
+            vertices: *tri,
+            space,
+            area,
+            tolerance: AREA_TOLERANCE,
+        });
     }
     Ok(())
 }
@@ -249,7 +313,11 @@ fn find_duplicate_triangles(triangles: &[[u32; 3]]) -> Result<(), MeshError> {
     keyed.sort_unstable();
     for w in keyed.windows(2) {
         if w[0].0 == w[1].0 {
-            return Err(MeshError::DuplicateTriangle { first: w[0].1, second: w[1].1, vertices: triangles[w[0].1 as usize] });
+            return Err(MeshError::DuplicateTriangle {
+                first: w[0].1,
+                second: w[1].1,
+                vertices: triangles[w[0].1 as usize],
+            });
         }
     }
     Ok(())

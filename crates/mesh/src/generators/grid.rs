@@ -62,7 +62,13 @@ pub struct Grid {
 impl Grid {
     /// A grid of `nx x ny` cells of size `lx x ly` in the XY plane at the origin, cut along `ij`.
     pub fn new(cells: [usize; 2], size: [f64; 2]) -> Grid {
-        Grid { cells, size, origin: Vector3::zeros(), plane: Plane::XY, diagonal: Diagonal::IJ }
+        Grid {
+            cells,
+            size,
+            origin: Vector3::zeros(),
+            plane: Plane::XY,
+            diagonal: Diagonal::IJ,
+        }
     }
 
     /// The same grid in another plane.
@@ -91,7 +97,12 @@ impl Grid {
         let mut q = Vec::with_capacity(nx * ny);
         for j in 0..ny {
             for i in 0..nx {
-                q.push([self.vertex(i, j), self.vertex(i + 1, j), self.vertex(i + 1, j + 1), self.vertex(i, j + 1)]);
+                q.push([
+                    self.vertex(i, j),
+                    self.vertex(i + 1, j),
+                    self.vertex(i + 1, j + 1),
+                    self.vertex(i, j + 1),
+                ]);
             }
         }
         q
@@ -102,37 +113,68 @@ impl Grid {
         let [nx, ny] = self.cells;
         let [lx, ly] = self.size;
         if nx == 0 || ny == 0 {
-            return Err(GeneratorError::new("grid", "cells", format!("{:?}", self.cells), "at least 1 cell in each direction"));
+            return Err(GeneratorError::new(
+                "grid",
+                "cells",
+                format!("{:?}", self.cells),
+                "at least 1 cell in each direction",
+            ));
         }
         if (nx + 1) * (ny + 1) + nx * ny >= u32::MAX as usize / 4 {
-            return Err(GeneratorError::new("grid", "cells", format!("{:?}", self.cells), "fewer than 2^30 vertices"));
+            return Err(GeneratorError::new(
+                "grid",
+                "cells",
+                format!("{:?}", self.cells),
+                "fewer than 2^30 vertices",
+            ));
         }
         for s in [lx, ly] {
             if !(s.is_finite() && s > 0.0) {
-                return Err(GeneratorError::new("grid", "size", format!("{:?}", self.size), "finite lengths > 0"));
+                return Err(GeneratorError::new(
+                    "grid",
+                    "size",
+                    format!("{:?}", self.size),
+                    "finite lengths > 0",
+                ));
             }
         }
         if !self.origin.iter().all(|c| c.is_finite()) {
-            return Err(GeneratorError::new("grid", "origin", format!("{:?}", self.origin.as_slice()), "finite coordinates"));
+            return Err(GeneratorError::new(
+                "grid",
+                "origin",
+                format!("{:?}", self.origin.as_slice()),
+                "finite coordinates",
+            ));
         }
         let (e1, e2) = self.plane.axes();
         let mut uv = Vec::with_capacity((nx + 1) * (ny + 1));
         for j in 0..=ny {
             for i in 0..=nx {
-                uv.push(Vector2::new(lx * i as f64 / nx as f64, ly * j as f64 / ny as f64));
+                uv.push(Vector2::new(
+                    lx * i as f64 / nx as f64,
+                    ly * j as f64 / ny as f64,
+                ));
             }
         }
         let mut tris = Vec::with_capacity(2 * nx * ny);
         for j in 0..ny {
             for i in 0..nx {
-                let (a, b, c, d) = (self.vertex(i, j), self.vertex(i + 1, j), self.vertex(i + 1, j + 1), self.vertex(i, j + 1));
+                let (a, b, c, d) = (
+                    self.vertex(i, j),
+                    self.vertex(i + 1, j),
+                    self.vertex(i + 1, j + 1),
+                    self.vertex(i, j + 1),
+                );
                 let ij = match self.diagonal {
                     Diagonal::IJ => true,
                     Diagonal::JI => false,
                     Diagonal::Alternating => (i + j) % 2 == 0,
                     Diagonal::Crossed => {
                         let m = uv.len() as u32;
-                        uv.push(Vector2::new(lx * (i as f64 + 0.5) / nx as f64, ly * (j as f64 + 0.5) / ny as f64));
+                        uv.push(Vector2::new(
+                            lx * (i as f64 + 0.5) / nx as f64,
+                            ly * (j as f64 + 0.5) / ny as f64,
+                        ));
                         tris.extend([[a, b, m], [b, c, m], [c, d, m], [d, a, m]]);
                         continue;
                     }
@@ -144,8 +186,17 @@ impl Grid {
                 }
             }
         }
-        let positions = uv.iter().map(|p| self.origin + e1 * p.x + e2 * p.y).collect();
-        TriMesh::with_uv(positions, tris, uv)
-            .map_err(|e| GeneratorError::new("grid", "size", format!("{:?} ({e})", self.size), "cells that are not degenerate"))
+        let positions = uv
+            .iter()
+            .map(|p| self.origin + e1 * p.x + e2 * p.y)
+            .collect();
+        TriMesh::with_uv(positions, tris, uv).map_err(|e| {
+            GeneratorError::new(
+                "grid",
+                "size",
+                format!("{:?} ({e})", self.size),
+                "cells that are not degenerate",
+            )
+        })
     }
 }
