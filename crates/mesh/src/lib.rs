@@ -31,6 +31,6 @@ mod trimesh;
 
 pub use csr::Csr;
 pub use error::{GeneratorError, MeshError};
-pub use generators::{Diagonal, Grid, Plane};
+pub use generators::{Cylinder, Diagonal, Grid, MAX_SPHERE_SUBDIVISIONS, Plane, Sphere};
 pub use topology::{Boundary, Edges, Hinge, Hinges, NO_FACE, OneRing};
 pub use trimesh::{AREA_TOLERANCE, BuiltTopology, TriMesh};

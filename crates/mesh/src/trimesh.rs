@@ -288,7 +288,10 @@ fn check_area(
     edges_sq: [f64; 3],
 ) -> Result<(), MeshError> {
     let l2 = edges_sq.into_iter().fold(0.0, f64::max);
-    if !(area > AREA_TOLERANCE * l2) {
+    // Negated on purpose: a NaN area (from overflowing coordinates) must be rejected too.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    let degenerate = !(area > AREA_TOLERANCE * l2);
+    if degenerate {
         return Err(MeshError::DegenerateTriangle {
             triangle: t as u32,
             vertices: *tri,

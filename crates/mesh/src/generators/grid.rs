@@ -120,7 +120,13 @@ impl Grid {
                 "at least 1 cell in each direction",
             ));
         }
-        if (nx + 1) * (ny + 1) + nx * ny >= u32::MAX as usize / 4 {
+        // Checked: a huge cell count must be an error, not an overflow (a panic in debug builds).
+        let vertices = (nx.checked_add(1))
+            .zip(ny.checked_add(1))
+            .and_then(|(a, b)| a.checked_mul(b))
+            .zip(nx.checked_mul(ny))
+            .and_then(|(corners, centres)| corners.checked_add(centres));
+        if vertices.is_none_or(|v| v >= u32::MAX as usize / 4) {
             return Err(GeneratorError::new(
                 "grid",
                 "cells",
