@@ -26,6 +26,7 @@
 mod csr;
 mod error;
 pub mod generators;
+pub mod io;
 mod topology;
 mod trimesh;
 

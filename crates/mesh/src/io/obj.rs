@@ -1,0 +1,576 @@
+//! Wavefront OBJ: a strict reader for the subset a cloth needs, and a writer that round-trips exactly.
+//!
+//! **Why not tobj.** A throwaway test against tobj 4.0.5 (`use_f64`, `single_index: false`) showed that
+//! it (1) renumbers positions in order of first use by a face, so `f 4 3 2` makes the file's vertex 4 the
+//! mesh's vertex 0, (2) silently drops vertices no face uses, (3) returns each `o`/`g` group as a separate
+//! model with its own copy of the shared vertices, (4) reports errors as bare variants without file or
+//! line (`PositionParseError`, `FaceVertexOutOfBounds`, the latter also for index 0), (5) accepts `nan`
+//! coordinates, and (6) silently drops a face with two corners. drape needs OBJ vertex `k` to be mesh
+//! vertex `k - 1` (pins, loads and reference data are given by vertex number), one mesh per file, and
+//! errors that name the line. The reader below does that for a small subset, and rejects the rest.
+//!
+//! **Accepted statements.** `v x y z`; `vt u v [w]` (w ignored); `vn x y z` (counted, so that face
+//! references to it can be checked, otherwise ignored); `f` with 3 or more corners, each `v`, `v/vt`,
+//! `v//vn` or `v/vt/vn`; blank lines and comments (`#` to the end of any line); `o`, `g`, `s`, `usemtl`,
+//! `mtllib` (ignored: every group goes into one mesh over the one global vertex list). Anything else
+//! (`l`, `p`, curves, line continuations) is an error naming the line, not silently skipped.
+//!
+//! **Indices.** Positive indices are 1-based into the whole file's list (a face may name a vertex defined
+//! further down); negative indices are relative, `-1` being the last one defined *before* that line.
+//!
+//! **Polygons** with more than three corners are fan-triangulated: corners `c0 .. c(k-1)` give triangles
+//! `[c0, c(i), c(i+1)]` for `i = 1 .. k-2`, in that order, all tagged with the face's line. That is exact
+//! for convex planar polygons; a non-convex one may give overlapping or degenerate triangles, which mesh
+//! validation then reports with the line.
+//!
+//! **Material coordinates.** `vt` become the mesh's UV (in the file's units, as drape writes them) only
+//! when every face corner has one; if any corner lacks it, the mesh has no UV. A vertex given two
+//! different UVs by different corners (a texture seam) is an error: drape keeps one UV per vertex and will
+//! not tear the mesh apart silently; split the vertex in the file or drop the `vt` indices.
+
+use std::fs;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Vector2, Vector3};
+use thiserror::Error;
+
+use super::{WriteError, atomic_write};
+use crate::error::MeshError;
+use crate::trimesh::TriMesh;
+
+/// A mesh read from an OBJ file, with the line of every vertex and triangle for error messages.
+#[derive(Clone, Debug)]
+pub struct ObjMesh {
+    /// The validated mesh: vertex `k - 1` is the file's `k`-th `v` statement; UV from `vt` where complete.
+    pub mesh: TriMesh,
+    /// `vertex_lines[v]`: the 1-based line of vertex `v`'s `v` statement.
+    pub vertex_lines: Vec<usize>,
+    /// `triangle_lines[t]`: the 1-based line of the `f` statement triangle `t` came from (a polygon's
+    /// fan triangles share one).
+    pub triangle_lines: Vec<usize>,
+}
+
+/// Why an OBJ file could not be read. Every variant names the file, and all but [`ObjError::Read`] the
+/// 1-based line or the mesh element at fault.
+#[derive(Debug, Error)]
+pub enum ObjError {
+    /// The file could not be opened or read.
+    #[error("cannot read OBJ file {}: {source}", file.display())]
+    Read {
+        file: PathBuf,
+        #[source]
+        source: io::Error,
+    },
+
+    /// A token that should be a number is not one.
+    #[error("{}:{line}: `{token}` in a `{keyword}` statement is not a number", file.display())]
+    Number {
+        file: PathBuf,
+        line: usize,
+        keyword: &'static str,
+        token: String,
+    },
+
+    /// A number is NaN or infinite (or overflows `f64`).
+    #[error(
+        "{}:{line}: `{token}` in a `{keyword}` statement is not a finite number: coordinates must be finite",
+        file.display()
+    )]
+    NonFinite {
+        file: PathBuf,
+        line: usize,
+        keyword: &'static str,
+        token: String,
+    },
+
+    /// A statement with the wrong number of entries.
+    #[error("{}:{line}: `{keyword}` statement with {found} entries; expected {expected}", file.display())]
+    Arity {
+        file: PathBuf,
+        line: usize,
+        keyword: &'static str,
+        found: usize,
+        expected: &'static str,
+    },
+
+    /// A face corner that is not `v`, `v/vt`, `v//vn` or `v/vt/vn` with integer indices.
+    #[error(
+        "{}:{line}: face corner `{token}` is malformed; write `v`, `v/vt`, `v//vn` or `v/vt/vn` with integer indices",
+        file.display()
+    )]
+    Corner {
+        file: PathBuf,
+        line: usize,
+        token: String,
+    },
+
+    /// Index 0, which OBJ does not have (indices start at 1; negative ones count back from the last).
+    #[error(
+        "{}:{line}: `{kind}` index 0 in face corner `{token}`: OBJ indices start at 1 (or count back from -1)",
+        file.display()
+    )]
+    ZeroIndex {
+        file: PathBuf,
+        line: usize,
+        kind: &'static str,
+        token: String,
+    },
+
+    /// An index naming a `v`, `vt` or `vn` statement that does not exist.
+    #[error(
+        "{}:{line}: `{kind}` index {index} refers to no `{kind}` statement: {count} are defined{}",
+        file.display(),
+        if *index < 0 { " before this line" } else { " in the file" }
+    )]
+    IndexOutOfRange {
+        file: PathBuf,
+        line: usize,
+        kind: &'static str,
+        index: i64,
+        count: usize,
+    },
+
+    /// A statement outside the supported subset.
+    #[error(
+        "{}:{line}: unsupported statement `{keyword}`: drape reads v, vt, vn, f, o, g, s, usemtl, mtllib and comments",
+        file.display()
+    )]
+    Unsupported {
+        file: PathBuf,
+        line: usize,
+        keyword: String,
+    },
+
+    /// A vertex given two different texture coordinates (a UV seam).
+    #[error(
+        "{}:{line}: vertex {} (OBJ `v` number {}, line {vertex_line}) gets texture coordinate {second:?}, \
+         but the face on line {first_line} gave it {first:?}: drape keeps one UV per vertex (a seam would \
+         tear the cloth); split the vertex in the file, or drop the vt indices to read the mesh without UV",
+        file.display(), vertex, vertex + 1
+    )]
+    UvSeam {
+        file: PathBuf,
+        line: usize,
+        vertex: usize,
+        vertex_line: usize,
+        first: [f64; 2],
+        first_line: usize,
+        second: [f64; 2],
+    },
+
+    /// More vertices than `u32` indices can address.
+    #[error("{}: {count} vertices; drape addresses at most 2^32 - 2", file.display())]
+    TooLarge { file: PathBuf, count: usize },
+
+    /// The file parsed, but the mesh is not valid (see [`MeshError`]); `context` gives the OBJ lines of
+    /// the elements it names.
+    #[error("{}: {source}{context}", file.display())]
+    Mesh {
+        file: PathBuf,
+        context: String,
+        #[source]
+        source: MeshError,
+    },
+}
+
+/// Reads an OBJ file into a validated mesh, keeping the file's vertex order. See the module
+/// documentation for the accepted subset.
+///
+/// # Errors
+/// [`ObjError`]: the file cannot be read; a line with a malformed number, wrong arity, malformed
+/// corner, zero or out-of-range index, non-finite value, unsupported statement or UV seam; or the mesh
+/// fails validation ([`ObjError::Mesh`], with the lines of the elements at fault).
+pub fn read_obj(path: impl AsRef<Path>) -> Result<ObjMesh, ObjError> {
+    let path = path.as_ref();
+    let bytes = fs::read(path).map_err(|source| ObjError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    parse_obj(&bytes, path)
+}
+
+/// A face corner: 0-based vertex and texture indices (not yet range-checked against the whole file).
+#[derive(Clone, Copy)]
+struct Corner {
+    v: usize,
+    vt: Option<usize>,
+}
+
+/// Parses OBJ text already in memory; `file` is used only in error messages. Never panics, whatever the
+/// bytes (invalid UTF-8 is replaced, so it can only end up in a token that fails to parse).
+///
+/// # Errors
+/// As [`read_obj`], without [`ObjError::Read`].
+pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjError> {
+    let file = file.as_ref();
+    let mut positions: Vec<Vector3<f64>> = Vec::new();
+    let mut vertex_lines = Vec::new();
+    let mut texcoords: Vec<Vector2<f64>> = Vec::new();
+    let mut normals = 0usize;
+    let mut max_normal: Option<(usize, usize, i64)> = None; // (0-based index, line, as written)
+    let mut triangles: Vec<[Corner; 3]> = Vec::new();
+    let mut triangle_lines = Vec::new();
+    let mut corners = Vec::new();
+
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = k + 1;
+        let text = String::from_utf8_lossy(raw);
+        let content = text.split('#').next().unwrap_or("");
+        let mut tokens = content.split_ascii_whitespace();
+        let Some(keyword) = tokens.next() else {
+            continue;
+        };
+        let numbers = |keyword: &'static str, tokens: std::str::SplitAsciiWhitespace<'_>| {
+            tokens
+                .map(|token| parse_number(file, line, keyword, token))
+                .collect::<Result<Vec<f64>, ObjError>>()
+        };
+        let arity = |keyword: &'static str, found: usize, expected: &'static str| ObjError::Arity {
+            file: file.to_path_buf(),
+            line,
+            keyword,
+            found,
+            expected,
+        };
+        match keyword {
+            "v" => {
+                let c = numbers("v", tokens)?;
+                if c.len() != 3 {
+                    return Err(arity(
+                        "v",
+                        c.len(),
+                        "3 coordinates (x y z); homogeneous w and vertex colours are not supported",
+                    ));
+                }
+                positions.push(Vector3::new(c[0], c[1], c[2]));
+                vertex_lines.push(line);
+            }
+            "vt" => {
+                let c = numbers("vt", tokens)?;
+                if !(2..=3).contains(&c.len()) {
+                    return Err(arity("vt", c.len(), "2 or 3 (u v [w])"));
+                }
+                texcoords.push(Vector2::new(c[0], c[1]));
+            }
+            "vn" => {
+                let c = numbers("vn", tokens)?;
+                if c.len() != 3 {
+                    return Err(arity("vn", c.len(), "3 (x y z)"));
+                }
+                normals += 1;
+            }
+            "f" => {
+                corners.clear();
+                for token in tokens {
+                    let counts = [positions.len(), texcoords.len(), normals];
+                    let (corner, normal) = parse_corner(file, line, token, counts)?;
+                    if let Some((n, written)) = normal
+                        && max_normal.is_none_or(|(m, _, _)| n > m)
+                    {
+                        max_normal = Some((n, line, written));
+                    }
+                    corners.push(corner);
+                }
+                if corners.len() < 3 {
+                    return Err(arity("f", corners.len(), "at least 3 corners"));
+                }
+                for i in 1..corners.len() - 1 {
+                    triangles.push([corners[0], corners[i], corners[i + 1]]);
+                    triangle_lines.push(line);
+                }
+            }
+            "o" | "g" | "s" | "usemtl" | "mtllib" => {}
+            other => {
+                return Err(ObjError::Unsupported {
+                    file: file.to_path_buf(),
+                    line,
+                    keyword: other.chars().take(40).collect(),
+                });
+            }
+        }
+    }
+
+    if positions.len() >= u32::MAX as usize {
+        return Err(ObjError::TooLarge {
+            file: file.to_path_buf(),
+            count: positions.len(),
+        });
+    }
+    let out_of_range =
+        |line: usize, kind: &'static str, index: usize, count: usize| ObjError::IndexOutOfRange {
+            file: file.to_path_buf(),
+            line,
+            kind,
+            index: index as i64 + 1,
+            count,
+        };
+    if let Some((n, line, written)) = max_normal
+        && n >= normals
+    {
+        return Err(ObjError::IndexOutOfRange {
+            file: file.to_path_buf(),
+            line,
+            kind: "vn",
+            index: written,
+            count: normals,
+        });
+    }
+    for (tri, &line) in triangles.iter().zip(&triangle_lines) {
+        for c in tri {
+            if c.v >= positions.len() {
+                return Err(out_of_range(line, "v", c.v, positions.len()));
+            }
+            if let Some(t) = c.vt
+                && t >= texcoords.len()
+            {
+                return Err(out_of_range(line, "vt", t, texcoords.len()));
+            }
+        }
+    }
+
+    let uv = if !triangles.is_empty() && triangles.iter().flatten().all(|c| c.vt.is_some()) {
+        let mut assigned: Vec<Option<(usize, usize)>> = vec![None; positions.len()];
+        for (tri, &line) in triangles.iter().zip(&triangle_lines) {
+            for c in tri {
+                let t = c.vt.unwrap_or_default();
+                match assigned[c.v] {
+                    None => assigned[c.v] = Some((t, line)),
+                    Some((t0, line0)) if t0 != t && texcoords[t0] != texcoords[t] => {
+                        return Err(ObjError::UvSeam {
+                            file: file.to_path_buf(),
+                            line,
+                            vertex: c.v,
+                            vertex_line: vertex_lines[c.v],
+                            first: [texcoords[t0].x, texcoords[t0].y],
+                            first_line: line0,
+                            second: [texcoords[t].x, texcoords[t].y],
+                        });
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        // Vertices no face uses keep a zero UV; validation rejects them as unreferenced anyway.
+        Some(
+            assigned
+                .iter()
+                .map(|a| a.map_or(Vector2::zeros(), |(t, _)| texcoords[t]))
+                .collect(),
+        )
+    } else {
+        None
+    };
+
+    let tris: Vec<[u32; 3]> = triangles.iter().map(|t| t.map(|c| c.v as u32)).collect();
+    let built = match uv {
+        Some(uv) => TriMesh::with_uv(positions, tris, uv),
+        None => TriMesh::new(positions, tris),
+    };
+    match built {
+        Ok(mesh) => Ok(ObjMesh {
+            mesh,
+            vertex_lines,
+            triangle_lines,
+        }),
+        Err(source) => Err(ObjError::Mesh {
+            file: file.to_path_buf(),
+            context: mesh_error_lines(&source, &vertex_lines, &triangle_lines),
+            source,
+        }),
+    }
+}
+
+fn parse_number(
+    file: &Path,
+    line: usize,
+    keyword: &'static str,
+    token: &str,
+) -> Result<f64, ObjError> {
+    let short = || token.chars().take(40).collect::<String>();
+    match token.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(ObjError::NonFinite {
+            file: file.to_path_buf(),
+            line,
+            keyword,
+            token: short(),
+        }),
+        Err(_) => Err(ObjError::Number {
+            file: file.to_path_buf(),
+            line,
+            keyword,
+            token: short(),
+        }),
+    }
+}
+
+/// Parses one face corner. `counts` = (v, vt, vn) defined so far, for negative (relative) indices.
+/// Returns the corner and, if given, the 0-based normal index with the index as written.
+fn parse_corner(
+    file: &Path,
+    line: usize,
+    token: &str,
+    counts: [usize; 3],
+) -> Result<(Corner, Option<(usize, i64)>), ObjError> {
+    let short = || token.chars().take(40).collect::<String>();
+    let malformed = || ObjError::Corner {
+        file: file.to_path_buf(),
+        line,
+        token: short(),
+    };
+    let mut parts = token.split('/');
+    let v = parts.next().unwrap_or("");
+    let vt = parts.next();
+    let vn = parts.next();
+    if parts.next().is_some() {
+        return Err(malformed());
+    }
+    const KINDS: [&str; 3] = ["v", "vt", "vn"];
+    // Resolves an index as written to a 0-based one; positive ones are checked against the file later.
+    let resolve = |which: usize, text: &str| -> Result<(usize, i64), ObjError> {
+        let written: i64 = text.parse().map_err(|_| malformed())?;
+        let kind = KINDS[which];
+        match written {
+            0 => Err(ObjError::ZeroIndex {
+                file: file.to_path_buf(),
+                line,
+                kind,
+                token: short(),
+            }),
+            i if i > 0 => usize::try_from(i - 1)
+                .map(|i| (i, written))
+                .map_err(|_| malformed()),
+            i => {
+                let back = i.unsigned_abs();
+                let count = counts[which] as u64;
+                if back > count {
+                    Err(ObjError::IndexOutOfRange {
+                        file: file.to_path_buf(),
+                        line,
+                        kind,
+                        index: written,
+                        count: counts[which],
+                    })
+                } else {
+                    Ok(((count - back) as usize, written))
+                }
+            }
+        }
+    };
+    let (v, _) = resolve(0, v)?;
+    let vt = match vt {
+        None => None,
+        Some("") if vn.is_some() => None,
+        Some(t) => Some(resolve(1, t)?.0),
+    };
+    let vn = match vn {
+        None => None,
+        Some(n) => Some(resolve(2, n)?),
+    };
+    Ok((Corner { v, vt }, vn))
+}
+
+/// The OBJ lines of the vertices and triangles a mesh error names, e.g. ` (triangle 3: line 12)`.
+fn mesh_error_lines(err: &MeshError, vertex_lines: &[usize], triangle_lines: &[usize]) -> String {
+    let tri = |t: u32| {
+        triangle_lines
+            .get(t as usize)
+            .map(|l| format!("triangle {t}: face on line {l}"))
+    };
+    let vert = |v: u32| {
+        vertex_lines
+            .get(v as usize)
+            .map(|l| format!("vertex {v}: OBJ v number {} on line {l}", v + 1))
+    };
+    let named: Vec<String> = match err {
+        MeshError::Empty { .. } | MeshError::MaterialCoordinateCount { .. } => vec![],
+        MeshError::NonFiniteCoordinate { vertex, .. }
+        | MeshError::NonFiniteMaterialCoordinate { vertex, .. } => {
+            vert(*vertex).into_iter().collect()
+        }
+        MeshError::UnreferencedVertices { first, .. } => vert(*first).into_iter().collect(),
+        MeshError::IndexOutOfRange { triangle, .. }
+        | MeshError::RepeatedVertex { triangle, .. }
+        | MeshError::DegenerateTriangle { triangle, .. } => tri(*triangle).into_iter().collect(),
+        MeshError::DuplicateTriangle { first, second, .. } => {
+            [*first, *second].into_iter().filter_map(tri).collect()
+        }
+        MeshError::NonManifoldEdge { triangles, .. } => {
+            triangles.iter().copied().filter_map(tri).collect()
+        }
+        MeshError::InconsistentOrientation { triangles, .. } => {
+            triangles.iter().copied().filter_map(tri).collect()
+        }
+    };
+    if named.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", named.join("; "))
+    }
+}
+
+/// Writes `mesh` with the given current `positions` as OBJ, atomically: a header comment, one
+/// `v x y z` per vertex in vertex order, one `vt u v` per vertex if the mesh has UV, then one
+/// `f a/a b/b c/c` (or `f a b c` without UV) per triangle, 1-based. Numbers use `{:e}`, the shortest
+/// form that parses back to the same `f64`, so [`read_obj`] returns the same bits.
+///
+/// # Errors
+/// [`WriteError::FieldLength`] if `positions` does not have one entry per vertex,
+/// [`WriteError::NonFinite`] for a NaN or infinite coordinate (both before anything is written), and
+/// [`WriteError::Io`] from the file system.
+pub fn write_obj(
+    path: impl AsRef<Path>,
+    mesh: &TriMesh,
+    positions: &[Vector3<f64>],
+) -> Result<(), WriteError> {
+    if positions.len() != mesh.num_vertices() {
+        return Err(WriteError::FieldLength {
+            field: "positions".into(),
+            location: "point",
+            len: positions.len(),
+            expected: mesh.num_vertices(),
+        });
+    }
+    if let Some(v) = positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(WriteError::NonFinite {
+            field: "positions".into(),
+            location: "point",
+            index: v,
+            value: positions[v].iter().copied().collect(),
+        });
+    }
+    atomic_write(path, |w: &mut dyn Write| {
+        writeln!(
+            w,
+            "# drape-mesh OBJ: {} vertices, {} triangles{}",
+            mesh.num_vertices(),
+            mesh.num_triangles(),
+            if mesh.uv().is_some() {
+                "; vt = material coordinates (length units)"
+            } else {
+                ""
+            }
+        )?;
+        for p in positions {
+            writeln!(w, "v {:e} {:e} {:e}", p.x, p.y, p.z)?;
+        }
+        if let Some(uv) = mesh.uv() {
+            for t in uv {
+                writeln!(w, "vt {:e} {:e}", t.x, t.y)?;
+            }
+            for [a, b, c] in mesh.triangles() {
+                let (a, b, c) = (a + 1, b + 1, c + 1);
+                writeln!(w, "f {a}/{a} {b}/{b} {c}/{c}")?;
+            }
+        } else {
+            for [a, b, c] in mesh.triangles() {
+                writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+            }
+        }
+        Ok(())
+    })
+}
