@@ -1,1 +1,39 @@
-//! (to be written)
+//! # Bending: energies of the hinge, the two triangles that share an interior edge
+//!
+//! A thin sheet resists bending through its flexural rigidity `D = E h^3 / (12 (1 - nu^2))` (N m). On a
+//! triangle mesh, curvature lives on the interior edges: every bending term here is a sum over *hinges*
+//! (four vertices `[x0, x1, x2, x3]`, the order of [`drape_mesh::Hinge`]), and all of them read that one
+//! order from [`ElementEnergy::element_vertices`](crate::ElementEnergy::element_vertices).
+//!
+//! | file | term | energy per hinge | rest state |
+//! |---|---|---|---|
+//! | `hinge.rs` | [`HingeBending`] | `k (theta - theta_rest)^2 3 \|e\|^2 / (A_A + A_B)` (Grinspun et al. 2003) | any |
+//! | `quadratic.rs` | [`QuadraticBending`] | `k 3 / (A_A + A_B) \|sum_i K_i x_i\|^2` (Bergou et al. 2006) | flat |
+//!
+//! Both use `k = D / 2`, derived from the Kirchhoff plate in [`HingeBending`]'s documentation and in
+//! `docs/bending.md`, so that at a flat rest state they have the same Hessian for normal displacements.
+//!
+//! **One angle, two forms.** The discrete-shells energy depends on the positions only through the signed
+//! dihedral angle ([`dihedral_angle`], `dihedral.rs`). It is written once, generic over the scalar, with
+//! an `atan2` that stays smooth and well conditioned through flat (`theta = 0`), right angles and nearly
+//! closed folds (`theta -> pi`), unlike `acos(n_A . n_B)`. Its gradient and Hessian are also given in
+//! closed form ([`dihedral_angle_derivatives`]): per face a few cross products, no AD. That is where the
+//! speed of the hinge comes from: [`HingeBending`] is a [`ReducedEnergy`](crate::ReducedEnergy) in the
+//! single variable theta, and a [`HandDerived`](crate::HandDerived) term that applies the chain rule by
+//! hand. Plain 12-variable AD of the same generic function is the check the tests run against.
+//!
+//! **Why two models.** The hinge handles curved rest shapes and large rotations, at the price of a
+//! non-constant Hessian. The quadratic model is a fixed quadratic form (constant Hessian, so an implicit
+//! step's bending part never needs refactoring) that is exact for isometric bending of a flat sheet, and it
+//! penalises in-plane non-affine motion that the hinge ignores. The tests pin down where they agree.
+
+mod dihedral;
+mod hinge;
+mod quadratic;
+
+pub use dihedral::{
+    HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
+    dihedral_angle_gradient, wrap_angle,
+};
+pub use hinge::{HingeBending, HingeRest};
+pub use quadratic::{FLATNESS_TOLERANCE, QuadraticBending, QuadraticRest, cotangent_stencil};
