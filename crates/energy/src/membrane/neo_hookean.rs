@@ -73,7 +73,9 @@ impl MembraneMaterial for NeoHookean {
     #[inline]
     fn energy_density<T: Scalar>(&self, _e: usize, f: &Matrix3x2<T>) -> T {
         let j2 = area_ratio_squared(f);
-        if !(re(j2) > Self::MIN_AREA_RATIO * Self::MIN_AREA_RATIO) {
+        // Collapsed, or positions that are not numbers: no valid energy.
+        let j2_re = re(j2);
+        if j2_re <= Self::MIN_AREA_RATIO * Self::MIN_AREA_RATIO || j2_re.is_nan() {
             return constant(f64::INFINITY);
         }
         let (c00, _, c11) = cauchy_green(f);
