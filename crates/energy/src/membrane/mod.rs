@@ -16,9 +16,9 @@
 //!
 //! **Why the law sees `F` and nothing else.** `F` is affine in the positions, so the reduced form costs
 //! nothing to expose: AD in the 6 entries of `F` and the chain rule `H_x = J^T H_F J` with a constant `J`
-//! ([`deformation_gradient_jacobian`]) is 5-20x cheaper than AD in 9 coordinates, with the same result.
-//! The law also receives the element index, so a law may keep per-element data (the discrete-shells law
-//! keeps each triangle's rest edge directions).
+//! ([`deformation_gradient_jacobian`]) is 5-6x cheaper than AD in the 9 coordinates (measured in
+//! `docs/membrane.md`), with the same result. The law also receives the element index, so a law may keep
+//! per-element data (the discrete-shells law keeps each triangle's rest edge directions).
 //!
 //! **Why the rest frame is a choice.** See [`RestFrame`]: isotropic laws work in any frame and default to
 //! the flattened rest triangle (stress free on curved rest shapes); the anisotropic Baraff-Witkin law needs
