@@ -920,6 +920,15 @@ fn explicit_constants_are_validated_with_the_parameter_named() {
         Membrane::from_parts(grid.triangles().to_vec(), broken, law),
         Err(EnergyError::InvalidRest { element: 1, .. })
     ));
+    // A law with per-element data built for another mesh is caught, not indexed out of bounds later.
+    let other = Grid::new([2, 1], [1.0, 1.0]).build().unwrap();
+    let dms =
+        drape_energy::rest_edge_matrices(&other, RestFrame::Flattened, "ds_membrane").unwrap();
+    let ds = DsMaterial::new(1.0, 1.0, &dms).unwrap();
+    assert!(matches!(
+        Membrane::from_material(&grid, RestFrame::Flattened, ds),
+        Err(EnergyError::MissingData { .. })
+    ));
     let m = StvkMembrane::from_lame(&grid, 2.0, 3.0, RestFrame::Uv).unwrap();
     assert_eq!((m.material().lambda_h, m.material().mu_h), (2.0, 3.0));
     assert_eq!(m.rest(), &rest[..]);

@@ -47,7 +47,8 @@ pub struct DsMaterial {
 
 impl DsMaterial {
     /// Stiffnesses `k_L`, `k_A` (N/m) and, per triangle, its rest edge matrix `Dm = [u1 - u0, u2 - u0]`
-    /// in the material frame (from [`rest_edge_matrices`]).
+    /// in the material frame (from [`rest_edge_matrices`], in the same [`RestFrame`] as the membrane's rest
+    /// data; [`DsMembrane::from_constants`] takes care of that).
     ///
     /// # Errors
     /// [`EnergyError::InvalidParameter`] unless `k_l`, `k_a` are finite and `>= 0`;

@@ -89,18 +89,15 @@ impl<M: MembraneMaterial> Membrane<M> {
     /// The law `material` on every triangle of `mesh`, with rest data in `frame`.
     ///
     /// # Errors
-    /// [`EnergyError::MissingData`] for [`RestFrame::Uv`] on a mesh without UV.
+    /// [`EnergyError::MissingData`] for [`RestFrame::Uv`] on a mesh without UV, or for a law with
+    /// per-element data built for another number of triangles.
     pub fn from_material(
         mesh: &TriMesh,
         frame: RestFrame,
         material: M,
     ) -> Result<Membrane<M>, EnergyError> {
         let rest = triangle_rest(mesh, frame, M::name())?;
-        Ok(Membrane {
-            triangles: mesh.triangles().to_vec(),
-            rest,
-            material,
-        })
+        Membrane::from_parts(mesh.triangles().to_vec(), rest, material)
     }
 
     /// From explicit parts: one rest record per triangle.
