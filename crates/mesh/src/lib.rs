@@ -19,9 +19,16 @@
 //! compressed-row form ([`Csr`]): two allocations per table instead of one per vertex, and a one-ring query
 //! is a slice. Indices are `u32`: half the memory of `usize`, and 4 billion vertices is beyond any cloth.
 //!
-//! **I/O that other tools read.** OBJ in and out, VTU (XML, version 1.0, uncompressed ASCII with
-//! round-tripping float formatting) and PVD out, each written to a temporary file and renamed, so a crash or
-//! a full disk never leaves a half-written file under the final name.
+//! **Generators with documented numbering.** [`Grid`] (four triangulation patterns), [`Cylinder`] (a
+//! closed tube, or an open panel with its isometric flat chart as UV) and [`Sphere`] (an icosphere whose
+//! coarse vertices keep their ids at every level). Tests and reference data address vertices by id, so
+//! each generator states its numbering as a formula and a test checks it.
+//!
+//! **I/O that other tools read** ([`io`]). A strict OBJ reader that keeps the file's vertex order and
+//! names the line of every error (tobj does neither); OBJ out, VTU (XML, version 1.0, uncompressed ASCII
+//! with round-tripping float formatting) and PVD out, each validated first and then written to a temporary
+//! file and renamed, so a crash or a full disk never leaves a half-written file under the final name.
+//! `docs/mesh.md` gathers the conventions, numberings and formats in one place.
 
 mod csr;
 mod error;
