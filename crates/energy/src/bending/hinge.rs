@@ -33,9 +33,12 @@ const NAME: &str = "hinge";
 /// the integrated mean curvature is `integral 2H dA ~ theta |e|` (exact for a cylinder whose edges run along
 /// its axis), spread over the edge's share of area `A_e = (A_A + A_B) / 3`. So `2H ~ theta |e| / A_e` on `A_e`
 /// and `W_e ~ D/2 (theta |e| / A_e)^2 A_e = D/2 * 3 theta^2 |e|^2 / (A_A + A_B)`: **`k = D / 2`**
-/// ([`HingeBending::new`]). That constant is the discrete-shells one; how well the sum converges to the
-/// plate's energy depends on the triangulation (docs/bending.md measures it, and the Kirchhoff plate
-/// validation measures the solution).
+/// ([`HingeBending::new`]). That constant is the discrete-shells one, and the sum's limit depends on the
+/// triangulation: measured in docs/bending.md, it is exact for spherical bending on equilateral triangles,
+/// but cylindrical (developable) bending comes out 3x the plate's energy on equilateral and axis-aligned
+/// right-triangle meshes and up to 9x on a grid bent across its diagonals, because the derivation assumes
+/// the curvature spread evenly over the edges. The Kirchhoff plate validation measures the consequence for
+/// solutions; [`HingeBending::with_stiffness`] allows a calibrated `k`.
 ///
 /// **Curved rest states.** `theta_rest` is computed from the mesh's rest positions, so a mesh built
 /// curved is stress free as built.

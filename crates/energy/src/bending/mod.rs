@@ -12,11 +12,15 @@
 //!
 //! Both use `k = D / 2`, derived from the Kirchhoff plate in [`HingeBending`]'s documentation and in
 //! `docs/bending.md`, so that at a flat rest state they have the same Hessian for normal displacements.
+//! Measured against the plate, that constant is exact for spherical bending on equilateral triangles but
+//! makes cylindrical bending 3x (up to 9x, depending on the triangulation) too stiff: a property of
+//! edge-based bending energies that docs/bending.md derives and the tests assert.
 //!
 //! **One angle, two forms.** The discrete-shells energy depends on the positions only through the signed
-//! dihedral angle ([`dihedral_angle`], `dihedral.rs`). It is written once, generic over the scalar, with
-//! an `atan2` that stays smooth and well conditioned through flat (`theta = 0`), right angles and nearly
-//! closed folds (`theta -> pi`), unlike `acos(n_A . n_B)`. Its gradient and Hessian are also given in
+//! dihedral angle ([`dihedral_angle`]; the module [`dihedral`] documents its conventions and derives its
+//! derivatives). It is written once, generic over the scalar, with an `atan2` that stays smooth and well
+//! conditioned through flat (`theta = 0`), right angles and nearly closed folds (`theta -> pi`), unlike
+//! `acos(n_A . n_B)`. Its gradient and Hessian are also given in
 //! closed form ([`dihedral_angle_derivatives`]): per face a few cross products, no AD. That is where the
 //! speed of the hinge comes from: [`HingeBending`] is a [`ReducedEnergy`](crate::ReducedEnergy) in the
 //! single variable theta, and a [`HandDerived`](crate::HandDerived) term that applies the chain rule by
@@ -27,7 +31,7 @@
 //! step's bending part never needs refactoring) that is exact for isometric bending of a flat sheet, and it
 //! penalises in-plane non-affine motion that the hinge ignores. The tests pin down where they agree.
 
-mod dihedral;
+pub mod dihedral;
 mod hinge;
 mod quadratic;
 
