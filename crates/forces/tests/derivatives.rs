@@ -323,3 +323,73 @@ fn one_ring_fd_hessian_agrees_with_ad_hessian() {
         assert!(err < 1e-5, "{name}: {err:.2e}");
     }
 }
+
+// --- The real terms of drape-energy -----------------------------------------------------------------
+
+mod real {
+    use super::*;
+    use drape_energy::{
+        BaraffWitkinMembrane, DsMembrane, Gravity, HingeBending, NeoHookeanMembrane, PlaneStress,
+        QuadraticBending, RestFrame, STANDARD_GRAVITY, SpringEnergy, StvkMembrane, lumped_masses,
+    };
+
+    fn cloth() -> PlaneStress {
+        PlaneStress::new("test", 2.0e5, 0.3, 1.0e-3).unwrap()
+    }
+
+    fn ds_cloth() -> PlaneStress {
+        PlaneStress::new("test", 2.0e5, 0.4, 1.0e-3).unwrap()
+    }
+
+    #[test]
+    fn membranes_agree_across_ad_reduced_ad_and_finite_differences() {
+        let mesh = grid(5);
+        let x = deformed(&mesh, 21);
+        let m = cloth();
+        let stvk = Arc::new(StvkMembrane::new(&mesh, m, RestFrame::Flattened).unwrap());
+        let neo = Arc::new(NeoHookeanMembrane::new(&mesh, m, RestFrame::Flattened).unwrap());
+        let ds = Arc::new(DsMembrane::new(&mesh, ds_cloth(), RestFrame::Flattened).unwrap());
+        let bw = Arc::new(BaraffWitkinMembrane::new(&mesh, m).unwrap());
+        fd_agrees_with_ad(Arc::clone(&stvk), &mesh, &x, true);
+        fd_agrees_with_ad(Arc::clone(&neo), &mesh, &x, true);
+        fd_agrees_with_ad(Arc::clone(&ds), &mesh, &x, true);
+        fd_agrees_with_ad(Arc::clone(&bw), &mesh, &x, true);
+        reduced_equals_plain::<_, 3, 6>(stvk, &x);
+        reduced_equals_plain::<_, 3, 6>(neo, &x);
+        reduced_equals_plain::<_, 3, 6>(ds, &x);
+        reduced_equals_plain::<_, 3, 6>(bw, &x);
+    }
+
+    #[test]
+    fn bending_terms_agree_across_ad_reduced_ad_hand_and_finite_differences() {
+        let mesh = grid(5);
+        let x = deformed(&mesh, 22);
+        let hinge = Arc::new(HingeBending::new(&mesh, cloth()).unwrap());
+        let quad = Arc::new(QuadraticBending::new(&mesh, cloth()).unwrap());
+        fd_agrees_with_ad(Arc::clone(&hinge), &mesh, &x, true);
+        // Quadratic bending is quadratic in x: FD is exact up to round-off, no truncation arm.
+        fd_agrees_with_ad(Arc::clone(&quad), &mesh, &x, false);
+        reduced_equals_plain::<_, 4, 1>(Arc::clone(&hinge), &x);
+        reduced_equals_plain::<_, 4, 3>(Arc::clone(&quad), &x);
+        hand_equals_ad(hinge, &x);
+        hand_equals_ad(quad, &x);
+    }
+
+    #[test]
+    fn springs_and_gravity_agree_across_ad_hand_and_finite_differences() {
+        let mesh = grid(5);
+        let x = deformed(&mesh, 23);
+        let springs = Arc::new(SpringEnergy::from_edges(&mesh, 40.0).unwrap());
+        let gravity = Arc::new(
+            Gravity::new(
+                lumped_masses(&mesh, 0.2).unwrap(),
+                Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+            )
+            .unwrap(),
+        );
+        fd_agrees_with_ad(Arc::clone(&springs), &mesh, &x, true);
+        fd_agrees_with_ad(Arc::clone(&gravity), &mesh, &x, false);
+        hand_equals_ad(springs, &x);
+        hand_equals_ad(gravity, &x);
+    }
+}
