@@ -1281,3 +1281,77 @@ fn small_deflection_sphere_cap_shows_where_the_plate_constant_is_exact() {
         last[1]
     );
 }
+
+/// Central finite differences of the hand-derived energy and gradient converge to the hand-derived
+/// gradient and Hessian at the rate `h^2`, over the step sweep 1e-2 .. 1e-6 (a third opinion beside AD,
+/// independent of num-dual). The error curve is printed.
+#[test]
+fn finite_differences_converge_to_the_hand_derivatives() {
+    let mut r = rng(23);
+    let curved = jittered_grid(&mut r, Grid::new([3, 3], [1.0, 1.0]), 0.3, true);
+    let x = perturbed(&mut r, curved.positions(), 0.1);
+    let hinge = HingeBending::new(&curved, material()).unwrap();
+    let (flat, x_flat) = flat_rest_and_deformed(24);
+    let quad = QuadraticBending::new(&flat, material()).unwrap();
+    fd_sweep(&hinge, &x, 4);
+    fd_sweep(&quad, &x_flat, 4);
+}
+
+fn fd_sweep(term: &impl HandDerived<4>, x: &[Vector3<f64>], e: usize) {
+    let xe = gather(term, e, x);
+    let d = term.hand_hessian(e, &xe);
+    let shifted = |i: usize, step: f64| {
+        let mut y = xe;
+        y[i / 3][i % 3] += step;
+        y
+    };
+    let mut errors = Vec::new();
+    for step in [1e-2, 1e-3, 1e-4, 1e-5, 1e-6] {
+        let mut g_fd = [Vector3::zeros(); 4];
+        let mut h_fd: HingeHessian = [[Matrix3::zeros(); 4]; 4];
+        for i in 0..12 {
+            let (plus, minus) = (shifted(i, step), shifted(i, -step));
+            g_fd[i / 3][i % 3] =
+                (term.element_energy(e, &plus) - term.element_energy(e, &minus)) / (2.0 * step);
+            let (gp, gm) = (
+                term.hand_gradient(e, &plus).1,
+                term.hand_gradient(e, &minus).1,
+            );
+            for a in 0..4 {
+                h_fd[a][i / 3].set_column(i % 3, &((gp[a] - gm[a]) / (2.0 * step)));
+            }
+        }
+        let eg = rel_diff(&grad_entries(&g_fd), &grad_entries(&d.gradient));
+        let eh = rel_diff(&hess_entries(&h_fd), &hess_entries(&d.hessian));
+        errors.push((step, eg, eh));
+    }
+    let curve: Vec<String> = errors
+        .iter()
+        .map(|(h, g, hh)| format!("h={h:.0e}: {g:.1e} {hh:.1e}"))
+        .collect();
+    println!(
+        "{} element {e}: gradient, Hessian errors: {}",
+        term.name(),
+        curve.join(", ")
+    );
+    let (_, g2, h2) = errors[0];
+    let (_, g3, h3) = errors[1];
+    // h^2: a tenth of the step, at least ~50x smaller error (unless already at round-off).
+    assert!(
+        g3 < g2 / 50.0 || g3 < 1e-9,
+        "{}: gradient FD rate",
+        term.name()
+    );
+    assert!(
+        h3 < h2 / 50.0 || h3 < 1e-9,
+        "{}: Hessian FD rate",
+        term.name()
+    );
+    let best_g = errors.iter().map(|e| e.1).fold(f64::INFINITY, f64::min);
+    let best_h = errors.iter().map(|e| e.2).fold(f64::INFINITY, f64::min);
+    assert!(
+        best_g < 1e-7 && best_h < 1e-7,
+        "{}: best FD errors {best_g:e} {best_h:e}",
+        term.name()
+    );
+}
