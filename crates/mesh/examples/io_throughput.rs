@@ -27,14 +27,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mesh = Grid::new([cells, cells], [1.0, 1.0]).build()?;
     let build = t.elapsed().as_secs_f64();
     let (n, m) = (mesh.num_vertices(), mesh.num_triangles());
-    println!("grid {cells} x {cells}: {n} vertices, {m} triangles, built and validated in {build:.3} s");
+    println!(
+        "grid {cells} x {cells}: {n} vertices, {m} triangles, built and validated in {build:.3} s"
+    );
 
     let u: Vec<Vector3<f64>> = mesh
         .positions()
         .iter()
         .map(|p| Vector3::new((7.0 * p.x).sin(), p.x * p.y / 3.0, (p.y + 0.1).ln()) * 1e-3)
         .collect();
-    let x: Vec<Vector3<f64>> = mesh.positions().iter().zip(&u).map(|(p, d)| p + d).collect();
+    let x: Vec<Vector3<f64>> = mesh
+        .positions()
+        .iter()
+        .zip(&u)
+        .map(|(p, d)| p + d)
+        .collect();
     let area: Vec<f64> = (0..m).map(|t| mesh.triangle_area(t)).collect();
 
     let vtu = dir.join("io_throughput.vtu");
@@ -45,7 +52,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .point_field(Field::vector("force", &u))
         .cell_field(Field::scalar("area", &area))
         .write(&vtu)?;
-    report("VTU write (points + 3 vector fields + 1 cell field)", &vtu, t)?;
+    report(
+        "VTU write (points + 3 vector fields + 1 cell field)",
+        &vtu,
+        t,
+    )?;
 
     let obj = dir.join("io_throughput.obj");
     let t = Instant::now();

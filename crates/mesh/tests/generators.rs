@@ -371,10 +371,15 @@ fn cylinder_rejects_bad_parameters_by_name() {
         assert_eq!(err.parameter, parameter, "{cyl:?}: {err}");
         assert!(err.to_string().contains(parameter));
     }
-    let huge = Cylinder::closed(1.0, 1.0, 1 << 20, 1 << 20)
-        .build()
-        .unwrap_err();
-    assert!(huge.parameter.contains("segments"));
+    for (n, m) in [(1 << 20, 1 << 20), (usize::MAX, 2), (8, usize::MAX)] {
+        for cyl in [
+            Cylinder::closed(1.0, 1.0, n, m),
+            Cylinder::panel(1.0, 1.0, 1.0, n, m),
+        ] {
+            let huge = cyl.build().unwrap_err();
+            assert!(huge.parameter.contains("segments"), "{huge}");
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -537,6 +542,7 @@ fn sphere_rejects_bad_parameters_by_name() {
         (Sphere::new(-1.0, 2), "radius"),
         (Sphere::new(f64::INFINITY, 2), "radius"),
         (Sphere::new(1.0, 11), "subdivisions"),
+        (Sphere::new(1.0, u32::MAX), "subdivisions"),
         (
             Sphere::new(1.0, 1).centre(Vector3::new(f64::NAN, 0.0, 0.0)),
             "centre",

@@ -88,14 +88,14 @@ impl Cylinder {
         if self.is_closed() {
             self.segments_around
         } else {
-            self.segments_around + 1
+            self.segments_around.saturating_add(1)
         }
     }
 
     /// Id of vertex `(i, j)` (`i` around, taken modulo `n` when closed; `j` along).
     pub fn vertex(&self, i: usize, j: usize) -> u32 {
         let i = if self.is_closed() {
-            i % self.segments_around
+            i % self.segments_around.max(1)
         } else {
             i
         };
@@ -142,7 +142,10 @@ impl Cylinder {
             return Err(GeneratorError::new(NAME, "segments_along", m, "at least 1"));
         }
         let columns = self.columns();
-        let too_many = columns.checked_mul(m + 1).is_none_or(|v| v >= 1 << 30);
+        let too_many = m
+            .checked_add(1)
+            .and_then(|rows| columns.checked_mul(rows))
+            .is_none_or(|v| v >= 1 << 30);
         if too_many {
             return Err(GeneratorError::new(
                 NAME,

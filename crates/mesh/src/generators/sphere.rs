@@ -56,14 +56,17 @@ impl Sphere {
         Sphere { centre, ..self }
     }
 
-    /// The number of vertices, `10 4^k + 2`.
+    /// The number of vertices, `10 4^k + 2` (saturating at `usize::MAX`).
     pub fn num_vertices(&self) -> usize {
-        10 * 4usize.pow(self.subdivisions) + 2
+        4usize
+            .saturating_pow(self.subdivisions)
+            .saturating_mul(10)
+            .saturating_add(2)
     }
 
-    /// The number of triangles, `20 4^k`.
+    /// The number of triangles, `20 4^k` (saturating at `usize::MAX`).
     pub fn num_triangles(&self) -> usize {
-        20 * 4usize.pow(self.subdivisions)
+        4usize.saturating_pow(self.subdivisions).saturating_mul(20)
     }
 
     /// Builds the mesh (no material coordinates, see the type's documentation).
