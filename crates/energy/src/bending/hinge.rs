@@ -242,10 +242,15 @@ impl HandDerived<4> for HingeBending {
             };
         }
         let (d, kw) = self.excess(e, theta);
+        // Upper blocks, then their transposes (the Hessian of theta is symmetric).
+        let (c1, c2) = (2.0 * kw, 2.0 * kw * d);
         let mut hessian = hess_theta;
-        for (a, row) in hessian.iter_mut().enumerate() {
-            for (b, block) in row.iter_mut().enumerate() {
-                *block = (grad_theta[a] * grad_theta[b].transpose() + *block * d) * (2.0 * kw);
+        for a in 0..4 {
+            for b in a..4 {
+                let block =
+                    grad_theta[a] * (grad_theta[b] * c1).transpose() + hess_theta[a][b] * c2;
+                hessian[a][b] = block;
+                hessian[b][a] = block.transpose();
             }
         }
         ElementDerivatives {
