@@ -131,6 +131,12 @@ pub enum SpringError {
         vertices: usize,
     },
 
+    /// A Jacobian block was placed outside the matrix.
+    #[error(
+        "block ({row}, {col}) is outside a Jacobian over {vertices} vertices (valid ids are 0..{vertices})"
+    )]
+    BlockOutOfRange { row: u32, col: u32, vertices: usize },
+
     /// A pinned vertex does not exist.
     #[error(
         "pin {pin} is vertex {vertex}, but there are only {vertices} vertices (valid ids are 0..{vertices})"

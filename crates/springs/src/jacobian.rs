@@ -45,18 +45,44 @@ impl BlockTriplets {
     }
 
     /// Adds `block` at block position `(row, col)`.
-    pub fn push(&mut self, row: u32, col: u32, block: Matrix3<f64>) {
+    ///
+    /// # Errors
+    /// [`SpringError::BlockOutOfRange`] if `row` or `col` is not a vertex.
+    pub fn push(&mut self, row: u32, col: u32, block: Matrix3<f64>) -> Result<(), SpringError> {
+        if row as usize >= self.num_vertices || col as usize >= self.num_vertices {
+            return Err(SpringError::BlockOutOfRange {
+                row,
+                col,
+                vertices: self.num_vertices,
+            });
+        }
         self.blocks.push((row, col, block));
+        Ok(())
     }
 
     /// Adds a spring's four blocks: `block` is `df_0/dy_0` in the spring's local order, and block
     /// `(vertices[a], vertices[b])` receives `SIGNS[a][b] * block`.
-    pub fn add_spring(&mut self, vertices: [u32; 2], block: &Matrix3<f64>) {
+    ///
+    /// # Errors
+    /// [`SpringError::BlockOutOfRange`] if a vertex is not a vertex of this matrix (nothing is added).
+    pub fn add_spring(
+        &mut self,
+        vertices: [u32; 2],
+        block: &Matrix3<f64>,
+    ) -> Result<(), SpringError> {
+        if let Some(&v) = vertices.iter().find(|&&v| v as usize >= self.num_vertices) {
+            return Err(SpringError::BlockOutOfRange {
+                row: v,
+                col: v,
+                vertices: self.num_vertices,
+            });
+        }
         for (a, row) in SIGNS.iter().enumerate() {
             for (b, &sign) in row.iter().enumerate() {
                 self.blocks.push((vertices[a], vertices[b], block * sign));
             }
         }
+        Ok(())
     }
 
     /// The dense `3n x 3n` matrix (duplicates summed). For tests and small systems.

@@ -190,9 +190,9 @@ impl MassSpring {
         self.pinned.len()
     }
 
-    /// Whether vertex `v` is pinned.
+    /// Whether vertex `v` is pinned (`false` for a vertex that does not exist).
     pub fn is_pinned(&self, v: usize) -> bool {
-        self.pinned[v]
+        self.pinned.get(v).copied().unwrap_or(false)
     }
 
     /// The pinned vertices, ascending.
@@ -268,7 +268,7 @@ impl MassSpring {
         self.springs.add_jacobians(x, v, &mut dfdx, &mut dfdv)?;
         if self.drag > 0.0 {
             for i in 0..n as u32 {
-                dfdv.push(i, i, Matrix3::identity() * -self.drag);
+                dfdv.push(i, i, Matrix3::identity() * -self.drag)?;
             }
         }
         Ok(Jacobians { dfdx, dfdv })

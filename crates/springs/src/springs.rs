@@ -331,8 +331,8 @@ impl Springs {
         self.check_len("the df/dv matrix", dfdv.num_vertices())?;
         for s in &self.springs {
             let j = s.jacobian(&gather(s.vertices, x), &gather(s.vertices, v));
-            dfdx.add_spring(s.vertices, &j.dx);
-            dfdv.add_spring(s.vertices, &j.dv);
+            dfdx.add_spring(s.vertices, &j.dx)?;
+            dfdv.add_spring(s.vertices, &j.dv)?;
         }
         Ok(())
     }
@@ -350,7 +350,7 @@ impl Springs {
         self.check_len("the positions", x.len())?;
         self.check_len("the df/dx matrix", dfdx.num_vertices())?;
         for s in &self.springs {
-            dfdx.add_spring(s.vertices, &s.elastic_jacobian(&gather(s.vertices, x)));
+            dfdx.add_spring(s.vertices, &s.elastic_jacobian(&gather(s.vertices, x)))?;
         }
         Ok(())
     }

@@ -155,7 +155,11 @@ fn spring_blocks_follow_the_sign_pattern_across_the_two_vertices() {
     s.vertices = [2, 0];
     let k = s.elastic_jacobian(&x);
     let mut m = BlockTriplets::new(3);
-    m.add_spring(s.vertices, &k);
+    m.add_spring(s.vertices, &k).unwrap();
+    assert!(matches!(
+        m.add_spring([0, 3], &k),
+        Err(drape_springs::SpringError::BlockOutOfRange { row: 3, .. })
+    ));
     let dense = m.to_dense();
     let block = |r: usize, c: usize| dense.fixed_view::<3, 3>(3 * r, 3 * c).into_owned();
     let local = SpringJacobian::blocks(&k);
