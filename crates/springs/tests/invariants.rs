@@ -147,3 +147,33 @@ fn damping_force_acts_along_the_spring_and_opposes_stretching_rate() {
     let transverse = [Vector3::new(-1.0, 1.0, 0.5), Vector3::zeros()];
     assert!(s.damping_force(&x, &transverse).norm() <= 1e-15);
 }
+
+#[test]
+fn forces_are_unchanged_when_lengths_scale_by_1e6_or_1e_minus_6_with_units() {
+    // Lengths x s, velocities x s, k and c x 1/s: every spring force (N) is unchanged. A
+    // scale-dependent tolerance or guard in the kernels would break this.
+    let (_, mesh, quads) = grid([5, 4], [1.0, 0.8], Diagonal::Alternating);
+    let mut r = rng(11);
+    let x = perturbed(mesh.positions(), 0.1, &mut r);
+    let v = random_velocities(x.len(), 2.0, &mut r);
+    let reference = Springs::from_quads(&mesh, &quads, &params()).unwrap();
+    let f = spring_forces(&reference, &x, &v);
+    let scale = f.iter().map(|f| f.norm()).fold(0.0, f64::max);
+    for s in [1e6, 1e-6] {
+        let scaled_mesh = mesh
+            .with_positions(mesh.positions().iter().map(|p| p * s).collect())
+            .unwrap();
+        let mut p = params();
+        for fp in [&mut p.structural, &mut p.shear, &mut p.bend] {
+            fp.stiffness /= s;
+            fp.damping /= s;
+        }
+        let springs = Springs::from_quads(&scaled_mesh, &quads, &p).unwrap();
+        let xs: Vec<_> = x.iter().map(|p| p * s).collect();
+        let vs: Vec<_> = v.iter().map(|w| w * s).collect();
+        let fs = spring_forces(&springs, &xs, &vs);
+        for (a, b) in f.iter().zip(&fs) {
+            assert!((a - b).norm() <= 1e-12 * scale, "s = {s:e}: {a} vs {b}");
+        }
+    }
+}
