@@ -455,10 +455,10 @@ fn degenerate_faces_give_non_finite_results_without_panicking() {
 // ---------------------------------------------------------------------------------------------------
 
 #[test]
-fn plate_stiffness_is_half_the_bending_modulus() {
+fn plate_stiffness_is_a_sixth_of_the_bending_modulus() {
     let (e, nu, h) = (2.0e6, 0.3, 1.0e-3);
     let m = PlaneStress::new("test", e, nu, h).unwrap();
-    let expected = e * h * h * h / (24.0 * (1.0 - nu * nu));
+    let expected = e * h * h * h / (72.0 * (1.0 - nu * nu));
     let mesh = Grid::new([2, 2], [1.0, 1.0]).build().unwrap();
     for k in [
         HingeBending::new(&mesh, m).unwrap().stiffness(),
@@ -1127,21 +1127,22 @@ fn total_energy(term: &impl ElementEnergy<4>, x: &[Vector3<f64>]) -> f64 {
 }
 
 /// Isometric bending of a flat unit square into a cylinder (curvature `kappa = 1`), against the plate's
-/// `D/2 kappa^2 A`, under refinement, for every pattern and three bending directions. Printed, because
-/// what it shows is a property of the discretisation:
+/// `D/2 kappa^2 A` with the plate constant `k = D/6`, under refinement, for every pattern and several
+/// bending directions. Printed, because what it shows is a property of the discretisation:
 ///
-/// * Neither model converges to `D/2 kappa^2 A` on these right-triangle patterns: the sum of squared
-///   per-edge curvature estimates is not the square of their mean. On pattern `IJ` bent along an axis only
-///   the edges parallel to the cylinder axis bend, each with `theta = h / R`, so the hinge energy is exactly
-///   `3 (n - 1)/n` times the plate's; bent across the diagonals (`beta = 45 deg`) it tends to 9 times, along
-///   them (`beta = -45 deg`) to 3 times. The test asserts those closed forms.
+/// * On pattern `IJ` bent along an axis only the edges parallel to the cylinder axis bend, each with
+///   `theta = h / R` and weight 3, so the hinge energy is exactly `3 k (n - 1)/n kappa^2 A`, i.e.
+///   `(n - 1)/n` times the plate's: the constant `k = D/6` is exact in the limit. Bent across the diagonals
+///   (`beta = 45 deg`) it tends to 3 times the plate's, along them (`beta = -45 deg`) to 1. On equilateral
+///   triangles it tends to 1 in every direction. The test asserts those closed forms and limits.
 /// * The two models agree with each other under refinement (same leading term; the quadratic model is
 ///   exact for isometries): their ratio tends to 1 like `h^2`. The test asserts that too.
 #[test]
 fn isometric_roll_of_a_flat_strip_against_the_plate() {
-    let k = 1.0; // D/2 with D = 2
+    let k = 1.0; // the plate constant k = D/6, so D = 6
+    let d_plate = 6.0 * k;
     let (radius, area) = (1.0, 1.0);
-    let plate = k * area / (radius * radius);
+    let plate = d_plate / 2.0 * area / (radius * radius);
     let betas = [
         ("0", 0.0),
         ("90", FRAC_PI_2),
@@ -1195,7 +1196,7 @@ fn isometric_roll_of_a_flat_strip_against_the_plate() {
                 }
                 previous_gap = gap;
                 if d == Diagonal::IJ && n == 64 {
-                    let limit = if name == "45" { 9.0 } else { 3.0 };
+                    let limit = if name == "45" { 3.0 } else { 1.0 };
                     let ratio = eh / plate;
                     assert!(
                         (ratio - limit).abs() < 0.06 * limit,
@@ -1218,7 +1219,7 @@ fn isometric_roll_of_a_flat_strip_against_the_plate() {
         for n in [8, 16, 32, 64] {
             let mesh =
                 equilateral_lattice(n, (n as f64 * 2.0 / 3.0f64.sqrt()) as usize, 1.0 / n as f64);
-            let plate = k * mesh_area(&mesh) / (radius * radius);
+            let plate = d_plate / 2.0 * mesh_area(&mesh) / (radius * radius);
             let x = rolled(&mesh, radius, beta);
             let hinge = HingeBending::with_stiffness(&mesh, k).unwrap();
             let quad = QuadraticBending::with_stiffness(&mesh, k).unwrap();
@@ -1227,21 +1228,19 @@ fn isometric_roll_of_a_flat_strip_against_the_plate() {
             ratio = eh / plate;
         }
         println!("{line}");
-        assert!(
-            (ratio - 3.0).abs() < 0.06 * 3.0,
-            "equilateral {name}: {ratio}"
-        );
+        assert!((ratio - 1.0).abs() < 0.06, "equilateral {name}: {ratio}");
     }
 }
 
 /// A small-deflection spherical cap `z = kappa/2 (x^2 + y^2)` (`kappa = 1e-3`, so nonlinear terms are
-/// 1e-6 relative) against the plate's mean-curvature energy `D/2 (2H)^2 A = 4 k kappa^2 A`. On
-/// equilateral triangles the edge-based energy tends to `k (12 H^2 - 8 K)` per unit area, exact at an
-/// umbilic point (`H^2 = K`): ratio 1. On pattern `IJ` it tends to
-/// `3 k [(C12 + C22)^2 + (C11 + C12)^2 + 4 C12^2]` with `C` the curvature tensor: ratio 1.5. (The same
-/// formulas give the factors 3 and 9 of the cylinder above.) Printed and asserted.
+/// 1e-6 relative) against the plate's mean-curvature energy `D/2 (2H)^2 A = 12 k kappa^2 A` (`k = D/6`).
+/// On equilateral triangles the edge-based energy tends to `k (12 H^2 - 8 K)` per unit area, which at an
+/// umbilic point (`H^2 = K`) is `4 k kappa^2`: ratio 1/3. On pattern `IJ` it tends to
+/// `3 k [(C12 + C22)^2 + (C11 + C12)^2 + 4 C12^2]` with `C` the curvature tensor: ratio 1/2. (The same
+/// formulas give the cylinder limits above.) Printed and asserted: no single constant makes both
+/// developable and umbilic bending right.
 #[test]
-fn small_deflection_sphere_cap_shows_where_the_plate_constant_is_exact() {
+fn small_deflection_sphere_cap_shows_what_the_plate_constant_misses() {
     let (k, kappa) = (1.0, 1e-3);
     let cap = |mesh: &TriMesh| -> Vec<Vector3<f64>> {
         mesh.positions()
@@ -1259,8 +1258,8 @@ fn small_deflection_sphere_cap_shows_where_the_plate_constant_is_exact() {
             .into_iter()
             .enumerate()
         {
-            // 2H = kappa1 + kappa2 = 2 kappa.
-            let plate = k * (2.0 * kappa).powi(2) * mesh_area(mesh);
+            // 2H = kappa1 + kappa2 = 2 kappa; the plate's D/2 (2H)^2 A with D = 6 k.
+            let plate = 3.0 * k * (2.0 * kappa).powi(2) * mesh_area(mesh);
             let hinge = HingeBending::with_stiffness(mesh, k).unwrap();
             let quad = QuadraticBending::with_stiffness(mesh, k).unwrap();
             let x = cap(mesh);
@@ -1271,12 +1270,12 @@ fn small_deflection_sphere_cap_shows_where_the_plate_constant_is_exact() {
         println!("{line}");
     }
     assert!(
-        (last[0] - 1.0).abs() < 0.05,
+        (last[0] - 1.0 / 3.0).abs() < 0.05 / 3.0,
         "equilateral sphere ratio {}",
         last[0]
     );
     assert!(
-        (last[1] - 1.5).abs() < 0.05 * 1.5,
+        (last[1] - 0.5).abs() < 0.05 * 0.5,
         "IJ sphere ratio {}",
         last[1]
     );

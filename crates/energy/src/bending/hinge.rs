@@ -28,17 +28,23 @@ const NAME: &str = "hinge";
 /// **Stencil.** Element `e` reads `x = [x0, x1, x2, x3]` of [`drape_mesh::Hinge`]: edge `x0 - x1`, face A =
 /// `(x0, x1, x2)`, face B = `(x1, x0, x3)`; [`ElementEnergy::element_vertices`] returns exactly those ids.
 ///
-/// **Stiffness from the plate.** The Kirchhoff plate energy without its Gaussian-curvature part (which
-/// integrates to boundary terms) is `W = D/2 integral (2H)^2 dA`, `D = E h^3 / (12 (1 - nu^2))`. Near an edge,
-/// the integrated mean curvature is `integral 2H dA ~ theta |e|` (exact for a cylinder whose edges run along
-/// its axis), spread over the edge's share of area `A_e = (A_A + A_B) / 3`. So `2H ~ theta |e| / A_e` on `A_e`
-/// and `W_e ~ D/2 (theta |e| / A_e)^2 A_e = D/2 * 3 theta^2 |e|^2 / (A_A + A_B)`: **`k = D / 2`**
-/// ([`HingeBending::new`]). That constant is the discrete-shells one, and the sum's limit depends on the
-/// triangulation: measured in docs/bending.md, it is exact for spherical bending on equilateral triangles,
-/// but cylindrical (developable) bending comes out 3x the plate's energy on equilateral and axis-aligned
-/// right-triangle meshes and up to 9x on a grid bent across its diagonals, because the derivation assumes
-/// the curvature spread evenly over the edges. The Kirchhoff plate validation measures the consequence for
-/// solutions; [`HingeBending::with_stiffness`] allows a calibrated `k`.
+/// **Stiffness from the plate: `k = D / 6`.** The Kirchhoff plate stores
+/// `W = D/2 integral [(2H)^2 - 2 (1 - nu) K] dA` with `D = E h^3 / (12 (1 - nu^2))`. For a small deflection
+/// with curvature tensor `C`, the sum of this energy over a fine *equilateral* triangulation tends to the
+/// density `k (12 H^2 - 8 K) = 3 k [(2H)^2 - (8/3) K]` (derived and asserted in the tests, docs/bending.md
+/// section 6). Matching the mean-curvature part `D/2 (2H)^2` gives **`k = D / 6`**
+/// ([`HingeBending::plate_stiffness`]). With it the hinge energy converges to the plate's for every
+/// developable (cylindrical) bending on equilateral meshes and for bending along the axes of `Grid` meshes
+/// (`IJ`, `JI`, `Alternating`: there only the axis-parallel edges fold, exactly `3 (n-1)/n x 3 k kappa^2 A`),
+/// and to the clamped plate's energy on equilateral meshes (there `integral K dA` vanishes). It is not
+/// isotropic on right-triangle grids (bending across the diagonals of `IJ` is 3x too stiff) and its
+/// Gaussian term corresponds to `nu = -1/3`, so spherical bending comes out at a third of `D/2 (2H)^2`:
+/// no single constant removes that mesh dependence (measured in docs/bending.md).
+///
+/// The common local estimate `2H ~ theta |e| / A_e` with `A_e = (A_A + A_B)/3` gives `k = D/2` instead; it
+/// assumes curvature spread evenly over all edges, which holds only for umbilic (spherical) bending, and
+/// makes cylindrical bending 3x too stiff (measured: ratio 2.953 at 64 x 64 cells on `IJ` with `D/2`).
+/// [`HingeBending::with_stiffness`] takes any `k` for experiments.
 ///
 /// **Curved rest states.** `theta_rest` is computed from the mesh's rest positions, so a mesh built
 /// curved is stress free as built.
@@ -77,13 +83,13 @@ pub struct HingeRest {
 }
 
 impl HingeBending {
-    /// The discrete-shells stiffness of a plate, `k = D / 2 = E h^3 / (24 (1 - nu^2))` (N m); see the
-    /// type's documentation for the derivation.
+    /// The discrete-shells stiffness of a plate, `k = D / 6 = E h^3 / (72 (1 - nu^2))` (N m), from the
+    /// continuum limit of the hinge energy on equilateral meshes; see the type's documentation.
     pub fn plate_stiffness(material: &PlaneStress) -> f64 {
-        material.bending_modulus() / 2.0
+        material.bending_modulus() / 6.0
     }
 
-    /// Bending of `mesh` (rest state: its positions) with the plate stiffness `k = D / 2`.
+    /// Bending of `mesh` (rest state: its positions) with the plate stiffness `k = D / 6`.
     ///
     /// Builds the mesh's hinges if they do not exist yet. A mesh without interior edges gives a term with
     /// no elements.
@@ -115,7 +121,7 @@ impl HingeBending {
                 term: NAME,
                 parameter: "stiffness",
                 value: stiffness,
-                allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/2",
+                allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/6",
             });
         }
         let positions = mesh.positions();

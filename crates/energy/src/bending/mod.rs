@@ -10,11 +10,13 @@
 //! | `hinge.rs` | [`HingeBending`] | `k (theta - theta_rest)^2 3 \|e\|^2 / (A_A + A_B)` (Grinspun et al. 2003) | any |
 //! | `quadratic.rs` | [`QuadraticBending`] | `k 3 / (A_A + A_B) \|sum_i K_i x_i\|^2` (Bergou et al. 2006) | flat |
 //!
-//! Both use `k = D / 2`, derived from the Kirchhoff plate in [`HingeBending`]'s documentation and in
-//! `docs/bending.md`, so that at a flat rest state they have the same Hessian for normal displacements.
-//! Measured against the plate, that constant is exact for spherical bending on equilateral triangles but
-//! makes cylindrical bending 3x (up to 9x, depending on the triangulation) too stiff: a property of
-//! edge-based bending energies that docs/bending.md derives and the tests assert.
+//! Both use `k = D / 6`, the constant for which the hinge energy's continuum limit on equilateral
+//! triangles matches the mean-curvature part of the Kirchhoff plate energy (derived in [`HingeBending`]'s
+//! documentation and in `docs/bending.md`), so that at a flat rest state they have the same Hessian for
+//! normal displacements. It makes developable (cylindrical) bending converge to the plate on equilateral
+//! meshes and along the axes of grid meshes; bending across grid diagonals and spherical bending stay off by
+//! mesh-dependent factors (3 and 1/3): a property of edge-based bending energies that docs/bending.md derives
+//! and the tests assert.
 //!
 //! **One angle, two forms.** The discrete-shells energy depends on the positions only through the signed
 //! dihedral angle ([`dihedral_angle`]; the module [`dihedral`] documents its conventions and derives its

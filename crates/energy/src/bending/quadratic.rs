@@ -22,7 +22,7 @@ pub const FLATNESS_TOLERANCE: f64 = 1e-6;
 /// E_e = k * 3 / (A_A,rest + A_B,rest) * | sum_i K_i x_i |^2          (J),
 /// ```
 ///
-/// with `k` (N m) the stiffness, the same `k = D / 2` as [`HingeBending`], and the stencil `K` (4 numbers,
+/// with `k` (N m) the stiffness, the same `k = D / 6` as [`HingeBending`], and the stencil `K` (4 numbers,
 /// dimensionless) built from the cotangents of the *rest* triangles' angles at the edge's end points,
 /// in the hinge order `[x0, x1, x2, x3]` of [`drape_mesh::Hinge`] (face A = `(x0, x1, x2)`, face B =
 /// `(x1, x0, x3)`; `alpha_F(v)` is face F's rest angle at vertex `v`):
@@ -81,7 +81,7 @@ pub struct QuadraticRest {
 
 impl QuadraticBending {
     /// Quadratic bending of `mesh` (rest state: its positions, which must be flat) with the plate stiffness
-    /// `k = D / 2` ([`HingeBending::plate_stiffness`]).
+    /// `k = D / 6` ([`HingeBending::plate_stiffness`]).
     ///
     /// # Errors
     /// [`EnergyError::InvalidParameter`] if `D` is not finite and positive; [`EnergyError::InvalidRest`]
@@ -110,7 +110,7 @@ impl QuadraticBending {
                 term: NAME,
                 parameter: "stiffness",
                 value: stiffness,
-                allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/2",
+                allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/6",
             });
         }
         let positions = mesh.positions();
