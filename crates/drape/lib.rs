@@ -43,6 +43,10 @@ pub use drape_energy as energy;
 pub use drape_forces as forces;
 pub use drape_mesh as mesh;
 pub use drape_springs as springs;
+/// The linear algebra types of every interface.
+pub use nalgebra;
+/// The dual numbers the energies are differentiated with, for users who write their own terms.
+pub use num_dual;
 
 /// The types most experiments use, in one import.
 pub mod prelude {
