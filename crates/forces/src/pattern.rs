@@ -1,25 +1,6 @@
 //! The sparse Hessian: its pattern, built once from unique vertex pairs, and its values, refilled in place.
 //!
-//! ## Layout
-//! The matrix is `3n x 3n` (vertex `v` owns DOFs `3v, 3v + 1, 3v + 2`), symmetric, and only its **upper
-//! triangle** is stored, in compressed sparse column form: column `j` holds rows
-//! `row_idx[col_ptr[j]..col_ptr[j + 1]]`, ascending, with values alongside. This is the layout faer's
-//! `SparseColMatRef<u32, f64>` takes for a symmetric matrix given by its upper part.
-//!
-//! The pattern is made of 3 x 3 vertex blocks. Block column `J` holds the blocks `(I, J)` with `I <= J` for
-//! every vertex `I` that shares an element with `J`, ascending, so the diagonal block `(J, J)` is always
-//! present and always last. Scalar column `3J + c` then lists, for each off-diagonal block, its three rows,
-//! and then the rows `3J..=3J + c` of the diagonal block. Two consequences are used throughout:
-//!
-//! * the diagonal entry of every column is its **last** entry ([`SparseHessian::add_diagonal`]);
-//! * entry `(r, c)` of the `p`-th block of block column `J` (with `m_J` blocks) sits at
-//!   `o + c s_J + c (c + 1) / 2 + r` with `o = col_ptr[3J] + 3p` and `s_J = 3 (m_J - 1)`. An element
-//!   therefore keeps **one offset `o` per vertex pair** ([`ElementBlocks`]) and a refill never searches.
-//!
-//! ## Construction
-//! From every term's stencils: a vertex-to-element table, then for each vertex `J` the sorted, deduplicated
-//! vertices `I <= J` of its elements. Memory is linear in the number of blocks; no list of element-by-element
-//! triplets with duplicates is ever formed (that list dominated peak memory at 1.35 GB for a 256^2 grid).
+//! See [`HessianPattern`] for the layout and how it is built.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -44,6 +25,27 @@ pub const fn pairs_per_element(n: usize) -> usize {
 }
 
 /// The symbolic structure of the upper triangle of a `3n x 3n` block-sparse symmetric matrix.
+///
+/// ## Layout
+/// The matrix is `3n x 3n` (vertex `v` owns DOFs `3v, 3v + 1, 3v + 2`), symmetric, and only its **upper
+/// triangle** is stored, in compressed sparse column form: column `j` holds rows
+/// `row_idx[col_ptr[j]..col_ptr[j + 1]]`, ascending, with values alongside. This is the layout faer's
+/// `SparseColMatRef<u32, f64>` takes for a symmetric matrix given by its upper part.
+///
+/// The pattern is made of 3 x 3 vertex blocks. Block column `J` holds the blocks `(I, J)` with `I <= J` for
+/// every vertex `I` that shares an element with `J`, ascending, so the diagonal block `(J, J)` is always
+/// present and always last. Scalar column `3J + c` then lists, for each off-diagonal block, its three rows,
+/// and then the rows `3J..=3J + c` of the diagonal block. Two consequences are used throughout:
+///
+/// * the diagonal entry of every column is its **last** entry ([`SparseHessian::add_diagonal`]);
+/// * entry `(r, c)` of the `p`-th block of block column `J` (with `m_J` blocks) sits at
+///   `o + c s_J + c (c + 1) / 2 + r` with `o = col_ptr[3J] + 3p` and `s_J = 3 (m_J - 1)`. An element
+///   therefore keeps **one offset `o` per vertex pair** ([`ElementBlocks`]) and a refill never searches.
+///
+/// ## Construction
+/// From every term's stencils: a vertex-to-element table, then for each vertex `J` the sorted, deduplicated
+/// vertices `I <= J` of its elements. Memory is linear in the number of blocks; no list of element-by-element
+/// triplets with duplicates is ever formed (that list dominated peak memory at 1.35 GB for a 256^2 grid).
 #[derive(Clone, Debug)]
 pub struct HessianPattern {
     id: u64,
@@ -55,7 +57,7 @@ pub struct HessianPattern {
 }
 
 /// Where each element of one term writes its Hessian blocks: `offsets[e * P + k]` is the offset `o` (see
-/// the [module documentation](self)) of the block of local pair `k` of element `e`, in
+/// [`HessianPattern`]) of the block of local pair `k` of element `e`, in
 /// [`local_pairs`] order, with `P = n (n + 1) / 2` for a stencil of `n` vertices.
 #[derive(Clone, Debug)]
 pub struct ElementBlocks {

@@ -78,11 +78,10 @@ where
                 got[0]
             );
             // Exactly symmetric: the scatter reads one triangle of the diagonal blocks.
-            for a in 0..N {
-                for b in 0..N {
-                    assert_eq!(p[a][b], p[b][a].transpose());
-                }
-            }
+            assert!(
+                (0..N).all(|a| (0..N).all(|b| p[a][b] == p[b][a].transpose())),
+                "{projection:?}: not exactly symmetric"
+            );
         }
     }
 }
