@@ -10,6 +10,9 @@ use common::*;
 use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane};
 use drape_forces::{Energy, OneRingFd};
 
+/// Builds a fresh adapter.
+type Make<'a> = Box<dyn Fn() -> Box<dyn Energy> + 'a>;
+
 fn main() {
     let m = PlaneStress::new("bench", 2.0e5, 0.3, 1.0e-3).unwrap();
     println!("one-ring FD gradient (value included), median of repeats, warm-up first");
@@ -23,7 +26,7 @@ fn main() {
         let x = deformed(&mesh);
         let stvk = Arc::new(StvkMembrane::new(&mesh, m, RestFrame::Flattened).unwrap());
         let hinge = Arc::new(HingeBending::new(&mesh, m).unwrap());
-        let terms: Vec<(&str, Box<dyn Fn() -> Box<dyn Energy>>)> = vec![
+        let terms: Vec<(&str, Make)> = vec![
             (
                 "stvk",
                 Box::new(|| Box::new(OneRingFd::new(Arc::clone(&stvk), mesh.positions()).unwrap())),
@@ -35,7 +38,13 @@ fn main() {
                 }),
             ),
         ];
-        let repeats = if n >= 999 { 3 } else { 7 };
+        // About the same total time per size: many repeats where one gradient takes a millisecond.
+        let repeats = match n {
+            31 => 201,
+            99 => 41,
+            315 => 7,
+            _ => 3,
+        };
         for (name, make) in &terms {
             let fd = make();
             // Evaluations per vertex, counted once (the counter lives on the concrete type).

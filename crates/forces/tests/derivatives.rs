@@ -282,6 +282,32 @@ fn element_hessians_are_symmetric() {
         (Box::new(Ad::new(Arc::clone(&spring))), 1e-15),
         (Box::new(Hand::new(spring)), 1e-15),
     ];
+    // And the real terms, through every method they offer.
+    use drape_energy::{HingeBending, PlaneStress, QuadraticBending, RestFrame, StvkMembrane};
+    let m = PlaneStress::new("test", 2.0e5, 0.3, 1.0e-3).unwrap();
+    let stvk = Arc::new(StvkMembrane::new(&mesh, m, RestFrame::Flattened).unwrap());
+    let hinge = Arc::new(HingeBending::new(&mesh, m).unwrap());
+    let quad = Arc::new(QuadraticBending::new(&mesh, m).unwrap());
+    let mut terms = terms;
+    terms.extend([
+        (
+            Box::new(Ad::new(Arc::clone(&stvk))) as Box<dyn Energy>,
+            1e-15,
+        ),
+        (Box::new(ReducedAd::<_, 3, 6>::new(stvk)), 1e-14),
+        (Box::new(Ad::new(Arc::clone(&hinge))), 1e-15),
+        (
+            Box::new(ReducedAd::<_, 4, 1>::new(Arc::clone(&hinge))),
+            1e-14,
+        ),
+        (Box::new(Hand::new(hinge)), 1e-14),
+        (Box::new(Ad::new(Arc::clone(&quad))), 1e-15),
+        (
+            Box::new(ReducedAd::<_, 4, 3>::new(Arc::clone(&quad))),
+            1e-14,
+        ),
+        (Box::new(Hand::new(quad)), 1e-14),
+    ]);
     for (term, tol) in &terms {
         let m = 3 * term.stencil_len();
         let (mut g, mut h) = (vec![0.0; m], vec![0.0; m * m]);
