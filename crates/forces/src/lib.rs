@@ -52,6 +52,28 @@
 //! sweep of relative steps and returns a [`CheckReport`] (a table and a verdict); as [`CheckableTerm`] it is
 //! object-safe, so a command line can check a scene's terms without knowing their types.
 //!
+//! ```
+//! use std::sync::Arc;
+//! use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane};
+//! use drape_forces::{Energy, Potential, Projection, ReducedAd};
+//! use drape_mesh::Grid;
+//!
+//! let mesh = Grid::new([8, 8], [1.0, 1.0]).build()?;
+//! let cloth = PlaneStress::new("cloth", 2.0e5, 0.3, 1.0e-3)?;
+//! let stvk = Arc::new(StvkMembrane::new(&mesh, cloth, RestFrame::Flattened)?);
+//! let hinge = Arc::new(HingeBending::new(&mesh, cloth)?);
+//! let terms: Vec<Box<dyn Energy>> = vec![
+//!     Box::new(ReducedAd::new(stvk)),
+//!     Box::new(ReducedAd::new(hinge)),
+//! ];
+//! let mut potential = Potential::new(mesh.num_vertices(), terms)?;
+//! let x: Vec<_> = mesh.positions().iter().map(|p| p * 1.01).collect();
+//! let eval = potential.gradient_hessian(&x, Projection::Clamp)?;
+//! assert!(eval.energy > 0.0 && eval.gradient.len() == 3 * x.len());
+//! assert_eq!(eval.hessian.pattern().col_ptr().len(), 3 * x.len() + 1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Conventions: vertex `v` owns DOFs `3v, 3v + 1, 3v + 2`; positions are `&[Vector3<f64>]` (m), gradients
 //! are DOF vectors `&mut [f64]` of length `3n` (N), Hessians in N/m; gradient = minus force.
 //! `docs/forces.md` explains each method, the step and error model and how to read a check;
