@@ -169,7 +169,7 @@ impl fmt::Display for CheckReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "{}: {} elements of {} vertices; {} of {} vertices checked",
+            "{}: {} elements ({} vertices each); {} of {} vertices checked",
             self.term, self.elements, self.stencil_len, self.vertices_checked, self.vertices_total
         )?;
         writeln!(

@@ -79,6 +79,9 @@ pub trait Energy: Send + Sync {
 
     /// Writes the global vertex ids of element `e` into `out` (length [`Energy::stencil_len`]), in the
     /// order the element's kernel reads them.
+    ///
+    /// # Panics
+    /// If `out.len() != self.stencil_len()` or `e >= self.num_elements()` (a caller's indexing error).
     fn element_vertices(&self, e: usize, out: &mut [u32]);
 
     /// The energy.
