@@ -154,3 +154,36 @@ fn one_ring_gradient_via_hessian_call_equals_gradient_call() {
             .all(|(a, b)| a.to_bits() == b.to_bits())
     );
 }
+
+/// Steps are relative to local lengths, so the FD error does not depend on the mesh's units: the same
+/// mesh in micrometres, metres and megametres gives the same relative gradient error.
+#[test]
+fn one_ring_fd_accuracy_is_independent_of_the_mesh_scale() {
+    use drape_forces::Ad;
+    let mesh = grid(5);
+    let x = deformed(&mesh, 14);
+    let mut errors = Vec::new();
+    for scale in [1e-6, 1.0, 1e6] {
+        let rest: Vec<Vector3<f64>> = mesh.positions().iter().map(|p| p * scale).collect();
+        let xs: Vec<Vector3<f64>> = x.iter().map(|p| p * scale).collect();
+        let scaled = mesh.with_positions(rest.clone()).unwrap();
+        let m = drape_energy::PlaneStress::new("test", 2.0e5, 0.3, 1.0e-3).unwrap();
+        let term = Arc::new(
+            drape_energy::StvkMembrane::new(&scaled, m, drape_energy::RestFrame::Flattened)
+                .unwrap(),
+        );
+        let (mut fd, mut ad) = (vec![0.0; 3 * x.len()], vec![0.0; 3 * x.len()]);
+        OneRingFd::new(Arc::clone(&term), &rest)
+            .unwrap()
+            .add_gradient(&xs, &mut fd)
+            .unwrap();
+        Ad::new(term).add_gradient(&xs, &mut ad).unwrap();
+        errors.push(rel(&fd, &ad));
+    }
+    println!("relative FD error at scales 1e-6, 1, 1e6: {errors:?}");
+    assert!(errors.iter().all(|&e| e < 1e-8), "{errors:?}");
+    let (lo, hi) = errors
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &e| (l.min(e), h.max(e)));
+    assert!(hi < 10.0 * lo, "errors depend on the scale: {errors:?}");
+}
