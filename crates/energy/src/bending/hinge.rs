@@ -6,6 +6,7 @@ use nalgebra::{SVector, Vector3};
 use super::dihedral::{
     dihedral_angle, dihedral_angle_derivatives, dihedral_angle_gradient, wrap_angle,
 };
+use super::{face_areas, plate_stiffness_checked, stiffness_checked};
 use crate::element::{ElementDerivatives, ElementEnergy, HandDerived, ReducedEnergy, ReducedMap};
 use crate::error::EnergyError;
 use crate::material::PlaneStress;
@@ -98,16 +99,7 @@ impl HingeBending {
     /// [`EnergyError::InvalidParameter`] if `D` is not a finite positive number (a `PlaneStress` not made
     /// by [`PlaneStress::new`]); [`EnergyError::InvalidRest`] if a rest hinge has no defined angle.
     pub fn new(mesh: &TriMesh, material: PlaneStress) -> Result<HingeBending, EnergyError> {
-        let d = material.bending_modulus();
-        if !(d.is_finite() && d > 0.0) {
-            return Err(EnergyError::InvalidParameter {
-                term: NAME,
-                parameter: "bending_modulus",
-                value: d,
-                allowed: "E h^3 / (12 (1 - nu^2)) finite and > 0: build the material with PlaneStress::new",
-            });
-        }
-        Self::with_stiffness(mesh, Self::plate_stiffness(&material))
+        Self::with_stiffness(mesh, plate_stiffness_checked(NAME, &material)?)
     }
 
     /// Bending of `mesh` with an explicit stiffness `k` (N m), for experiments.
@@ -116,14 +108,7 @@ impl HingeBending {
     /// [`EnergyError::InvalidParameter`] unless `k` is finite and `> 0`; [`EnergyError::InvalidRest`] if a
     /// rest hinge has no defined angle (cannot happen for a validated mesh, whose triangles have area).
     pub fn with_stiffness(mesh: &TriMesh, stiffness: f64) -> Result<HingeBending, EnergyError> {
-        if !(stiffness.is_finite() && stiffness > 0.0) {
-            return Err(EnergyError::InvalidParameter {
-                term: NAME,
-                parameter: "stiffness",
-                value: stiffness,
-                allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/6",
-            });
-        }
+        let stiffness = stiffness_checked(NAME, stiffness)?;
         let positions = mesh.positions();
         let hinges: Vec<[u32; 4]> = mesh
             .hinges()
@@ -136,8 +121,7 @@ impl HingeBending {
             let x = vertices.map(|v| positions[v as usize]);
             let angle = dihedral_angle(&x);
             let e = x[1] - x[0];
-            let area_a = e.cross(&(x[2] - x[0])).norm() / 2.0;
-            let area_b = (x[3] - x[0]).cross(&e).norm() / 2.0;
+            let (area_a, area_b) = face_areas(&x);
             let weight = 3.0 * e.norm_squared() / (area_a + area_b);
             if !(angle.is_finite() && weight.is_finite()) {
                 return Err(EnergyError::InvalidRest {

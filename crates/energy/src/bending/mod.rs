@@ -37,6 +37,47 @@ pub mod dihedral;
 mod hinge;
 mod quadratic;
 
+use nalgebra::Vector3;
+
+use crate::error::EnergyError;
+use crate::material::PlaneStress;
+
+/// The plate stiffness `k = D / 6` of a bending term built from material constants, checked.
+fn plate_stiffness_checked(term: &'static str, material: &PlaneStress) -> Result<f64, EnergyError> {
+    let d = material.bending_modulus();
+    if !(d.is_finite() && d > 0.0) {
+        return Err(EnergyError::InvalidParameter {
+            term,
+            parameter: "bending_modulus",
+            value: d,
+            allowed: "E h^3 / (12 (1 - nu^2)) finite and > 0: build the material with PlaneStress::new",
+        });
+    }
+    Ok(HingeBending::plate_stiffness(material))
+}
+
+/// An explicit bending stiffness `k` (N m), checked.
+fn stiffness_checked(term: &'static str, stiffness: f64) -> Result<f64, EnergyError> {
+    if !(stiffness.is_finite() && stiffness > 0.0) {
+        return Err(EnergyError::InvalidParameter {
+            term,
+            parameter: "stiffness",
+            value: stiffness,
+            allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/6",
+        });
+    }
+    Ok(stiffness)
+}
+
+/// The areas of a hinge's faces A = (x0, x1, x2) and B = (x1, x0, x3).
+fn face_areas(x: &[Vector3<f64>; 4]) -> (f64, f64) {
+    let e = x[1] - x[0];
+    (
+        e.cross(&(x[2] - x[0])).norm() / 2.0,
+        (x[3] - x[0]).cross(&e).norm() / 2.0,
+    )
+}
+
 pub use dihedral::{
     HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
     dihedral_angle_gradient, wrap_angle,

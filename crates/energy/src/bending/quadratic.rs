@@ -3,7 +3,7 @@
 use drape_mesh::TriMesh;
 use nalgebra::{Matrix3, SVector, Vector3};
 
-use super::hinge::HingeBending;
+use super::{face_areas, plate_stiffness_checked, stiffness_checked};
 use crate::element::{ElementDerivatives, ElementEnergy, HandDerived, ReducedEnergy, ReducedMap};
 use crate::error::EnergyError;
 use crate::material::PlaneStress;
@@ -22,7 +22,7 @@ pub const FLATNESS_TOLERANCE: f64 = 1e-6;
 /// E_e = k * 3 / (A_A,rest + A_B,rest) * | sum_i K_i x_i |^2          (J),
 /// ```
 ///
-/// with `k` (N m) the stiffness, the same `k = D / 6` as [`HingeBending`], and the stencil `K` (4 numbers,
+/// with `k` (N m) the stiffness, the same `k = D / 6` as [`HingeBending`](super::HingeBending), and the stencil `K` (4 numbers,
 /// dimensionless) built from the cotangents of the *rest* triangles' angles at the edge's end points,
 /// in the hinge order `[x0, x1, x2, x3]` of [`drape_mesh::Hinge`] (face A = `(x0, x1, x2)`, face B =
 /// `(x1, x0, x3)`; `alpha_F(v)` is face F's rest angle at vertex `v`):
@@ -48,7 +48,7 @@ pub const FLATNESS_TOLERANCE: f64 = 1e-6;
 /// **Flat rest states only.** The model measures bending relative to the plane: on a curved rest hinge
 /// `sum_i K_i x_i,rest = theta_rest |e| n != 0`, which this energy would penalise, so the rest state would not
 /// be at rest. [`QuadraticBending::new`] therefore rejects any hinge whose rest residual exceeds
-/// [`FLATNESS_TOLERANCE`]; use [`HingeBending`] for curved rest shapes.
+/// [`FLATNESS_TOLERANCE`]; use [`HingeBending`](super::HingeBending) for curved rest shapes.
 ///
 /// **Where it agrees with the hinge, and where not.** At a flat rest state both models have the same
 /// Hessian for displacements along the normal (`2 k w K_a K_b n n^T`). The hinge's in-plane entries are zero
@@ -81,22 +81,13 @@ pub struct QuadraticRest {
 
 impl QuadraticBending {
     /// Quadratic bending of `mesh` (rest state: its positions, which must be flat) with the plate stiffness
-    /// `k = D / 6` ([`HingeBending::plate_stiffness`]).
+    /// `k = D / 6` ([`HingeBending::plate_stiffness`](super::HingeBending::plate_stiffness)).
     ///
     /// # Errors
     /// [`EnergyError::InvalidParameter`] if `D` is not finite and positive; [`EnergyError::InvalidRest`]
     /// naming the first hinge that is not flat (see [`FLATNESS_TOLERANCE`]).
     pub fn new(mesh: &TriMesh, material: PlaneStress) -> Result<QuadraticBending, EnergyError> {
-        let d = material.bending_modulus();
-        if !(d.is_finite() && d > 0.0) {
-            return Err(EnergyError::InvalidParameter {
-                term: NAME,
-                parameter: "bending_modulus",
-                value: d,
-                allowed: "E h^3 / (12 (1 - nu^2)) finite and > 0: build the material with PlaneStress::new",
-            });
-        }
-        Self::with_stiffness(mesh, HingeBending::plate_stiffness(&material))
+        Self::with_stiffness(mesh, plate_stiffness_checked(NAME, &material)?)
     }
 
     /// Quadratic bending of `mesh` with an explicit stiffness `k` (N m), for experiments.
@@ -105,14 +96,7 @@ impl QuadraticBending {
     /// [`EnergyError::InvalidParameter`] unless `k` is finite and `> 0`; [`EnergyError::InvalidRest`]
     /// naming the first hinge that is not flat.
     pub fn with_stiffness(mesh: &TriMesh, stiffness: f64) -> Result<QuadraticBending, EnergyError> {
-        if !(stiffness.is_finite() && stiffness > 0.0) {
-            return Err(EnergyError::InvalidParameter {
-                term: NAME,
-                parameter: "stiffness",
-                value: stiffness,
-                allowed: "a finite bending stiffness k > 0 (N m); the plate value is D/6",
-            });
-        }
+        let stiffness = stiffness_checked(NAME, stiffness)?;
         let positions = mesh.positions();
         let hinges: Vec<[u32; 4]> = mesh
             .hinges()
@@ -125,8 +109,7 @@ impl QuadraticBending {
             let x = vertices.map(|v| positions[v as usize]);
             let stencil = cotangent_stencil(&x);
             let e = x[1] - x[0];
-            let area_a = e.cross(&(x[2] - x[0])).norm() / 2.0;
-            let area_b = (x[3] - x[0]).cross(&e).norm() / 2.0;
+            let (area_a, area_b) = face_areas(&x);
             let weight = 3.0 / (area_a + area_b);
             // Relative to x0, so that a far-away origin does not add round-off.
             let residual = (1..4)
