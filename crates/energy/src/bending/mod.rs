@@ -33,6 +33,7 @@
 //! step's bending part never needs refactoring) that is exact for isometric bending of a flat sheet, and it
 //! penalises in-plane non-affine motion that the hinge ignores. The tests pin down where they agree.
 
+mod clamp;
 pub mod dihedral;
 mod hinge;
 mod quadratic;
@@ -82,5 +83,6 @@ pub use dihedral::{
     HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
     dihedral_angle_gradient, wrap_angle,
 };
+pub use clamp::{ClampRest, ClampedEdges};
 pub use hinge::{HingeBending, HingeRest};
 pub use quadratic::{FLATNESS_TOLERANCE, QuadraticBending, QuadraticRest, cotangent_stencil};
