@@ -1,0 +1,266 @@
+//! The time loop shared by both pipelines: step, poll Ctrl-C, write a frame and an energy record every
+//! N steps, keep the statistics. What a step *is* belongs to a [`Stepper`]: the energy pipeline
+//! (drape-integrate) or the mass-spring baseline (drape-springs), so both write exactly the same outputs.
+
+use std::time::{Duration, Instant};
+
+use drape_mesh::TriMesh;
+use drape_mesh::io::{Field, PvdIndex, VtuFrame};
+use nalgebra::Vector3;
+
+use crate::interrupt;
+use crate::outdir::OutputDir;
+use crate::progress::Progress;
+use crate::summary::{EnergyRecord, FrameRecord, NewtonStats, Timing};
+
+/// What one step reports to the loop. Explicit steppers leave the Newton figures at zero and report
+/// `converged = true`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepStats {
+    pub newton_iterations: u64,
+    pub line_search_backtracks: u64,
+    pub residual: f64,
+    pub converged: bool,
+    pub assembly: Duration,
+    pub factorization: Duration,
+    pub solve: Duration,
+}
+
+/// A simulation that can be advanced one step at a time and observed between steps.
+pub trait Stepper {
+    /// Current positions (m), one per mesh vertex.
+    fn positions(&self) -> &[Vector3<f64>];
+    /// Current velocities (m/s).
+    fn velocities(&self) -> &[Vector3<f64>];
+    /// Current time (s).
+    fn time(&self) -> f64;
+    /// Advances one time step. On error the run stops; the message is the integrator's.
+    fn step(&mut self) -> Result<StepStats, String>;
+    /// Kinetic energy and each potential term's energy (J) at the current state.
+    fn energies(&mut self) -> Result<(f64, Vec<(String, f64)>), String>;
+    /// The total force on each vertex (N) at the current state: minus the gradient of the potential,
+    /// plus non-conservative forces (drag, wind) where the model has them.
+    fn forces(&mut self) -> Result<Vec<Vector3<f64>>, String>;
+}
+
+/// A point field a frame can carry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointField {
+    /// `x - X`, from the mesh's rest positions (m).
+    Displacement,
+    /// `v` (m/s).
+    Velocity,
+    /// The total force (N).
+    Force,
+}
+
+impl PointField {
+    /// The field's name in the VTU file.
+    pub fn name(self) -> &'static str {
+        match self {
+            PointField::Displacement => "displacement",
+            PointField::Velocity => "velocity",
+            PointField::Force => "force",
+        }
+    }
+
+    /// The field for a name, as a scene's output spec writes it.
+    pub fn parse(name: &str) -> Option<PointField> {
+        match name {
+            "displacement" => Some(PointField::Displacement),
+            "velocity" => Some(PointField::Velocity),
+            "force" => Some(PointField::Force),
+            _ => None,
+        }
+    }
+}
+
+/// How long to run and what to write.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// Steps to take.
+    pub steps: u64,
+    /// A frame and an energy record at step 0 and every `every` steps (`>= 1`).
+    pub every: u64,
+    /// The point fields of each frame.
+    pub fields: Vec<PointField>,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Status {
+    Completed,
+    /// Stopped by Ctrl-C after this many complete steps.
+    Interrupted(u64),
+    /// A step or a write failed.
+    Failed(String),
+}
+
+impl Status {
+    /// The `status` string of summary.json.
+    pub fn describe(&self) -> String {
+        match self {
+            Status::Completed => "completed".into(),
+            Status::Interrupted(n) => format!("interrupted at step {n}"),
+            Status::Failed(m) => format!("failed: {m}"),
+        }
+    }
+}
+
+/// What the loop produced.
+#[derive(Debug)]
+pub struct Outcome {
+    pub status: Status,
+    pub steps_completed: u64,
+    pub frames: Vec<FrameRecord>,
+    pub energies: Vec<EnergyRecord>,
+    pub newton: NewtonStats,
+    pub timing: Timing,
+}
+
+/// Writes one VTU frame of the mesh at the stepper's state with `fields`, to `path` (atomic), or through
+/// the PVD index when one is given.
+pub fn write_frame(
+    mesh: &TriMesh,
+    stepper: &mut dyn Stepper,
+    fields: &[PointField],
+    target: FrameTarget<'_>,
+) -> Result<(), String> {
+    let x = stepper.positions().to_vec();
+    let displacement: Vec<Vector3<f64>> = if fields.contains(&PointField::Displacement) {
+        x.iter()
+            .zip(mesh.positions())
+            .map(|(p, p0)| p - p0)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let velocity = if fields.contains(&PointField::Velocity) {
+        stepper.velocities().to_vec()
+    } else {
+        Vec::new()
+    };
+    let force = if fields.contains(&PointField::Force) {
+        stepper.forces()?
+    } else {
+        Vec::new()
+    };
+    let mut frame = VtuFrame::from_mesh(mesh, &x);
+    for &f in fields {
+        let values = match f {
+            PointField::Displacement => &displacement,
+            PointField::Velocity => &velocity,
+            PointField::Force => &force,
+        };
+        frame = frame.point_field(Field::vector(f.name(), values));
+    }
+    match target {
+        FrameTarget::File(path) => frame.write(path).map_err(|e| e.to_string()),
+        FrameTarget::Series { index, time, file } => index
+            .write_frame(time, file, &frame)
+            .map_err(|e| e.to_string()),
+    }
+}
+
+/// Where [`write_frame`] writes.
+pub enum FrameTarget<'a> {
+    /// A single file.
+    File(&'a std::path::Path),
+    /// The next frame of a series, at `time`, under `file` relative to the index's directory.
+    Series {
+        index: &'a mut PvdIndex,
+        time: f64,
+        file: &'a str,
+    },
+}
+
+/// Runs `plan` on `stepper`, writing frames under `out` (which must exist with its `frames/`).
+/// Never returns early on a failed step or write: the outcome says what happened, and everything written
+/// before stays valid.
+pub fn run(
+    mesh: &TriMesh,
+    stepper: &mut dyn Stepper,
+    plan: &Plan,
+    out: &OutputDir,
+    progress: &Progress,
+) -> Outcome {
+    let mut index = PvdIndex::new(out.pvd());
+    let mut outcome = Outcome {
+        status: Status::Completed,
+        steps_completed: 0,
+        frames: Vec::new(),
+        energies: Vec::new(),
+        newton: NewtonStats::default(),
+        timing: Timing::default(),
+    };
+    let every = plan.every.max(1);
+    let mut output = |step: u64, stepper: &mut dyn Stepper, outcome: &mut Outcome| {
+        let start = Instant::now();
+        let result = (|| {
+            let time = stepper.time();
+            let (kinetic, terms) = stepper.energies()?;
+            let file = OutputDir::frame_file(step);
+            write_frame(
+                mesh,
+                stepper,
+                &plan.fields,
+                FrameTarget::Series {
+                    index: &mut index,
+                    time,
+                    file: &file,
+                },
+            )?;
+            outcome.frames.push(FrameRecord { step, time, file });
+            outcome
+                .energies
+                .push(EnergyRecord::new(step, time, kinetic, &terms));
+            Ok::<(), String>(())
+        })();
+        outcome.timing.output += start.elapsed().as_secs_f64();
+        result
+    };
+
+    if let Err(e) = output(0, stepper, &mut outcome) {
+        outcome.status = Status::Failed(format!("writing the initial frame: {e}"));
+        return outcome;
+    }
+    for step in 1..=plan.steps {
+        if interrupt::requested() {
+            outcome.status = Status::Interrupted(outcome.steps_completed);
+            break;
+        }
+        let start = Instant::now();
+        match stepper.step() {
+            Ok(s) => {
+                outcome
+                    .timing
+                    .add_step(start.elapsed(), s.assembly, s.factorization, s.solve);
+                outcome.newton.add(
+                    s.newton_iterations,
+                    s.line_search_backtracks,
+                    s.residual,
+                    s.converged,
+                );
+                outcome.steps_completed = step;
+                let detail = if s.newton_iterations > 0 {
+                    format!("({} Newton iterations)", s.newton_iterations)
+                } else {
+                    String::new()
+                };
+                progress.step(step, stepper.time(), &detail);
+            }
+            Err(e) => {
+                outcome.status = Status::Failed(format!("step {step}: {e}"));
+                break;
+            }
+        }
+        if step % every == 0
+            && let Err(e) = output(step, stepper, &mut outcome)
+        {
+            outcome.status = Status::Failed(format!("writing the frame of step {step}: {e}"));
+            break;
+        }
+    }
+    outcome.newton.finish(outcome.steps_completed);
+    outcome
+}

@@ -1,0 +1,40 @@
+//! The progress bar: drawn on stderr when stderr is a terminal and `--quiet` is off, hidden otherwise,
+//! so that scripts and logs never receive control characters.
+
+use std::io::IsTerminal;
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// A step counter with a one-line status (time, Newton iterations).
+pub struct Progress {
+    bar: ProgressBar,
+}
+
+impl Progress {
+    /// A bar over `steps` steps, visible only when `visible` and stderr is a terminal.
+    pub fn new(steps: u64, visible: bool) -> Progress {
+        let target = if visible && std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        };
+        let bar = ProgressBar::with_draw_target(Some(steps), target);
+        if let Ok(style) = ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] step {pos}/{len} (eta {eta}) {msg}",
+        ) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        Progress { bar }
+    }
+
+    /// Records that step `step` (1-based) finished at simulated time `t`.
+    pub fn step(&self, step: u64, t: f64, detail: &str) {
+        self.bar.set_position(step);
+        self.bar.set_message(format!("t = {t:.4} s {detail}"));
+    }
+
+    /// Removes the bar from the terminal.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
