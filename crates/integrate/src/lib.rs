@@ -1,1 +1,99 @@
-//! (to be written)
+//! # drape-integrate: time integration and static equilibrium
+//!
+//! This crate moves a cloth. A [`Model`] is what is simulated: lumped masses, the elastic
+//! [`Potential`](drape_forces::Potential) (the sum of the scene's energy terms, differentiated by
+//! drape-forces), gravity, drag, external [`ForceField`]s and [`Pins`]. A [`State`] is positions,
+//! velocities and time. An [`Integrator`] advances a state by one step; [`solve_static`] finds the
+//! equilibrium. [`run`] loops steps with a callback (frames, Ctrl-C).
+//!
+//! **One interface, five schemes.** [`ForwardEuler`] (kept to show a stiff cloth exploding) and
+//! [`SymplecticEuler`] are explicit, stable below `2 / omega_max` ([`critical_time_step`]), and watched by
+//! an energy-growth detector that stops a run with [`IntegrateError::Unstable`] and the estimated critical
+//! step instead of writing garbage. [`BackwardEuler`] and [`Bdf2`] minimise an *incremental potential*
+//! (inertia + drag as a dissipation potential + elastic energy - external work) by Newton's method with an
+//! Armijo line search, which makes every step a descent on a well-defined objective: robust at large
+//! steps, and the same code solves statics (no inertia, load stepping). [`BaraffWitkin`] is the classic
+//! one-solve linearised backward Euler.
+//!
+//! **Pins are eliminated, not penalised.** The linear systems are over the free DOFs only: a reduced
+//! upper-CSC pattern is built once from the potential's Hessian pattern, with a map from each reduced
+//! entry to the Hessian value it copies, so a refill is a gather. A penalty would add stiffness
+//! `k_pin >> k` and wreck the conditioning; elimination is exact and makes the system smaller.
+//!
+//! **The factorisation's structure is paid for once.** faer's sparse Cholesky symbolic analysis (AMD
+//! ordering, supernodes) runs once per model and the numeric factor is written into a buffer reused across
+//! Newton iterations and steps. A failed `L L^T` (non-positive pivot) is the cheap test for an indefinite
+//! system: the step then regularises (adds `mu |A_jj|` to the diagonal, `mu` growing tenfold) and retries,
+//! and counts it. Jacobi-preconditioned CG is the alternative for meshes whose factor does not fit.
+//!
+//! **Stopping is scale-free.** Newton stops when the force imbalance is small relative to the forces in
+//! balance, or when the step's RMS displacement over `h` is small relative to the motion's velocity scale
+//! ([`NewtonParams`]); the same tolerances serve a handkerchief in millimetres and a sail in metres.
+//!
+//! **Fields are explicit.** Wind and aerodynamics are evaluated at the start of each step and enter as a
+//! constant external force; gravity likewise (it is exact for a constant load).
+//!
+//! **Failures name their place.** A non-finite value stops the step with [`IntegrateError::NonFinite`]
+//! naming the step, the vertex and the term; on any error the state is left at the start of the failed
+//! step.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane, lumped_masses};
+//! use drape_forces::{Energy, Potential, ReducedAd};
+//! use drape_integrate::{BackwardEuler, Integrator, Model, Pins, State};
+//! use drape_mesh::Grid;
+//! use nalgebra::Vector3;
+//!
+//! let mesh = Grid::new([8, 8], [1.0, 1.0]).build()?;
+//! let cloth = PlaneStress::new("cloth", 1.0e5, 0.3, 1.0e-3)?;
+//! let terms: Vec<Box<dyn Energy>> = vec![
+//!     Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(&mesh, cloth, RestFrame::Flattened)?))),
+//!     Box::new(ReducedAd::new(Arc::new(HingeBending::new(&mesh, cloth)?))),
+//! ];
+//! let potential = Potential::new(mesh.num_vertices(), terms)?;
+//! let mut model = Model::new(lumped_masses(&mesh, 0.2)?, potential)?
+//!     .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+//!     .with_drag(1e-3)?
+//!     .with_pins(Pins::fixed(mesh.num_vertices(), &[72, 80])?)?;
+//! let mut state = State::at_rest(&mesh);
+//! let mut be = BackwardEuler::default();
+//! let report = be.step(&mut model, &mut state, 1.0 / 60.0)?;
+//! assert!(report.converged && state.x[0].z < 0.0 && state.x[72] == mesh.positions()[72]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Units are SI; vertex `i` owns DOFs `3i..3i+3`; gradient = minus force. `docs/integrators.md` has the
+//! physics of each scheme and which to use when; measured costs are in `docs/performance.md`.
+
+#![allow(clippy::needless_range_loop)] // index loops over parallel DOF arrays read more plainly
+
+mod error;
+mod explicit;
+mod field;
+mod implicit;
+mod linear;
+mod model;
+mod newton;
+mod pins;
+mod report;
+mod run;
+mod stability;
+mod state;
+mod statics;
+
+pub use error::IntegrateError;
+pub use explicit::{ForwardEuler, GROWTH_LIMIT, SymplecticEuler};
+pub use field::{Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, ForceField};
+pub use implicit::{BackwardEuler, BaraffWitkin, Bdf2, LinearParams};
+pub use linear::SolverKind;
+pub use model::{Energies, Model};
+pub use newton::NewtonParams;
+pub use pins::{Motion, Pin, Pins};
+pub use report::{Integrator, StepReport, Timings};
+pub use run::{RunSummary, run};
+pub use stability::{POWER_ITERATIONS, critical_time_step};
+pub use state::State;
+pub use statics::{StaticParams, StaticReport, solve_static, solve_static_with_load_scale};
+
+pub use drape_forces::Projection;

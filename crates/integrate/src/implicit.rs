@@ -1,0 +1,482 @@
+//! The implicit schemes: [`BackwardEuler`], [`Bdf2`] (Newton on an incremental potential) and
+//! [`BaraffWitkin`] (one linear solve per step).
+
+use std::time::Instant;
+
+use drape_forces::Projection;
+use nalgebra::Vector3;
+
+use crate::error::IntegrateError;
+use crate::linear::SolverKind;
+use crate::model::{Model, eval_error};
+use crate::newton::{
+    Buffers, NewtonParams, Outcome, Problem, bounding_diagonal, minimise, rms_velocity,
+};
+use crate::report::{Integrator, StepReport, Timings};
+use crate::state::State;
+
+/// Backward (implicit) Euler as the minimisation of the incremental potential
+///
+/// ```text
+/// x_{n+1} = argmin_x  1/(2h^2) |x - x_pred|_M^2 + a/(2h) |x - x_n|^2 + E(x) - f_ext . x,
+/// x_pred = x_n + h v_n,     v_{n+1} = (x_{n+1} - x_n) / h,
+/// ```
+///
+/// whose stationarity condition is `M (v_{n+1} - v_n) / h = -grad E(x_{n+1}) - a v_{n+1} + f_ext`: elastic
+/// forces and drag implicit, gravity and fields (`f_ext = M g + f_fields(x_n, v_n, t_n)`) explicit. Solved
+/// by Newton with an Armijo line search ([`NewtonParams`]), from the initial guess `x_pred`. First order,
+/// unconditionally stable, and dissipative: it damps high frequencies (and, at large `h`, everything),
+/// so a cloth hanging under it comes to rest at the static equilibrium. See Martin et al., "Example-based
+/// elastic materials" (2011) and Gast et al., "Optimization integrator for large time steps" (2015)
+/// for the variational form.
+#[derive(Default)]
+pub struct BackwardEuler {
+    /// Newton's parameters.
+    pub params: NewtonParams,
+    buffers: Buffers,
+}
+
+impl BackwardEuler {
+    /// Backward Euler with these parameters.
+    pub fn new(params: NewtonParams) -> BackwardEuler {
+        BackwardEuler {
+            params,
+            buffers: Buffers::default(),
+        }
+    }
+}
+
+/// Second-order backward differentiation (BDF2), as the minimisation of
+///
+/// ```text
+/// Phi(x) = 9/(8h^2) |x - x_pred|_M^2 + 3a/(4h) |x - z|^2 + E(x) - f_ext . x,
+/// z = (4 x_n - x_{n-1}) / 3,   w = (4 v_n - v_{n-1}) / 3,   x_pred = z + 2h/3 w,
+/// v_{n+1} = (3 x_{n+1} - 4 x_n + x_{n-1}) / (2h),
+/// ```
+///
+/// whose stationarity condition is BDF2's `M (3 v_{n+1} - 4 v_n + v_{n-1}) / (2h) = f(x_{n+1}, v_{n+1})`.
+/// Second order, A-stable, much less numerical damping than backward Euler. It needs the previous step:
+/// the first step (and any step whose `dt` differs from the previous one, or whose state is not the one
+/// the integrator left) is a backward-Euler step.
+#[derive(Default)]
+pub struct Bdf2 {
+    /// Newton's parameters.
+    pub params: NewtonParams,
+    buffers: Buffers,
+    history: Option<History>,
+}
+
+struct History {
+    x: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    /// The time and step of the state the integrator left.
+    t: f64,
+    dt: f64,
+    x_now: Vec<Vector3<f64>>,
+}
+
+impl Bdf2 {
+    /// BDF2 with these parameters.
+    pub fn new(params: NewtonParams) -> Bdf2 {
+        Bdf2 {
+            params,
+            buffers: Buffers::default(),
+            history: None,
+        }
+    }
+}
+
+/// The parameters of [`BaraffWitkin`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearParams {
+    /// Per-element PSD projection of the elastic Hessian.
+    pub projection: Projection,
+    /// The linear solver.
+    pub solver: SolverKind,
+    /// Regularised retries before the step fails.
+    pub max_regularizations: usize,
+    /// The first relative diagonal shift after a non-positive pivot.
+    pub regularization_start: f64,
+}
+
+impl Default for LinearParams {
+    fn default() -> Self {
+        LinearParams {
+            projection: Projection::None,
+            solver: SolverKind::Cholesky,
+            max_regularizations: 20,
+            regularization_start: 1e-6,
+        }
+    }
+}
+
+/// Baraff and Witkin's linearised backward Euler ("Large steps in cloth simulation", SIGGRAPH 1998):
+/// one linear solve per step,
+///
+/// ```text
+/// (M - h df/dv - h^2 df/dx) dv = h (f_n + h df/dx v_n),   v_{n+1} = v_n + dv,  x_{n+1} = x_n + h v_{n+1},
+/// ```
+///
+/// with `f = -grad E + f_ext - a v`, `df/dx = -Hess E` at `x_n` and `df/dv = -a I`. It is one Newton
+/// iteration of backward Euler linearised at `x_n` (not at `x_pred`) with no line search, so its cost is
+/// one assembly and one factorisation per step; it is stable for large steps as long as the
+/// linearisation holds, and has no convergence test (`converged` is always `true`). Pinned DOFs are
+/// eliminated: their `dv` is prescribed and moved to the right-hand side.
+#[derive(Default)]
+pub struct BaraffWitkin {
+    /// The linear solve's parameters.
+    pub params: LinearParams,
+    rhs: Vec<f64>,
+    shift: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl BaraffWitkin {
+    /// Baraff-Witkin with these parameters.
+    pub fn new(params: LinearParams) -> BaraffWitkin {
+        BaraffWitkin {
+            params,
+            ..BaraffWitkin::default()
+        }
+    }
+}
+
+/// The Newton weights of an incremental potential `alpha |x - x_pred|_M^2 / 2 + beta a |x - z|^2 / 2`
+/// combined per vertex: `c_i = alpha m_i + beta a`, `y_i = (alpha m_i x_pred + beta a z) / c_i`.
+fn weights(
+    model: &Model,
+    alpha: f64,
+    beta: f64,
+    x_pred: &[Vector3<f64>],
+    z: &[Vector3<f64>],
+) -> (Vec<f64>, Vec<Vector3<f64>>) {
+    let a = model.drag();
+    let mut c = Vec::with_capacity(x_pred.len());
+    let mut y = Vec::with_capacity(x_pred.len());
+    for (i, m) in model.masses().iter().enumerate() {
+        let (ci, di) = (alpha * m, beta * a);
+        c.push(ci + di);
+        y.push((x_pred[i] * ci + z[i] * di) / (ci + di));
+    }
+    (c, y)
+}
+
+fn report(t: f64, o: &Outcome) -> StepReport {
+    StepReport {
+        t,
+        newton_iterations: o.iterations,
+        line_search_backtracks: o.backtracks,
+        residual: o.residual,
+        converged: o.converged,
+        regularizations: o.regularizations,
+        projected: o.projected,
+        linear_iterations: o.linear_iterations,
+        timings: o.timings,
+    }
+}
+
+/// The velocity scale `V h` of the step criterion (see [`NewtonParams`]).
+fn step_scale(model: &Model, state: &State, h: f64) -> f64 {
+    let v = rms_velocity(model, &state.v)
+        + model.gravity().norm() * h
+        + 1e-6 * bounding_diagonal(&state.x) / h;
+    v * h
+}
+
+fn backward_euler_step(
+    model: &mut Model,
+    state: &mut State,
+    h: f64,
+    params: &NewtonParams,
+    buffers: &mut Buffers,
+    step: usize,
+) -> Result<StepReport, IntegrateError> {
+    let t0 = Instant::now();
+    let n = model.num_vertices();
+    let mut f_ext = vec![0.0; 3 * n];
+    model.external_force(&state.x, &state.v, state.t, 1.0, &mut f_ext);
+    model.check_external(&f_ext, Some(step))?;
+    let x_pred: Vec<Vector3<f64>> = state
+        .x
+        .iter()
+        .zip(&state.v)
+        .map(|(x, v)| x + v * h)
+        .collect();
+    let (c, y) = weights(model, 1.0 / (h * h), 1.0 / h, &x_pred, &state.x);
+    let t = state.t + h;
+    let mut x = x_pred;
+    model.pins().apply_positions(&mut x, t);
+    let problem = Problem {
+        c: &c,
+        y: &y,
+        f_ext: &f_ext,
+        step_scale: step_scale(model, state, h),
+    };
+    let setup = t0.elapsed();
+    let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;
+    outcome.timings.assembly += setup;
+    let mut v: Vec<Vector3<f64>> = x
+        .iter()
+        .zip(&state.x)
+        .map(|(x1, x0)| (x1 - x0) / h)
+        .collect();
+    model.pins().apply(&mut x, &mut v, t);
+    let next = State { x, v, t };
+    next.check_finite(Some(step))?;
+    *state = next;
+    Ok(report(t, &outcome))
+}
+
+impl Integrator for BackwardEuler {
+    fn name(&self) -> &'static str {
+        "backward-euler"
+    }
+
+    fn step(
+        &mut self,
+        model: &mut Model,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, IntegrateError> {
+        let step = model.begin_step(state, dt)?;
+        let r = backward_euler_step(model, state, dt, &self.params, &mut self.buffers, step)?;
+        model.end_step();
+        Ok(r)
+    }
+}
+
+impl Integrator for Bdf2 {
+    fn name(&self) -> &'static str {
+        "bdf2"
+    }
+
+    fn step(
+        &mut self,
+        model: &mut Model,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, IntegrateError> {
+        let step = model.begin_step(state, dt)?;
+        let h = dt;
+        let usable = self.history.as_ref().is_some_and(|hist| {
+            hist.dt == dt
+                && hist.t == state.t
+                && hist.x_now == state.x
+                && hist.x.len() == state.x.len()
+        });
+        let (x_prev, v_prev) = (state.x.clone(), state.v.clone());
+        let r = if !usable {
+            backward_euler_step(model, state, h, &self.params, &mut self.buffers, step)?
+        } else {
+            let hist = self.history.as_ref().expect("usable");
+            let t0 = Instant::now();
+            let n = model.num_vertices();
+            let mut f_ext = vec![0.0; 3 * n];
+            model.external_force(&state.x, &state.v, state.t, 1.0, &mut f_ext);
+            model.check_external(&f_ext, Some(step))?;
+            let z: Vec<Vector3<f64>> = state
+                .x
+                .iter()
+                .zip(&hist.x)
+                .map(|(xn, xp)| (xn * 4.0 - xp) / 3.0)
+                .collect();
+            let x_pred: Vec<Vector3<f64>> = state
+                .v
+                .iter()
+                .zip(&hist.v)
+                .zip(&z)
+                .map(|((vn, vp), z)| z + (vn * 4.0 - vp) / 3.0 * (2.0 * h / 3.0))
+                .collect();
+            let (c, y) = weights(model, 9.0 / (4.0 * h * h), 3.0 / (2.0 * h), &x_pred, &z);
+            let t = state.t + h;
+            let mut x = x_pred;
+            model.pins().apply_positions(&mut x, t);
+            let problem = Problem {
+                c: &c,
+                y: &y,
+                f_ext: &f_ext,
+                step_scale: step_scale(model, state, h),
+            };
+            let setup = t0.elapsed();
+            let mut outcome = minimise(
+                model,
+                &mut x,
+                &problem,
+                &self.params,
+                &mut self.buffers,
+                Some(step),
+            )?;
+            outcome.timings.assembly += setup;
+            let mut v: Vec<Vector3<f64>> = x
+                .iter()
+                .zip(&state.x)
+                .zip(&hist.x)
+                .map(|((x1, x0), xm)| (x1 * 3.0 - x0 * 4.0 + xm) / (2.0 * h))
+                .collect();
+            model.pins().apply(&mut x, &mut v, t);
+            let next = State { x, v, t };
+            next.check_finite(Some(step))?;
+            *state = next;
+            report(t, &outcome)
+        };
+        self.history = Some(History {
+            x: x_prev,
+            v: v_prev,
+            t: state.t,
+            dt,
+            x_now: state.x.clone(),
+        });
+        model.end_step();
+        Ok(r)
+    }
+}
+
+impl Integrator for BaraffWitkin {
+    fn name(&self) -> &'static str {
+        "baraff-witkin"
+    }
+
+    fn step(
+        &mut self,
+        model: &mut Model,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, IntegrateError> {
+        let step = model.begin_step(state, dt)?;
+        let h = dt;
+        let p = self.params;
+        let mut timings = Timings::default();
+        let t0 = Instant::now();
+        let n = model.num_vertices();
+        let a = model.drag();
+        let t = state.t + h;
+        let mut f = vec![0.0; 3 * n];
+        model.external_force(&state.x, &state.v, state.t, 1.0, &mut f);
+        model.check_external(&f, Some(step))?;
+        // prescribed dv of the pinned vertices (zero elsewhere)
+        let mut x_pinned = state.x.clone();
+        let mut v_pinned = state.v.clone();
+        model.pins().apply(&mut x_pinned, &mut v_pinned, t);
+        let mut dv_p = vec![0.0; 3 * n];
+        for pin in model.pins().pins() {
+            let i = pin.vertex as usize;
+            let dvi = (x_pinned[i] - state.x[i]) / h - state.v[i];
+            for k in 0..3 {
+                dv_p[3 * i + k] = dvi[k];
+            }
+        }
+        let masses = model.masses().to_vec();
+        let (system, potential, pins, _) = model.system_and_potential();
+        let eval = potential
+            .gradient_hessian(&state.x, p.projection)
+            .map_err(|e| eval_error(e, Some(step)))?;
+        let projected = eval.projected;
+        // (M/h^2 + a/h + H) dv = (f - a v_n - grad E - h H v_n) / h - H dv_p   on the free DOFs
+        let flat_v: Vec<f64> = state.v.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+        let mut hv = vec![0.0; 3 * n];
+        eval.hessian.mul_vec(&flat_v, &mut hv);
+        let mut hp = vec![0.0; 3 * n];
+        if !pins.is_empty() {
+            eval.hessian.mul_vec(&dv_p, &mut hp);
+        }
+        let free = pins.free_vertices();
+        let dim = system.dim();
+        self.rhs.resize(dim, 0.0);
+        self.d.resize(dim, 0.0);
+        for (k, &v) in free.iter().enumerate() {
+            let i = v as usize;
+            for c in 0..3 {
+                let j = 3 * i + c;
+                let force = f[j] - a * flat_v[j] - eval.gradient[j];
+                self.rhs[3 * k + c] = (force - h * hv[j]) / h - hp[j];
+                self.d[3 * k + c] = masses[i] / (h * h) + a / h;
+            }
+        }
+        if let Some(k) = self.rhs.iter().position(|v| !v.is_finite()) {
+            return Err(IntegrateError::NonFinite {
+                step: Some(step),
+                vertex: free[k / 3] as usize,
+                term: "Baraff-Witkin right-hand side".into(),
+            });
+        }
+        let rhs0 = self.rhs.clone();
+        system.fill(eval.hessian.values(), &self.d, 0.0, &[]);
+        timings.assembly += t0.elapsed();
+        let mut tries = 0;
+        let mut shift = 0.0;
+        let mut linear_iterations = 0;
+        loop {
+            let ok = match p.solver {
+                SolverKind::Cholesky => {
+                    let t1 = Instant::now();
+                    let ok = system.factor()?;
+                    timings.factorization += t1.elapsed();
+                    if ok {
+                        let t2 = Instant::now();
+                        system.solve(&mut self.rhs);
+                        timings.solve += t2.elapsed();
+                    }
+                    ok
+                }
+                SolverKind::ConjugateGradient {
+                    tolerance,
+                    max_iterations,
+                } => {
+                    let t2 = Instant::now();
+                    let r = system.solve_cg(&mut self.rhs, tolerance, max_iterations)?;
+                    timings.solve += t2.elapsed();
+                    linear_iterations += r.unwrap_or(0);
+                    r.is_some()
+                }
+            };
+            if ok {
+                break;
+            }
+            if tries == p.max_regularizations {
+                return Err(IntegrateError::Solver {
+                    solver: "baraff-witkin",
+                    step: Some(step),
+                    reason: format!(
+                        "the system matrix stayed indefinite after {tries} regularised retries: use projection = \
+                         clamp or a smaller time step"
+                    ),
+                });
+            }
+            if tries == 0 {
+                system.diagonal(&mut self.shift);
+                let mean = self.shift.iter().map(|v| v.abs()).sum::<f64>() / dim.max(1) as f64;
+                let floor = if mean > 0.0 { 1e-3 * mean } else { 1.0 };
+                self.shift.iter_mut().for_each(|v| *v = v.abs().max(floor));
+                shift = p.regularization_start;
+            } else {
+                shift *= 10.0;
+            }
+            tries += 1;
+            system.fill(eval.hessian.values(), &self.d, shift, &self.shift);
+            self.rhs.copy_from_slice(&rhs0);
+        }
+        let free = free.to_vec();
+        let mut x = state.x.clone();
+        let mut v = state.v.clone();
+        for (k, &i) in free.iter().enumerate() {
+            let i = i as usize;
+            v[i] += Vector3::new(self.rhs[3 * k], self.rhs[3 * k + 1], self.rhs[3 * k + 2]);
+            x[i] += v[i] * h;
+        }
+        model.pins().apply(&mut x, &mut v, t);
+        let next = State { x, v, t };
+        next.check_finite(Some(step))?;
+        *state = next;
+        model.end_step();
+        Ok(StepReport {
+            t,
+            newton_iterations: 1,
+            converged: true,
+            regularizations: tries,
+            projected,
+            linear_iterations,
+            timings,
+            ..StepReport::default()
+        })
+    }
+}

@@ -1,0 +1,401 @@
+//! [`Model`]: lumped masses, the elastic potential, gravity, drag, external fields and pins.
+
+use std::fmt;
+
+use drape_forces::{EvalError, Potential, TermValue};
+use nalgebra::Vector3;
+
+use crate::error::{IntegrateError, non_negative};
+use crate::field::ForceField;
+use crate::linear::ReducedSystem;
+use crate::pins::Pins;
+use crate::state::State;
+
+/// The energies of a state (J).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Energies {
+    /// Kinetic energy `sum 1/2 m_i |v_i|^2`.
+    pub kinetic: f64,
+    /// Each term of the potential, in term order.
+    pub terms: Vec<TermValue>,
+    /// The sum of the terms (the elastic energy).
+    pub elastic: f64,
+    /// Gravity's potential `-sum m_i g . x_i` (relative to the origin of coordinates).
+    pub gravity: f64,
+    /// `kinetic + elastic + gravity`. Drag and fields are not potentials and are not included; with no
+    /// drag, no fields and fixed pins an exact integrator conserves it.
+    pub total: f64,
+}
+
+/// The explicit-run energy monitor: the reference state of the run, kept by the model.
+#[derive(Clone, Debug)]
+pub(crate) struct Monitor {
+    pub x0: Vec<Vector3<f64>>,
+    pub energy0: f64,
+    pub scale: f64,
+    pub critical_dt: Option<f64>,
+}
+
+/// What is simulated: per-vertex lumped masses `m_i` (kg), the elastic [`Potential`] `E(x)` (the sum of
+/// the model's energy terms), uniform gravity `g` (m/s^2), linear air drag `a` (N s/m per vertex), external
+/// force fields and pins.
+///
+/// The equations of motion are `M x'' = -grad E(x) + M g - a x' + f_fields(x, x', t)` on the free vertices;
+/// pinned vertices follow their prescribed motion. Gravity is the model's own load, not a term of the
+/// potential, so that a static solve can scale it ([`crate::solve_static_with_load_scale`]); its potential
+/// `-sum m g . x` appears in [`Energies::gravity`].
+///
+/// Drag is **per vertex** (N s/m, the same convention as drape-springs): the force on vertex `i` is
+/// `-a v_i`, whatever its mass. The implicit integrators treat it implicitly, as the dissipation
+/// potential `a / (2h) |x - x_n|^2`.
+///
+/// The model also keeps what must be built once per model: the free-DOF pattern of the linear system
+/// and its symbolic Cholesky analysis (built on the first implicit step), and a step counter used to
+/// name the step in errors.
+pub struct Model {
+    masses: Vec<f64>,
+    potential: Potential,
+    gravity: Vector3<f64>,
+    drag: f64,
+    fields: Vec<Box<dyn ForceField>>,
+    pins: Pins,
+    system: Option<ReducedSystem>,
+    steps: usize,
+    pub(crate) monitor: Option<Monitor>,
+}
+
+impl fmt::Debug for Model {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Model")
+            .field("num_vertices", &self.masses.len())
+            .field(
+                "terms",
+                &self
+                    .potential
+                    .terms()
+                    .iter()
+                    .map(|t| t.name())
+                    .collect::<Vec<_>>(),
+            )
+            .field("gravity", &self.gravity)
+            .field("drag", &self.drag)
+            .field(
+                "fields",
+                &self.fields.iter().map(|t| t.name()).collect::<Vec<_>>(),
+            )
+            .field("pins", &self.pins.len())
+            .finish()
+    }
+}
+
+impl Model {
+    /// A model with masses `masses` (kg, one per vertex, each finite and `> 0`) and the potential
+    /// `potential`; no gravity, no drag, no fields, no pins.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] when the masses do not match the potential's vertex count,
+    /// [`IntegrateError::InvalidParameter`] for a mass that is not finite and positive.
+    pub fn new(masses: Vec<f64>, potential: Potential) -> Result<Model, IntegrateError> {
+        if masses.len() != potential.num_vertices() {
+            return Err(IntegrateError::SizeMismatch {
+                what: "masses",
+                found: masses.len(),
+                expected: potential.num_vertices(),
+                fix: "give one mass per vertex of the mesh the potential was built on",
+            });
+        }
+        if let Some(&m) = masses.iter().find(|m| !(m.is_finite() && **m > 0.0)) {
+            return Err(IntegrateError::InvalidParameter {
+                parameter: "vertex mass",
+                value: m,
+                allowed: "finite and > 0 kg (a pinned vertex still needs a mass)",
+            });
+        }
+        let n = masses.len();
+        Ok(Model {
+            masses,
+            potential,
+            gravity: Vector3::zeros(),
+            drag: 0.0,
+            fields: Vec::new(),
+            pins: Pins::none(n),
+            system: None,
+            steps: 0,
+            monitor: None,
+        })
+    }
+
+    /// The same model under uniform gravity `g` (m/s^2): the load `m_i g` on every vertex.
+    pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
+        self.gravity = g;
+        self
+    }
+
+    /// The same model with air drag `-a v_i` (N) on every vertex, `a` in N s/m.
+    ///
+    /// # Errors
+    /// [`IntegrateError::InvalidParameter`] unless `a` is finite and `>= 0`.
+    pub fn with_drag(mut self, a: f64) -> Result<Self, IntegrateError> {
+        self.drag = non_negative("drag", a)?;
+        Ok(self)
+    }
+
+    /// The same model with one more external force field.
+    pub fn with_field(mut self, field: Box<dyn ForceField>) -> Self {
+        self.fields.push(field);
+        self
+    }
+
+    /// The same model with these pins (replacing any earlier ones).
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] when the pins were built for another vertex count.
+    pub fn with_pins(mut self, pins: Pins) -> Result<Self, IntegrateError> {
+        if pins.num_vertices() != self.masses.len() {
+            return Err(IntegrateError::SizeMismatch {
+                what: "pins' mesh",
+                found: pins.num_vertices(),
+                expected: self.masses.len(),
+                fix: "build the pins with the model's vertex count",
+            });
+        }
+        self.pins = pins;
+        self.system = None;
+        Ok(self)
+    }
+
+    /// The number of vertices.
+    pub fn num_vertices(&self) -> usize {
+        self.masses.len()
+    }
+
+    /// The lumped masses (kg).
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+
+    /// The elastic potential.
+    pub fn potential(&self) -> &Potential {
+        &self.potential
+    }
+
+    /// The elastic potential, mutably (its evaluation buffers).
+    pub fn potential_mut(&mut self) -> &mut Potential {
+        &mut self.potential
+    }
+
+    /// Gravity (m/s^2).
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// Drag (N s/m per vertex).
+    pub fn drag(&self) -> f64 {
+        self.drag
+    }
+
+    /// The external fields.
+    pub fn fields(&self) -> &[Box<dyn ForceField>] {
+        &self.fields
+    }
+
+    /// The pins.
+    pub fn pins(&self) -> &Pins {
+        &self.pins
+    }
+
+    /// The pins, mutably (to set their anchors explicitly).
+    pub fn pins_mut(&mut self) -> &mut Pins {
+        &mut self.pins
+    }
+
+    /// The number of steps taken since the model was built or [`Model::reset_run`] was called; the
+    /// index of the next step, used to name the step in errors.
+    pub fn steps_taken(&self) -> usize {
+        self.steps
+    }
+
+    /// Starts a new run: the step counter, the explicit energy monitor and the pins' anchors are reset
+    /// (the next step sets the anchors from its state). The symbolic factorisation is kept.
+    pub fn reset_run(&mut self) {
+        self.steps = 0;
+        self.monitor = None;
+        let n = self.masses.len();
+        let pins = std::mem::replace(&mut self.pins, Pins::none(n));
+        self.pins = Pins::new(n, pins.pins().to_vec()).expect("the pins were valid");
+    }
+
+    /// The size of the reduced (free-DOF) linear system: 3 x the number of free vertices.
+    pub fn free_dofs(&self) -> usize {
+        3 * self.pins.free_vertices().len()
+    }
+
+    /// The reduced (free-DOF) linear system's dimension and stored upper-triangle entries, building its
+    /// pattern if it has not been built yet.
+    pub fn linear_system_size(&mut self) -> (usize, usize) {
+        let (system, ..) = self.system_and_potential();
+        (system.dim(), system.nnz())
+    }
+
+    /// The time the symbolic Cholesky analysis took, once it has run (on the first implicit step with the
+    /// Cholesky solver).
+    pub fn symbolic_time(&self) -> Option<std::time::Duration> {
+        self.system
+            .as_ref()
+            .filter(|s| s.symbolic_time > std::time::Duration::ZERO)
+            .map(|s| s.symbolic_time)
+    }
+
+    /// The energies of `state`.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] for a state of another size, [`IntegrateError::Eval`] when a term
+    /// cannot be evaluated.
+    pub fn energies(&mut self, state: &State) -> Result<Energies, IntegrateError> {
+        self.check_state(state)?;
+        let terms = self.potential.term_values(&state.x)?;
+        let elastic = terms.iter().map(|t| t.energy).sum();
+        Ok(self.energies_from(state, terms, elastic))
+    }
+
+    pub(crate) fn energies_from(
+        &self,
+        state: &State,
+        terms: Vec<TermValue>,
+        elastic: f64,
+    ) -> Energies {
+        let kinetic = self.kinetic_energy(&state.v);
+        let gravity = self.gravity_energy(&state.x);
+        Energies {
+            kinetic,
+            terms,
+            elastic,
+            gravity,
+            total: kinetic + elastic + gravity,
+        }
+    }
+
+    /// `sum 1/2 m_i |v_i|^2` (J).
+    pub fn kinetic_energy(&self, v: &[Vector3<f64>]) -> f64 {
+        v.iter()
+            .zip(&self.masses)
+            .map(|(v, m)| 0.5 * m * v.norm_squared())
+            .sum()
+    }
+
+    /// `-sum m_i g . x_i` (J).
+    pub fn gravity_energy(&self, x: &[Vector3<f64>]) -> f64 {
+        -x.iter()
+            .zip(&self.masses)
+            .map(|(x, m)| m * self.gravity.dot(x))
+            .sum::<f64>()
+    }
+
+    pub(crate) fn check_state(&self, state: &State) -> Result<(), IntegrateError> {
+        let n = self.masses.len();
+        for (what, found) in [
+            ("state positions", state.x.len()),
+            ("state velocities", state.v.len()),
+        ] {
+            if found != n {
+                return Err(IntegrateError::SizeMismatch {
+                    what,
+                    found,
+                    expected: n,
+                    fix: "use a state of the mesh the model was built on",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks the state and sets the pins' anchors before a step; returns the step index.
+    pub(crate) fn begin_step(&mut self, state: &State, dt: f64) -> Result<usize, IntegrateError> {
+        crate::error::positive("dt", dt)?;
+        self.check_state(state)?;
+        state.check_finite(Some(self.steps))?;
+        self.pins.ensure_anchors(&state.x, state.t)?;
+        Ok(self.steps)
+    }
+
+    /// Counts a completed step.
+    pub(crate) fn end_step(&mut self) {
+        self.steps += 1;
+    }
+
+    /// `f = scale (M g + fields(x, v, t))` (N), `3n` entries, overwritten.
+    pub(crate) fn external_force(
+        &self,
+        x: &[Vector3<f64>],
+        v: &[Vector3<f64>],
+        t: f64,
+        scale: f64,
+        f: &mut [f64],
+    ) {
+        for (i, m) in self.masses.iter().enumerate() {
+            for k in 0..3 {
+                f[3 * i + k] = m * self.gravity[k];
+            }
+        }
+        for field in &self.fields {
+            field.add_force(x, v, t, f);
+        }
+        if scale != 1.0 {
+            f.iter_mut().for_each(|v| *v *= scale);
+        }
+    }
+
+    /// The first non-finite entry of a field's force, as an error naming the field.
+    pub(crate) fn check_external(
+        &self,
+        f: &[f64],
+        step: Option<usize>,
+    ) -> Result<(), IntegrateError> {
+        if let Some(k) = f.iter().position(|v| !v.is_finite()) {
+            let names: Vec<_> = self.fields.iter().map(|f| f.name()).collect();
+            return Err(IntegrateError::NonFinite {
+                step,
+                vertex: k / 3,
+                term: if names.is_empty() {
+                    "gravity".into()
+                } else {
+                    format!("external fields ({})", names.join(", "))
+                },
+            });
+        }
+        Ok(())
+    }
+
+    /// The reduced system, built on first use; with the potential borrowed alongside.
+    pub(crate) fn system_and_potential(
+        &mut self,
+    ) -> (&mut ReducedSystem, &mut Potential, &Pins, &[f64]) {
+        if self.system.is_none() {
+            self.system = Some(ReducedSystem::new(self.potential.pattern(), &self.pins));
+        }
+        (
+            self.system.as_mut().expect("built above"),
+            &mut self.potential,
+            &self.pins,
+            &self.masses,
+        )
+    }
+}
+
+/// An evaluation error met during step `step`, as an [`IntegrateError`]: a non-finite element becomes
+/// [`IntegrateError::NonFinite`] naming the element's first vertex and the term.
+pub(crate) fn eval_error(e: EvalError, step: Option<usize>) -> IntegrateError {
+    match e {
+        EvalError::NonFinite {
+            term,
+            element,
+            vertices,
+            what,
+        } => IntegrateError::NonFinite {
+            step,
+            vertex: vertices.first().copied().unwrap_or(0) as usize,
+            term: format!("{term} (element {element}, vertices {vertices:?}, non-finite {what})"),
+        },
+        other => IntegrateError::Eval(other),
+    }
+}

@@ -1,0 +1,430 @@
+//! Newton's method with a backtracking (Armijo) line search on an incremental potential, pinned DOFs
+//! eliminated, with regularise-and-retry on a non-positive pivot.
+//!
+//! Every implicit scheme here minimises an objective of the same shape over the free positions:
+//!
+//! ```text
+//! Phi(x) = sum_i c_i / 2 |x_i - y_i|^2 + E(x) - f_ext . x
+//! ```
+//!
+//! with per-vertex weights `c_i >= 0` (kg/s^2) and targets `y_i` (m) that carry inertia and drag
+//! (backward Euler: `c_i = m_i / h^2 + a / h`), `E` the elastic potential and `f_ext` a constant external
+//! force (gravity and the fields, evaluated at the start of the step). Its gradient is
+//! `c (x - y) + grad E - f_ext` and its Hessian `diag(c) + Hess E`.
+
+use std::time::Instant;
+
+use drape_forces::{EvalError, Projection};
+use nalgebra::Vector3;
+
+use crate::error::IntegrateError;
+use crate::linear::SolverKind;
+use crate::model::{Model, eval_error};
+use crate::report::Timings;
+
+/// The parameters of Newton's method.
+///
+/// **Stopping.** With `g` the gradient of `Phi` on the free DOFs and
+/// `F = |f_ext| + |grad E| + |c (x - y)|` (norms over the free DOFs: the scale of the forces in
+/// balance, so `|g| <= F` always), the iteration stops when either
+///
+/// * `|g| <= gradient_tolerance F` (force balance, relative), or
+/// * the full Newton step `dx` is small: `rms(dx) <= step_tolerance * (V h + rms(x - x_0))`, where `rms`
+///   is the root mean square of the per-vertex displacement, `x_0` the initial guess and `V h` the
+///   distance the cloth moves in a step at the velocity scale `V = rms(v_n) + |g| h + 1e-6 L / h` (m/s;
+///   `L` the diagonal of the cloth's bounding box, a floor so that a cloth at rest converges too). In
+///   words: the step's RMS displacement divided by `h` is below `step_tolerance` times the velocity
+///   scale. A static solve has no `h` and uses `1e-12 L + rms(x - x_0)`.
+///
+/// Both are scale-free: the same tolerances serve a handkerchief and a sail, in any units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonParams {
+    /// Iteration limit per step (per load step in a static solve). Reaching it is not an error; the
+    /// report says `converged: false`.
+    pub max_iterations: usize,
+    /// Relative step tolerance (see above).
+    pub step_tolerance: f64,
+    /// Relative force-balance tolerance (see above).
+    pub gradient_tolerance: f64,
+    /// Per-element PSD projection of the elastic Hessian.
+    pub projection: Projection,
+    /// Armijo's sufficient-decrease constant `c_1` in `Phi(x + t dx) <= Phi(x) + c_1 t g . dx`.
+    pub armijo: f64,
+    /// Line-search halvings before giving up on an iteration.
+    pub max_backtracks: usize,
+    /// The linear solver.
+    pub solver: SolverKind,
+    /// Regularised retries per factorisation before the step fails.
+    pub max_regularizations: usize,
+    /// The first relative diagonal shift `mu` tried after a non-positive pivot (`mu |A_jj|` is added to
+    /// every diagonal entry; `mu` grows tenfold per retry).
+    pub regularization_start: f64,
+}
+
+impl Default for NewtonParams {
+    fn default() -> Self {
+        NewtonParams {
+            max_iterations: 50,
+            step_tolerance: 1e-6,
+            gradient_tolerance: 1e-8,
+            projection: Projection::None,
+            armijo: 1e-4,
+            max_backtracks: 40,
+            solver: SolverKind::Cholesky,
+            max_regularizations: 20,
+            regularization_start: 1e-6,
+        }
+    }
+}
+
+impl NewtonParams {
+    pub(crate) fn validate(&self) -> Result<(), IntegrateError> {
+        let bad = |parameter, value: f64, allowed| {
+            Err(IntegrateError::InvalidParameter {
+                parameter,
+                value,
+                allowed,
+            })
+        };
+        if self.max_iterations == 0 {
+            return bad("newton max_iterations", 0.0, ">= 1");
+        }
+        if !(self.step_tolerance >= 0.0 && self.step_tolerance.is_finite()) {
+            return bad(
+                "newton step_tolerance",
+                self.step_tolerance,
+                "finite and >= 0",
+            );
+        }
+        if !(self.gradient_tolerance >= 0.0 && self.gradient_tolerance < 1.0) {
+            return bad(
+                "newton gradient_tolerance",
+                self.gradient_tolerance,
+                "0 <= tolerance < 1",
+            );
+        }
+        if !(self.armijo > 0.0 && self.armijo < 0.5) {
+            return bad("newton armijo", self.armijo, "0 < c1 < 0.5");
+        }
+        if !(self.regularization_start > 0.0 && self.regularization_start.is_finite()) {
+            return bad(
+                "newton regularization_start",
+                self.regularization_start,
+                "finite and > 0",
+            );
+        }
+        if let SolverKind::ConjugateGradient {
+            tolerance,
+            max_iterations,
+        } = self.solver
+        {
+            if !(tolerance > 0.0 && tolerance < 1.0) {
+                return bad(
+                    "conjugate gradient tolerance",
+                    tolerance,
+                    "0 < tolerance < 1",
+                );
+            }
+            if max_iterations == 0 {
+                return bad("conjugate gradient max_iterations", 0.0, ">= 1");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One minimisation problem: `Phi(x) = sum c_i/2 |x_i - y_i|^2 + E(x) - f_ext . x`.
+pub(crate) struct Problem<'a> {
+    pub c: &'a [f64],
+    pub y: &'a [Vector3<f64>],
+    pub f_ext: &'a [f64],
+    /// The absolute part of the step threshold (m): `V h` for a time step, `1e-12 L` for statics.
+    pub step_scale: f64,
+}
+
+/// What a minimisation did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Outcome {
+    pub iterations: usize,
+    pub backtracks: usize,
+    pub residual: f64,
+    pub converged: bool,
+    pub regularizations: usize,
+    pub projected: usize,
+    pub linear_iterations: usize,
+    pub timings: Timings,
+}
+
+/// Work buffers kept by an integrator between steps.
+#[derive(Default)]
+pub(crate) struct Buffers {
+    g: Vec<f64>,
+    rhs: Vec<f64>,
+    d: Vec<f64>,
+    shift: Vec<f64>,
+    trial: Vec<Vector3<f64>>,
+}
+
+/// The part of `Phi` that is not the elastic energy, over the free vertices.
+fn quadratic_part(model: &Model, x: &[Vector3<f64>], p: &Problem) -> f64 {
+    let mut q = 0.0;
+    for &v in model.pins().free_vertices() {
+        let i = v as usize;
+        q += 0.5 * p.c[i] * (x[i] - p.y[i]).norm_squared();
+        for k in 0..3 {
+            q -= p.f_ext[3 * i + k] * x[i][k];
+        }
+    }
+    q
+}
+
+/// Minimises `Phi` from `x` (pinned vertices already at their prescribed positions), in place.
+pub(crate) fn minimise(
+    model: &mut Model,
+    x: &mut Vec<Vector3<f64>>,
+    problem: &Problem,
+    params: &NewtonParams,
+    buffers: &mut Buffers,
+    step: Option<usize>,
+) -> Result<Outcome, IntegrateError> {
+    params.validate()?;
+    let mut out = Outcome::default();
+    let x_start = x.clone();
+    let num_free = model.pins().free_vertices().len();
+    if num_free == 0 {
+        out.converged = true;
+        return Ok(out);
+    }
+    let mut mu_hint = params.regularization_start;
+    for iteration in 0..=params.max_iterations {
+        // --- assembly
+        let t0 = Instant::now();
+        let (system, potential, pins, _) = model.system_and_potential();
+        let free = pins.free_vertices();
+        let eval = potential
+            .gradient_hessian(x, params.projection)
+            .map_err(|e| eval_error(e, step))?;
+        let energy = eval.energy;
+        out.projected += eval.projected;
+        let dim = system.dim();
+        buffers.g.resize(dim, 0.0);
+        buffers.d.resize(dim, 0.0);
+        let (mut n_ext, mut n_int, mut n_in) = (0.0, 0.0, 0.0);
+        for (k, &v) in free.iter().enumerate() {
+            let i = v as usize;
+            let inertia = (x[i] - problem.y[i]) * problem.c[i];
+            for c in 0..3 {
+                let (gi, fe, ii) = (
+                    eval.gradient[3 * i + c],
+                    problem.f_ext[3 * i + c],
+                    inertia[c],
+                );
+                buffers.g[3 * k + c] = ii + gi - fe;
+                buffers.d[3 * k + c] = problem.c[i];
+                n_ext += fe * fe;
+                n_int += gi * gi;
+                n_in += ii * ii;
+            }
+        }
+        let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt();
+        let g_norm = buffers.g.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !g_norm.is_finite() {
+            let k = buffers.g.iter().position(|v| !v.is_finite()).unwrap_or(0);
+            return Err(IntegrateError::NonFinite {
+                step,
+                vertex: free[k / 3] as usize,
+                term: "Newton gradient".into(),
+            });
+        }
+        out.residual = if force_scale > 0.0 {
+            g_norm / force_scale
+        } else {
+            0.0
+        };
+        if g_norm <= params.gradient_tolerance * force_scale {
+            out.converged = true;
+            out.timings.assembly += t0.elapsed();
+            break;
+        }
+        if iteration == params.max_iterations {
+            out.timings.assembly += t0.elapsed();
+            break;
+        }
+        system.fill(eval.hessian.values(), &buffers.d, 0.0, &[]);
+        out.timings.assembly += t0.elapsed();
+
+        // --- factorise (with regularise-and-retry) and solve
+        buffers.rhs.clear();
+        buffers.rhs.extend(buffers.g.iter().map(|v| -v));
+        let mut shift = 0.0;
+        let mut tries = 0;
+        loop {
+            let ok = match params.solver {
+                SolverKind::Cholesky => {
+                    let t1 = Instant::now();
+                    let ok = system.factor()?;
+                    out.timings.factorization += t1.elapsed();
+                    if ok {
+                        let t2 = Instant::now();
+                        system.solve(&mut buffers.rhs);
+                        out.timings.solve += t2.elapsed();
+                    }
+                    ok
+                }
+                SolverKind::ConjugateGradient {
+                    tolerance,
+                    max_iterations,
+                } => {
+                    let t2 = Instant::now();
+                    let r = system
+                        .solve_cg(&mut buffers.rhs, tolerance, max_iterations)
+                        .map_err(|e| match e {
+                            IntegrateError::Solver { solver, reason, .. } => {
+                                IntegrateError::Solver {
+                                    solver,
+                                    step,
+                                    reason,
+                                }
+                            }
+                            e => e,
+                        })?;
+                    out.timings.solve += t2.elapsed();
+                    if let Some(it) = r {
+                        out.linear_iterations += it;
+                    }
+                    r.is_some()
+                }
+            };
+            if ok {
+                break;
+            }
+            if tries == params.max_regularizations {
+                return Err(IntegrateError::Solver {
+                    solver: "newton",
+                    step,
+                    reason: format!(
+                        "the system matrix stayed indefinite after {tries} regularised retries (last shift \
+                         {shift:e} x diagonal): use projection = clamp, a smaller time step, or check the material"
+                    ),
+                });
+            }
+            // A = H + diag(d) + shift * diag(|A_jj|)
+            let t0 = Instant::now();
+            if tries == 0 {
+                system.diagonal(&mut buffers.shift);
+                let mean = buffers.shift.iter().map(|v| v.abs()).sum::<f64>() / dim as f64;
+                let floor = if mean > 0.0 { 1e-3 * mean } else { 1.0 };
+                buffers
+                    .shift
+                    .iter_mut()
+                    .for_each(|v| *v = v.abs().max(floor));
+                shift = mu_hint;
+            } else {
+                shift *= 10.0;
+            }
+            tries += 1;
+            out.regularizations += 1;
+            system.fill(eval.hessian.values(), &buffers.d, shift, &buffers.shift);
+            buffers.rhs.clear();
+            buffers.rhs.extend(buffers.g.iter().map(|v| -v));
+            out.timings.assembly += t0.elapsed();
+        }
+        if tries > 0 {
+            mu_hint = (shift / 10.0).max(params.regularization_start);
+        }
+        out.iterations += 1;
+
+        // --- step criterion on the full Newton step
+        let t0 = Instant::now();
+        let dx = &buffers.rhs;
+        let rms_dx = (dx.iter().map(|v| v * v).sum::<f64>() / num_free as f64).sqrt();
+        let rms_moved = (free
+            .iter()
+            .map(|&v| (x[v as usize] - x_start[v as usize]).norm_squared())
+            .sum::<f64>()
+            / num_free as f64)
+            .sqrt();
+        let small_step = rms_dx <= params.step_tolerance * (problem.step_scale + rms_moved);
+        let slope: f64 = buffers.g.iter().zip(dx).map(|(a, b)| a * b).sum();
+
+        // --- line search (Armijo, halving)
+        let quad0 = quadratic_part(model, x, problem);
+        let phi0 = energy + quad0;
+        let roundoff =
+            8.0 * f64::EPSILON * (energy.abs() + quad0.abs() + force_scale * rms_moved.max(1.0));
+        buffers.trial.clear();
+        buffers.trial.extend_from_slice(x);
+        let free = model.pins().free_vertices().to_vec();
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        let mut last_error: Option<EvalError> = None;
+        for _ in 0..=params.max_backtracks {
+            for (k, &v) in free.iter().enumerate() {
+                let i = v as usize;
+                buffers.trial[i] =
+                    x[i] + Vector3::new(dx[3 * k], dx[3 * k + 1], dx[3 * k + 2]) * alpha;
+            }
+            match model.potential().value(&buffers.trial) {
+                Ok(e) => {
+                    let phi = e + quadratic_part(model, &buffers.trial, problem);
+                    if phi.is_finite() && phi <= phi0 + params.armijo * alpha * slope + roundoff {
+                        accepted = true;
+                        break;
+                    }
+                }
+                Err(e @ EvalError::NonFinite { .. }) => last_error = Some(e),
+                Err(e) => return Err(IntegrateError::Eval(e)),
+            }
+            alpha *= 0.5;
+            out.backtracks += 1;
+        }
+        out.timings.assembly += t0.elapsed();
+        if !accepted {
+            if let Some(e) = last_error {
+                return Err(eval_error(e, step));
+            }
+            return Err(IntegrateError::Solver {
+                solver: "newton",
+                step,
+                reason: format!(
+                    "the line search found no decrease of the incremental potential in {} halvings (relative \
+                     residual {:e}): the Newton direction is not a descent direction; use projection = clamp \
+                     or a smaller time step",
+                    params.max_backtracks, out.residual
+                ),
+            });
+        }
+        std::mem::swap(x, &mut buffers.trial);
+        if small_step && alpha == 1.0 {
+            out.converged = true;
+            // the residual after the step is not evaluated; report the one before it
+            break;
+        }
+    }
+    Ok(out)
+}
+
+/// The root mean square of the vertex velocities over the free vertices (m/s).
+pub(crate) fn rms_velocity(model: &Model, v: &[Vector3<f64>]) -> f64 {
+    let free = model.pins().free_vertices();
+    if free.is_empty() {
+        return 0.0;
+    }
+    (free
+        .iter()
+        .map(|&i| v[i as usize].norm_squared())
+        .sum::<f64>()
+        / free.len() as f64)
+        .sqrt()
+}
+
+/// The diagonal of the bounding box of `x` (m).
+pub(crate) fn bounding_diagonal(x: &[Vector3<f64>]) -> f64 {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in x {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    if x.is_empty() { 0.0 } else { (hi - lo).norm() }
+}

@@ -1,0 +1,312 @@
+//! [`Pins`]: Dirichlet conditions, fixed or with a prescribed motion.
+
+use nalgebra::{Rotation3, Unit, Vector3};
+
+use crate::error::IntegrateError;
+
+/// How a pinned vertex moves: its prescribed position `p(t)` as a function of its anchor `p0`, the
+/// position it has at `t = 0`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Motion {
+    /// `p(t) = p0`.
+    Fixed,
+    /// A scripted pull: `p(t) = p0 + velocity t` (velocity in m/s).
+    Translate {
+        /// Velocity (m/s).
+        velocity: Vector3<f64>,
+    },
+    /// Rotation about the line through `centre` along `axis` (any length but not zero), right-handed, at
+    /// `angular_velocity` (rad/s): `p(t) = centre + R(axis, angular_velocity t) (p0 - centre)`.
+    Rotate {
+        /// A point of the axis (m).
+        centre: Vector3<f64>,
+        /// The axis' direction (normalised internally).
+        axis: Vector3<f64>,
+        /// Angular velocity (rad/s).
+        angular_velocity: f64,
+    },
+}
+
+impl Motion {
+    /// The prescribed position at `t` of a vertex anchored at `p0`.
+    pub fn position(&self, p0: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Fixed => p0,
+            Motion::Translate { velocity } => p0 + velocity * t,
+            Motion::Rotate {
+                centre,
+                axis,
+                angular_velocity,
+            } => {
+                let r =
+                    Rotation3::from_axis_angle(&Unit::new_normalize(axis), angular_velocity * t);
+                centre + r * (p0 - centre)
+            }
+        }
+    }
+
+    /// The prescribed velocity at `t` of a vertex anchored at `p0` (the time derivative of
+    /// [`Motion::position`]).
+    pub fn velocity(&self, p0: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Fixed => Vector3::zeros(),
+            Motion::Translate { velocity } => velocity,
+            Motion::Rotate {
+                centre,
+                axis,
+                angular_velocity,
+            } => {
+                let w = axis.normalize() * angular_velocity;
+                w.cross(&(self.position(p0, t) - centre))
+            }
+        }
+    }
+
+    /// The anchor `p0` of a vertex that is at `p` at time `t` (the inverse of [`Motion::position`]).
+    pub fn anchor(&self, p: Vector3<f64>, t: f64) -> Vector3<f64> {
+        match *self {
+            Motion::Fixed => p,
+            Motion::Translate { velocity } => p - velocity * t,
+            Motion::Rotate {
+                centre,
+                axis,
+                angular_velocity,
+            } => {
+                let r =
+                    Rotation3::from_axis_angle(&Unit::new_normalize(axis), -angular_velocity * t);
+                centre + r * (p - centre)
+            }
+        }
+    }
+}
+
+/// One pinned vertex and its motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pin {
+    /// The vertex.
+    pub vertex: u32,
+    /// Its prescribed motion.
+    pub motion: Motion,
+}
+
+impl Pin {
+    /// A vertex held where it is.
+    pub fn fixed(vertex: u32) -> Pin {
+        Pin {
+            vertex,
+            motion: Motion::Fixed,
+        }
+    }
+}
+
+/// The Dirichlet conditions of a model: which vertices are pinned, and how they move.
+///
+/// Pinned degrees of freedom are **eliminated** from every linear system (the solvers work on the free
+/// vertices only), not penalised: a pinned vertex is exactly at its prescribed position at every step.
+/// The anchors `p0` (positions at `t = 0`) are taken from the first state a model is stepped from, by
+/// inverting the motion at that state's time (so a run restarted at `t > 0` keeps the same trajectory),
+/// or set explicitly with [`Pins::set_anchors`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pins {
+    num_vertices: usize,
+    pins: Vec<Pin>,
+    /// `slot[v]` = index into `pins`, or `u32::MAX` for a free vertex.
+    slot: Vec<u32>,
+    /// `free[k]` = the `k`-th free vertex, ascending.
+    free: Vec<u32>,
+    /// `free_index[v]` = position of `v` in `free`, or `u32::MAX` for a pinned vertex.
+    free_index: Vec<u32>,
+    anchors: Option<Vec<Vector3<f64>>>,
+}
+
+const NONE: u32 = u32::MAX;
+
+impl Pins {
+    /// Pins on a mesh of `num_vertices` vertices.
+    ///
+    /// # Errors
+    /// [`IntegrateError::InvalidPin`] for a vertex out of range, a vertex pinned twice, a non-finite
+    /// motion or a rotation about a zero axis.
+    pub fn new(num_vertices: usize, pins: Vec<Pin>) -> Result<Pins, IntegrateError> {
+        let mut slot = vec![NONE; num_vertices];
+        for (index, pin) in pins.iter().enumerate() {
+            let bad = |reason: String| IntegrateError::InvalidPin {
+                index,
+                vertex: pin.vertex,
+                reason,
+            };
+            let v = pin.vertex as usize;
+            if v >= num_vertices {
+                return Err(bad(format!(
+                    "the mesh has {num_vertices} vertices (0..{}): use a vertex of this mesh",
+                    num_vertices.saturating_sub(1)
+                )));
+            }
+            if slot[v] != NONE {
+                return Err(bad(format!(
+                    "vertex already pinned by pin {}: pin each vertex once",
+                    slot[v]
+                )));
+            }
+            let finite = |w: &Vector3<f64>| w.iter().all(|c| c.is_finite());
+            match pin.motion {
+                Motion::Fixed => {}
+                Motion::Translate { velocity } => {
+                    if !finite(&velocity) {
+                        return Err(bad("the translation velocity is not finite".into()));
+                    }
+                }
+                Motion::Rotate {
+                    centre,
+                    axis,
+                    angular_velocity,
+                } => {
+                    if !finite(&centre) || !finite(&axis) || !angular_velocity.is_finite() {
+                        return Err(bad(
+                            "the rotation's centre, axis or angular velocity is not finite".into(),
+                        ));
+                    }
+                    if axis.norm() == 0.0 || !axis.norm().is_normal() {
+                        return Err(bad(
+                            "the rotation axis has zero length: give a direction".into()
+                        ));
+                    }
+                }
+            }
+            slot[v] = index as u32;
+        }
+        let mut free = Vec::with_capacity(num_vertices - pins.len());
+        let mut free_index = vec![NONE; num_vertices];
+        for v in 0..num_vertices {
+            if slot[v] == NONE {
+                free_index[v] = free.len() as u32;
+                free.push(v as u32);
+            }
+        }
+        Ok(Pins {
+            num_vertices,
+            pins,
+            slot,
+            free,
+            free_index,
+            anchors: None,
+        })
+    }
+
+    /// No pins.
+    pub fn none(num_vertices: usize) -> Pins {
+        Pins::new(num_vertices, Vec::new()).expect("no pins are always valid")
+    }
+
+    /// Every vertex in `vertices` held fixed.
+    ///
+    /// # Errors
+    /// As [`Pins::new`].
+    pub fn fixed(num_vertices: usize, vertices: &[u32]) -> Result<Pins, IntegrateError> {
+        Pins::new(
+            num_vertices,
+            vertices.iter().map(|&v| Pin::fixed(v)).collect(),
+        )
+    }
+
+    /// The number of vertices of the mesh.
+    pub fn num_vertices(&self) -> usize {
+        self.num_vertices
+    }
+
+    /// Whether vertex `v` is pinned (`false` for a vertex out of range).
+    pub fn is_pinned(&self, v: usize) -> bool {
+        self.slot.get(v).is_some_and(|&s| s != NONE)
+    }
+
+    /// The number of pinned vertices.
+    pub fn len(&self) -> usize {
+        self.pins.len()
+    }
+
+    /// Whether no vertex is pinned.
+    pub fn is_empty(&self) -> bool {
+        self.pins.is_empty()
+    }
+
+    /// The pins, in the order given.
+    pub fn pins(&self) -> &[Pin] {
+        &self.pins
+    }
+
+    /// The free vertices, ascending.
+    pub fn free_vertices(&self) -> &[u32] {
+        &self.free
+    }
+
+    /// The index of vertex `v` among the free vertices, `None` if pinned or out of range.
+    pub fn free_index(&self, v: usize) -> Option<usize> {
+        self.free_index
+            .get(v)
+            .and_then(|&k| (k != NONE).then_some(k as usize))
+    }
+
+    /// The anchors `p0` (positions at `t = 0`) of the pins, in pin order, once set.
+    pub fn anchors(&self) -> Option<&[Vector3<f64>]> {
+        self.anchors.as_deref()
+    }
+
+    /// Sets the anchors from the positions `x` of the whole mesh at time `t`, inverting each motion.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] when `x` does not have one position per vertex.
+    pub fn set_anchors(&mut self, x: &[Vector3<f64>], t: f64) -> Result<(), IntegrateError> {
+        if x.len() != self.num_vertices {
+            return Err(IntegrateError::SizeMismatch {
+                what: "positions",
+                found: x.len(),
+                expected: self.num_vertices,
+                fix: "give one position per vertex of the mesh the pins were built on",
+            });
+        }
+        self.anchors = Some(
+            self.pins
+                .iter()
+                .map(|p| p.motion.anchor(x[p.vertex as usize], t))
+                .collect(),
+        );
+        Ok(())
+    }
+
+    /// Sets the anchors from `x` at `t` unless they are already set.
+    pub(crate) fn ensure_anchors(
+        &mut self,
+        x: &[Vector3<f64>],
+        t: f64,
+    ) -> Result<(), IntegrateError> {
+        if self.anchors.is_none() {
+            self.set_anchors(x, t)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the prescribed positions and velocities at time `t` of every pinned vertex into `x` and `v`
+    /// (anchors must be set).
+    pub(crate) fn apply(&self, x: &mut [Vector3<f64>], v: &mut [Vector3<f64>], t: f64) {
+        let anchors = self
+            .anchors
+            .as_ref()
+            .expect("anchors are set before a step");
+        for (pin, &p0) in self.pins.iter().zip(anchors) {
+            let i = pin.vertex as usize;
+            x[i] = pin.motion.position(p0, t);
+            v[i] = pin.motion.velocity(p0, t);
+        }
+    }
+
+    /// Writes the prescribed positions at `t` into `x` only.
+    pub(crate) fn apply_positions(&self, x: &mut [Vector3<f64>], t: f64) {
+        let anchors = self
+            .anchors
+            .as_ref()
+            .expect("anchors are set before a step");
+        for (pin, &p0) in self.pins.iter().zip(anchors) {
+            x[pin.vertex as usize] = pin.motion.position(p0, t);
+        }
+    }
+}

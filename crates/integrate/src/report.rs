@@ -1,0 +1,84 @@
+//! [`Integrator`], [`StepReport`] and [`Timings`].
+
+use std::ops::AddAssign;
+use std::time::Duration;
+
+use crate::error::IntegrateError;
+use crate::model::Model;
+use crate::state::State;
+
+/// Where a step's time went.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timings {
+    /// Energy, gradient and Hessian evaluation, the free-DOF matrix refill, external forces and the
+    /// line search's energy evaluations.
+    pub assembly: Duration,
+    /// Numeric Cholesky factorisations (including failed ones that triggered regularisation). The
+    /// symbolic analysis, done once per model, is not included ([`Model::symbolic_time`]).
+    pub factorization: Duration,
+    /// Triangular solves, or the conjugate-gradient iterations.
+    pub solve: Duration,
+}
+
+impl Timings {
+    /// The sum of the three.
+    pub fn total(&self) -> Duration {
+        self.assembly + self.factorization + self.solve
+    }
+}
+
+impl AddAssign for Timings {
+    fn add_assign(&mut self, o: Timings) {
+        self.assembly += o.assembly;
+        self.factorization += o.factorization;
+        self.solve += o.solve;
+    }
+}
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepReport {
+    /// The time at the end of the step (s).
+    pub t: f64,
+    /// Newton iterations (linear solves); 1 for Baraff-Witkin, 0 for explicit schemes.
+    pub newton_iterations: usize,
+    /// Line-search halvings, over all iterations.
+    pub line_search_backtracks: usize,
+    /// The final relative residual `|grad Phi| / F` (see [`crate::NewtonParams`]); 0 for explicit
+    /// schemes and Baraff-Witkin.
+    pub residual: f64,
+    /// Whether the stopping criterion was met (always `true` for explicit schemes and Baraff-Witkin).
+    pub converged: bool,
+    /// Factorisations retried with a larger diagonal shift after a non-positive pivot.
+    pub regularizations: usize,
+    /// Element Hessians changed by the PSD projection, over all iterations.
+    pub projected: usize,
+    /// Conjugate-gradient iterations, over all Newton iterations (0 with Cholesky).
+    pub linear_iterations: usize,
+    /// Where the time went.
+    pub timings: Timings,
+}
+
+/// A time integrator: advances a [`State`] of a [`Model`] by one step.
+///
+/// Implementations are plain values with a params struct (`Default`) and whatever history they need
+/// (BDF2 keeps the previous state). Everything built once per model (the free-DOF pattern, the
+/// symbolic factorisation, the step counter) lives in the [`Model`].
+pub trait Integrator: Send {
+    /// A short name (`"backward-euler"`).
+    fn name(&self) -> &'static str;
+
+    /// Advances `state` by `dt` (s).
+    ///
+    /// # Errors
+    /// [`IntegrateError::NonFinite`] naming the step, the vertex and the term for a non-finite state
+    /// or evaluation; [`IntegrateError::Unstable`] for an explicit run whose energy grows without bound;
+    /// [`IntegrateError::Solver`] when a linear solve fails; [`IntegrateError::InvalidParameter`] for
+    /// `dt <= 0`. On error `state` is left as it was at the start of the step.
+    fn step(
+        &mut self,
+        model: &mut Model,
+        state: &mut State,
+        dt: f64,
+    ) -> Result<StepReport, IntegrateError>;
+}
