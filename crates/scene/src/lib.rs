@@ -1,1 +1,477 @@
-//! (to be written)
+//! # drape-scene: TOML scene files, validated key by key, built into a model
+//!
+//! A scene file says everything a run needs: the mesh (a generator with its parameters, or an OBJ file),
+//! the masses, the `[[energy]]` terms with their material constants, pins and clamps, loads, the initial
+//! velocity, the solver and the output. This crate turns that text into a [`Scene`]: a validated mesh, a
+//! [`Model`] holding exactly the terms, fields and pins the file declares, the initial [`State`] and the
+//! solve and output settings. `docs/scene-format.md` documents every key.
+//!
+//! **Errors are for people, and each class has its own message.** The file is read with toml's spanned
+//! document tree and walked by hand (not `#[derive(Deserialize)]`): every key is checked against the
+//! keys its table allows *for that kind* (an `stvk` entry does not take `stiffness`), so a misspelt key is
+//! reported with its line, column and the closest valid key by edit distance; a wrong type, a missing key,
+//! a value out of range (with the allowed range), a `where` predicate that does not parse (with its
+//! column) or selects nothing, an unknown energy or solve kind, a missing or malformed OBJ file and an
+//! invalid mesh are each a [`SceneErrorKind`] variant. `Display` reads `FILE:LINE:COL: message`. Nothing
+//! panics on any input (a test feeds mutated and truncated scenes).
+//!
+//! **Two stages, one direction.** [`spec`] validates the text into a [`SceneSpec`] without building
+//! anything; the build stage then makes the mesh, the terms (each from drape-energy's own constructors, so
+//! the physics lives in one place), resolves selections against the mesh, and assembles the model.
+//! Errors found only once the mesh exists (a pin selecting nothing, a vertex id out of range, a clamp on
+//! no boundary edge) still point at the key that caused them.
+//!
+//! **Only what is declared is built.** Terms are summed trait objects, never flags: a scene without
+//! bending builds no hinges (the mesh's lazily built tables stay empty), a scene without wind has no field,
+//! one-ring finite-difference tables exist only when `forces = "one-ring-fd"` is chosen. Forces default to
+//! automatic differentiation in each term's reduced coordinates (the same numbers as plain AD, faster).
+//!
+//! **Clamps are a boundary treatment, not a double row of pins.** `[[clamp]]` pins the selected vertices
+//! and, when the scene has `hinge` bending, adds [`drape_energy::ClampedEdges`]: a ghost hinge per clamped
+//! boundary edge that holds its rotation at the rest state, with the hinge term's stiffness.
+//!
+//! **The baseline runs the same cloth.** A springs-only scene also builds drape-springs' own
+//! [`MassSpring`](drape_springs::MassSpring) ([`Scene::baseline`]), with the same springs, masses,
+//! gravity, drag and pins, so the two pipelines can be compared on one file.
+
+mod build;
+mod doc;
+mod error;
+pub mod predicate;
+pub mod spec;
+
+use std::path::Path;
+
+use drape_forces::{CheckableTerm, Energy, Potential};
+use drape_integrate::{
+    Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, Integrator, Model, Pins, State,
+};
+use drape_mesh::{Grid, TriMesh};
+use nalgebra::Vector3;
+
+pub use error::{SceneError, SceneErrorKind};
+pub use predicate::{Predicate, PredicateError};
+pub use spec::{
+    EnergySpec, ForcesMethod, LinearSolverSpec, MassSpec, MeshSource, NewtonSpec, OutputSpec,
+    ProjectionSpec, SceneSpec, SolveKind, SolveSpec, WindSpec,
+};
+
+use build::Term;
+use doc::Doc;
+
+/// One term of a built model, as [`Scene::describe`] lists it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TermInfo {
+    /// The term's kind (`"stvk"`, `"hinge"`, `"clamp"`, ...).
+    pub name: String,
+    /// How its derivatives are computed (`"reduced-ad"`, `"ad"`, `"one-ring-fd"`).
+    pub method: String,
+    /// The number of elements.
+    pub elements: usize,
+}
+
+/// What a scene builds, in numbers (for `drape info` and run summaries).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneInfo {
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Interior edges of the mesh (the hinges a bending term would have), whether or not built.
+    pub hinges: usize,
+    /// `3 x vertices`.
+    pub dofs: usize,
+    /// `3 x pinned vertices`.
+    pub pinned_dofs: usize,
+    pub terms: Vec<TermInfo>,
+    /// The force fields (wind) of the model, by name.
+    pub fields: Vec<String>,
+    /// Sum of the vertex masses (kg).
+    pub total_mass: f64,
+    /// m/s^2.
+    pub gravity: Vector3<f64>,
+    /// N s/m.
+    pub drag: f64,
+    pub solve: SolveKind,
+}
+
+/// A fully validated, built scene.
+pub struct Scene {
+    name: String,
+    text: String,
+    spec: SceneSpec,
+    mesh: TriMesh,
+    model: Model,
+    terms: Vec<Term>,
+    initial: State,
+}
+
+impl std::fmt::Debug for Scene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Scene")
+            .field("name", &self.name)
+            .field("vertices", &self.mesh.num_vertices())
+            .field("model", &self.model)
+            .finish()
+    }
+}
+
+impl Scene {
+    /// Reads, validates and builds the scene file at `path`; an OBJ path in it is relative to the
+    /// file's folder. Errors name `path`.
+    ///
+    /// # Errors
+    /// [`SceneErrorKind::Read`] if the file cannot be read, else as [`Scene::from_str`].
+    pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SceneError::new(
+                name.clone(),
+                None,
+                SceneErrorKind::Read {
+                    message: e.to_string(),
+                },
+            )
+        })?;
+        let base = path.parent().unwrap_or_else(|| Path::new("."));
+        Scene::from_str(&text, &name, base)
+    }
+
+    /// Validates and builds a scene from its text. `name` is used in error messages; an OBJ path is
+    /// resolved against `base_dir`.
+    ///
+    /// # Errors
+    /// A [`SceneError`] naming the place in the text and the class of mistake ([`SceneErrorKind`]).
+    #[allow(clippy::should_implement_trait)]
+    pub fn from_str(text: &str, name: &str, base_dir: &Path) -> Result<Scene, SceneError> {
+        let doc = Doc::new(name, text);
+        let spec = spec::parse(&doc, base_dir)?;
+        let mesh = build::build_mesh(&doc, &spec)?;
+        let grid: Option<Grid> = match &spec.mesh {
+            MeshSource::Grid(g) => Some(*g),
+            _ => None,
+        };
+        let masses = build::masses(&doc, &spec, &mesh)?;
+        let (pins, clamped) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
+        let mut terms = build::terms(&doc, &spec, &mesh)?;
+        let clamps = build::clamp_terms(&doc, &spec, &mesh, &terms, &clamped)?;
+        terms.extend(clamps);
+        let model_error = |message: String| doc.error_at(None, SceneErrorKind::Model { message });
+        let energies: Vec<Box<dyn Energy>> = terms
+            .iter()
+            .map(|t| t.energy(spec.forces, mesh.positions()))
+            .collect::<Result<_, _>>()
+            .map_err(|e| model_error(e.to_string()))?;
+        let potential = Potential::new(mesh.num_vertices(), energies)
+            .map_err(|e| model_error(e.to_string()))?;
+        let mut model = Model::new(masses, potential).map_err(|e| model_error(e.to_string()))?;
+        if let Some(g) = spec.load.gravity {
+            model = model.with_gravity(g);
+        }
+        model = model
+            .with_drag(spec.load.drag)
+            .map_err(|e| model_error(e.to_string()))?;
+        if let Some(w) = spec.load.wind {
+            let field: Box<dyn drape_integrate::ForceField> = match w {
+                WindSpec::Classic { scale } => Box::new(ClassicWind { scale }),
+                WindSpec::Constant { force_per_area } => Box::new(
+                    ConstantWind::new(&mesh, force_per_area)
+                        .map_err(|e| model_error(e.to_string()))?,
+                ),
+                WindSpec::Aerodynamic {
+                    air_velocity,
+                    density,
+                    drag_coefficient,
+                    lift_coefficient,
+                } => Box::new(
+                    Aerodynamic::new(
+                        &mesh,
+                        AerodynamicParams {
+                            density,
+                            drag_coefficient,
+                            lift_coefficient,
+                            air_velocity,
+                        },
+                    )
+                    .map_err(|e| model_error(e.to_string()))?,
+                ),
+            };
+            model = model.with_field(field);
+        }
+        let mut initial = State::at_rest(&mesh);
+        let pins = Pins::new(mesh.num_vertices(), pins).map_err(|e| model_error(e.to_string()))?;
+        for (v, vel) in initial.v.iter_mut().enumerate() {
+            if !pins.is_pinned(v) {
+                *vel = spec.initial_velocity;
+            }
+        }
+        for pin in pins.pins() {
+            let v = pin.vertex as usize;
+            initial.v[v] = pin.motion.velocity(initial.x[v], 0.0);
+        }
+        model = model
+            .with_pins(pins)
+            .map_err(|e| model_error(e.to_string()))?;
+        Ok(Scene {
+            name: name.to_string(),
+            text: text.to_string(),
+            spec,
+            mesh,
+            model,
+            terms,
+            initial,
+        })
+    }
+
+    /// The validated specification the scene was built from.
+    pub fn spec(&self) -> &SceneSpec {
+        &self.spec
+    }
+
+    /// The scene's name (its path for [`Scene::from_file`]).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The rest mesh.
+    pub fn mesh(&self) -> &TriMesh {
+        &self.mesh
+    }
+
+    /// The model: masses, the potential of the declared terms, gravity, drag, fields, pins.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The model, mutable (integrators step it).
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+
+    /// The state at `t = 0`: rest positions; free vertices at `initial.velocity`, pinned ones at their
+    /// prescribed velocity.
+    pub fn initial_state(&self) -> State {
+        self.initial.clone()
+    }
+
+    /// The solver settings.
+    pub fn solve(&self) -> &SolveSpec {
+        &self.spec.solve
+    }
+
+    /// The output settings.
+    pub fn output(&self) -> &OutputSpec {
+        &self.spec.output
+    }
+
+    /// The scene text as read.
+    pub fn echo(&self) -> &str {
+        &self.text
+    }
+
+    /// Every elastic term of the model, wrapped for the derivative check (plain AD vs one-ring FD, and
+    /// reduced AD and hand-derived forms where the term has them).
+    ///
+    /// # Errors
+    /// [`SceneErrorKind::Model`] if a check adapter cannot be built (cannot happen for a built scene).
+    pub fn checkable_terms(&self) -> Result<Vec<Box<dyn CheckableTerm>>, SceneError> {
+        self.terms
+            .iter()
+            .map(|t| t.checkable(self.mesh.positions()))
+            .collect::<Result<_, _>>()
+            .map_err(|e| {
+                SceneError::new(
+                    self.name.clone(),
+                    None,
+                    SceneErrorKind::Model {
+                        message: e.to_string(),
+                    },
+                )
+            })
+    }
+
+    /// Sizes, terms and masses of the built scene.
+    pub fn describe(&self) -> SceneInfo {
+        let edges = self.mesh.edges();
+        let hinges = (0..edges.len()).filter(|&e| edges.is_interior(e)).count();
+        let pins = self.model.pins().len();
+        SceneInfo {
+            vertices: self.mesh.num_vertices(),
+            triangles: self.mesh.num_triangles(),
+            hinges,
+            dofs: 3 * self.mesh.num_vertices(),
+            pinned_dofs: 3 * pins,
+            terms: self
+                .model
+                .potential()
+                .terms()
+                .iter()
+                .map(|t| TermInfo {
+                    name: t.name().to_string(),
+                    method: t.method().as_str().to_string(),
+                    elements: t.num_elements(),
+                })
+                .collect(),
+            fields: self
+                .model
+                .fields()
+                .iter()
+                .map(|f| f.name().to_string())
+                .collect(),
+            total_mass: self.model.masses().iter().sum(),
+            gravity: self.model.gravity(),
+            drag: self.model.drag(),
+            solve: self.spec.solve.kind,
+        }
+    }
+
+    /// The static solve's parameters (`load_steps` and Newton options over drape-integrate's defaults);
+    /// `None` for a dynamic scene.
+    pub fn static_params(&self) -> Option<drape_integrate::StaticParams> {
+        let solve = &self.spec.solve;
+        if solve.kind != SolveKind::Static {
+            return None;
+        }
+        let base = drape_integrate::StaticParams::default();
+        Some(drape_integrate::StaticParams {
+            load_steps: solve.load_steps.unwrap_or(base.load_steps),
+            newton: newton_params(&solve.newton, base.newton),
+        })
+    }
+
+    /// The integrator `[solve]` names, with its Newton options; `None` for a static solve.
+    pub fn integrator(&self) -> Option<Box<dyn Integrator>> {
+        integrator(&self.spec.solve)
+    }
+
+    /// For a scene whose only energy is `springs`: the same cloth as drape-springs' own
+    /// [`MassSpring`](drape_springs::MassSpring) (same springs, masses, gravity, drag, classic wind and
+    /// fixed pins), for its own integrator. `None` for any other scene.
+    ///
+    /// # Errors (inside the `Some`)
+    /// [`SceneErrorKind::Unsupported`] for what the baseline cannot represent: pins with a prescribed
+    /// motion, a wind other than `classic`, clamps.
+    pub fn baseline(&self) -> Option<Result<drape_springs::MassSpring, SceneError>> {
+        let [EnergySpec::Springs { params }] = self.spec.energies.as_slice() else {
+            return None;
+        };
+        Some(self.build_baseline(params))
+    }
+
+    fn build_baseline(
+        &self,
+        params: &drape_springs::SpringParams,
+    ) -> Result<drape_springs::MassSpring, SceneError> {
+        let unsupported = |key: &str, why: &str| {
+            SceneError::new(
+                self.name.clone(),
+                None,
+                SceneErrorKind::Unsupported {
+                    key: key.to_string(),
+                    why: why.to_string(),
+                },
+            )
+        };
+        let other = |e: drape_springs::SpringError| {
+            SceneError::new(
+                self.name.clone(),
+                None,
+                SceneErrorKind::Model {
+                    message: format!("mass-spring baseline: {e}"),
+                },
+            )
+        };
+        if !self.spec.clamps.is_empty() {
+            return Err(unsupported(
+                "clamp",
+                "the mass-spring baseline has no bending to clamp; use [[pin]]",
+            ));
+        }
+        let mut pinned = Vec::new();
+        for pin in self.model.pins().pins() {
+            if pin.motion != drape_integrate::Motion::Fixed {
+                return Err(unsupported(
+                    "pin",
+                    "the mass-spring baseline holds pins fixed; remove `velocity` / `rotate`",
+                ));
+            }
+            pinned.push(pin.vertex);
+        }
+        let springs = build::baseline_springs(&self.spec, &self.mesh, params).map_err(other)?;
+        let masses = match self.spec.mass {
+            MassSpec::Density(d) => drape_springs::Masses::lumped(&self.mesh, d),
+            MassSpec::PerVertex(m) => drape_springs::Masses::uniform(self.mesh.num_vertices(), m),
+        }
+        .map_err(other)?;
+        let mut system = drape_springs::MassSpring::new(springs, masses).map_err(other)?;
+        if let Some(g) = self.spec.load.gravity {
+            system = system.with_gravity(g).map_err(other)?;
+        }
+        system = system.with_drag(self.spec.load.drag).map_err(other)?;
+        match self.spec.load.wind {
+            None => {}
+            Some(WindSpec::Classic { scale }) => {
+                system = system.with_wind(drape_springs::ClassicWind { amplitude: scale })
+            }
+            Some(_) => {
+                return Err(unsupported(
+                    "load.wind",
+                    "the mass-spring baseline has only the classic wind",
+                ));
+            }
+        }
+        system.with_pins(&pinned).map_err(other)
+    }
+}
+
+/// The integrator of a solve spec, `None` for static.
+fn integrator(solve: &SolveSpec) -> Option<Box<dyn Integrator>> {
+    use drape_integrate::{
+        BackwardEuler, BaraffWitkin, Bdf2, ForwardEuler, LinearParams, SymplecticEuler,
+    };
+    let newton = newton_params(&solve.newton, drape_integrate::NewtonParams::default());
+    Some(match solve.kind {
+        SolveKind::Static => return None,
+        SolveKind::ForwardEuler => Box::new(ForwardEuler),
+        SolveKind::SymplecticEuler => Box::new(SymplecticEuler),
+        SolveKind::BackwardEuler => Box::new(BackwardEuler::new(newton)),
+        SolveKind::BaraffWitkin => Box::new(BaraffWitkin::new(LinearParams {
+            projection: newton.projection,
+            solver: newton.solver,
+            ..LinearParams::default()
+        })),
+        SolveKind::Bdf2 => Box::new(Bdf2::new(newton)),
+    })
+}
+
+/// `base` with the scene's Newton overrides.
+pub fn newton_params(
+    spec: &NewtonSpec,
+    base: drape_integrate::NewtonParams,
+) -> drape_integrate::NewtonParams {
+    let mut p = base;
+    if let Some(n) = spec.max_iterations {
+        p.max_iterations = n;
+    }
+    if let Some(t) = spec.tolerance {
+        p.gradient_tolerance = t;
+    }
+    if let Some(t) = spec.step_tolerance {
+        p.step_tolerance = t;
+    }
+    if let Some(pr) = spec.projection {
+        p.projection = match pr {
+            ProjectionSpec::None => drape_forces::Projection::None,
+            ProjectionSpec::Clamp => drape_forces::Projection::Clamp,
+            ProjectionSpec::Abs => drape_forces::Projection::Abs,
+        };
+    }
+    if let Some(s) = spec.solver {
+        p.solver = match s {
+            LinearSolverSpec::Cholesky => drape_integrate::SolverKind::Cholesky,
+            LinearSolverSpec::Cg => drape_integrate::SolverKind::ConjugateGradient {
+                tolerance: 1e-10,
+                max_iterations: 10_000,
+            },
+        };
+    }
+    p
+}

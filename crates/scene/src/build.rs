@@ -1,0 +1,530 @@
+//! From a validated [`SceneSpec`] to a mesh, its terms, its pins and a [`Model`].
+
+use std::path::Path;
+use std::sync::Arc;
+
+use drape_energy::{
+    BaraffWitkinMembrane, ClampedEdges, DsMembrane, HingeBending, NeoHookeanMembrane,
+    QuadraticBending, SpringEnergy, StvkMembrane, constant_masses, lumped_masses,
+};
+use drape_forces::{Ad, BuildError, Checkable, CheckableTerm, Energy, OneRingFd, ReducedAd};
+use drape_integrate::{Motion, Pin};
+use drape_mesh::{Grid, NO_FACE, Plane, TriMesh};
+use nalgebra::Vector3;
+
+use crate::doc::Doc;
+use crate::error::{SceneError, SceneErrorKind};
+use crate::predicate::TOLERANCE;
+use crate::spec::{
+    BendingStiffness, DsConstants, EnergySpec, ForcesMethod, GridPlace, MassSpec,
+    MembraneConstants, MeshSource, MotionSpec, SceneSpec, SelectionSpec, Selector,
+};
+
+/// A built energy term, kept by its concrete type so it can be wrapped for forces and for checks.
+#[derive(Clone)]
+pub(crate) enum Term {
+    Stvk(Arc<StvkMembrane>),
+    NeoHookean(Arc<NeoHookeanMembrane>),
+    DsMembrane(Arc<DsMembrane>),
+    BaraffWitkin(Arc<BaraffWitkinMembrane>),
+    Hinge(Arc<HingeBending>),
+    QuadraticBending(Arc<QuadraticBending>),
+    Springs(Arc<SpringEnergy>),
+    Clamp(Arc<ClampedEdges>),
+}
+
+impl Term {
+    /// The term's adapter: reduced AD where the term has a reduced form (plain AD for springs), or
+    /// one-ring FD.
+    pub fn energy(
+        &self,
+        method: ForcesMethod,
+        rest: &[Vector3<f64>],
+    ) -> Result<Box<dyn Energy>, BuildError> {
+        macro_rules! wrap {
+            ($t:expr, $n:literal, $r:literal) => {
+                match method {
+                    ForcesMethod::Ad => {
+                        Box::new(ReducedAd::<_, $n, $r>::new(Arc::clone($t))) as Box<dyn Energy>
+                    }
+                    ForcesMethod::OneRingFd => {
+                        Box::new(OneRingFd::<_, $n>::new(Arc::clone($t), rest)?)
+                    }
+                }
+            };
+        }
+        Ok(match self {
+            Term::Stvk(t) => wrap!(t, 3, 6),
+            Term::NeoHookean(t) => wrap!(t, 3, 6),
+            Term::DsMembrane(t) => wrap!(t, 3, 6),
+            Term::BaraffWitkin(t) => wrap!(t, 3, 6),
+            Term::Hinge(t) => wrap!(t, 4, 1),
+            Term::QuadraticBending(t) => wrap!(t, 4, 3),
+            Term::Clamp(t) => wrap!(t, 3, 1),
+            Term::Springs(t) => match method {
+                ForcesMethod::Ad => Box::new(Ad::<_, 2>::new(Arc::clone(t))),
+                ForcesMethod::OneRingFd => Box::new(OneRingFd::<_, 2>::new(Arc::clone(t), rest)?),
+            },
+        })
+    }
+
+    /// The term with every method it offers, for `drape check`.
+    pub fn checkable(&self, rest: &[Vector3<f64>]) -> Result<Box<dyn CheckableTerm>, BuildError> {
+        Ok(match self {
+            Term::Stvk(t) => Box::new(Checkable::new(Arc::clone(t), rest)?.with_reduced::<6>()),
+            Term::NeoHookean(t) => {
+                Box::new(Checkable::new(Arc::clone(t), rest)?.with_reduced::<6>())
+            }
+            Term::DsMembrane(t) => {
+                Box::new(Checkable::new(Arc::clone(t), rest)?.with_reduced::<6>())
+            }
+            Term::BaraffWitkin(t) => {
+                Box::new(Checkable::new(Arc::clone(t), rest)?.with_reduced::<6>())
+            }
+            Term::Hinge(t) => Box::new(
+                Checkable::new(Arc::clone(t), rest)?
+                    .with_reduced::<1>()
+                    .with_hand(),
+            ),
+            Term::QuadraticBending(t) => Box::new(
+                Checkable::new(Arc::clone(t), rest)?
+                    .with_reduced::<3>()
+                    .with_hand(),
+            ),
+            Term::Clamp(t) => Box::new(
+                Checkable::new(Arc::clone(t), rest)?
+                    .with_reduced::<1>()
+                    .with_hand(),
+            ),
+            Term::Springs(t) => Box::new(Checkable::new(Arc::clone(t), rest)?.with_hand()),
+        })
+    }
+}
+
+/// The mesh the scene names.
+pub(crate) fn build_mesh(doc: &Doc<'_>, spec: &SceneSpec) -> Result<TriMesh, SceneError> {
+    let at = |key: &str| doc.text.find(key).unwrap_or(0);
+    let generated = |key: &str, r: Result<TriMesh, drape_mesh::GeneratorError>| {
+        r.map_err(|e| {
+            doc.error_at(
+                Some(at(key)),
+                SceneErrorKind::Mesh {
+                    key: format!("mesh.{key}"),
+                    message: e.to_string(),
+                },
+            )
+        })
+    };
+    match &spec.mesh {
+        MeshSource::Grid(g) => generated("grid", g.build()),
+        MeshSource::Cylinder(c) => generated("cylinder", c.build()),
+        MeshSource::Sphere(s) => generated("sphere", s.build()),
+        MeshSource::Obj(path) => read_obj(doc, path),
+    }
+}
+
+fn read_obj(doc: &Doc<'_>, path: &Path) -> Result<TriMesh, SceneError> {
+    let offset = doc.text.find("obj").unwrap_or(0);
+    if let Err(e) = std::fs::metadata(path) {
+        return Err(doc.error_at(
+            Some(offset),
+            SceneErrorKind::MeshFile {
+                path: path.to_path_buf(),
+                message: e.to_string(),
+            },
+        ));
+    }
+    drape_mesh::io::read_obj(path)
+        .map(|o| o.mesh)
+        .map_err(|e| doc.error_at(Some(offset), SceneErrorKind::Obj(e)))
+}
+
+pub(crate) fn masses(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+) -> Result<Vec<f64>, SceneError> {
+    match spec.mass {
+        MassSpec::Density(d) => lumped_masses(mesh, d),
+        MassSpec::PerVertex(m) => constant_masses(mesh.num_vertices(), m),
+    }
+    .map_err(|e| {
+        doc.error_at(
+            doc.text.find("[mass]"),
+            SceneErrorKind::Term {
+                key: "mass".into(),
+                message: e.to_string(),
+            },
+        )
+    })
+}
+
+/// The energy terms of `[[energy]]`, in order.
+pub(crate) fn terms(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+) -> Result<Vec<Term>, SceneError> {
+    let mut out = Vec::new();
+    for (i, e) in spec.energies.iter().enumerate() {
+        let fail = |message: String| {
+            doc.error_at(
+                nth_energy_offset(doc, i),
+                SceneErrorKind::Term {
+                    key: format!("energy[{i}] ({})", e.kind()),
+                    message,
+                },
+            )
+        };
+        let t = match e {
+            EnergySpec::Stvk { constants, rest } => Term::Stvk(Arc::new(
+                match *constants {
+                    MembraneConstants::Plate(p) => StvkMembrane::new(mesh, p, *rest),
+                    MembraneConstants::Lame { lambda, mu } => {
+                        StvkMembrane::from_lame(mesh, lambda, mu, *rest)
+                    }
+                }
+                .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::NeoHookean { constants, rest } => Term::NeoHookean(Arc::new(
+                match *constants {
+                    MembraneConstants::Plate(p) => NeoHookeanMembrane::new(mesh, p, *rest),
+                    MembraneConstants::Lame { lambda, mu } => {
+                        NeoHookeanMembrane::from_lame(mesh, lambda, mu, *rest)
+                    }
+                }
+                .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::DsMembrane { constants, rest } => Term::DsMembrane(Arc::new(
+                match *constants {
+                    DsConstants::Plate(p) => DsMembrane::new(mesh, p, *rest),
+                    DsConstants::Explicit { k_length, k_area } => {
+                        DsMembrane::from_constants(mesh, k_length, k_area, *rest)
+                    }
+                }
+                .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::BaraffWitkin { law } => Term::BaraffWitkin(Arc::new(
+                BaraffWitkinMembrane::from_constants(mesh, *law)
+                    .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::Hinge { stiffness } => Term::Hinge(Arc::new(
+                match *stiffness {
+                    BendingStiffness::Plate(p) => HingeBending::new(mesh, p),
+                    BendingStiffness::Explicit(k) => HingeBending::with_stiffness(mesh, k),
+                }
+                .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::QuadraticBending { stiffness } => Term::QuadraticBending(Arc::new(
+                match *stiffness {
+                    BendingStiffness::Plate(p) => QuadraticBending::new(mesh, p),
+                    BendingStiffness::Explicit(k) => QuadraticBending::with_stiffness(mesh, k),
+                }
+                .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::Springs { params } => {
+                let springs =
+                    baseline_springs(spec, mesh, params).map_err(|e| fail(e.to_string()))?;
+                let list = springs
+                    .as_slice()
+                    .iter()
+                    .map(|s| drape_energy::Spring {
+                        vertices: s.vertices,
+                        rest_length: s.rest_length,
+                        stiffness: s.stiffness,
+                    })
+                    .collect();
+                Term::Springs(Arc::new(
+                    SpringEnergy::new(mesh.num_vertices(), list)
+                        .map_err(|e| fail(e.to_string()))?,
+                ))
+            }
+        };
+        out.push(t);
+    }
+    Ok(out)
+}
+
+/// The springs of drape-springs for this mesh: with the grid's quads (shear springs) on a grid mesh.
+pub(crate) fn baseline_springs(
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+    params: &drape_springs::SpringParams,
+) -> Result<drape_springs::Springs, drape_springs::SpringError> {
+    match &spec.mesh {
+        MeshSource::Grid(g) => drape_springs::Springs::from_quads(mesh, &g.quads(), params),
+        _ => drape_springs::Springs::from_mesh(mesh, params),
+    }
+}
+
+/// Byte offset of the `i`-th `[[energy]]` header, for errors found while building.
+fn nth_energy_offset(doc: &Doc<'_>, i: usize) -> Option<usize> {
+    doc.text.match_indices("[[energy]]").nth(i).map(|(o, _)| o)
+}
+
+/// The bounding-box diagonal of the rest positions.
+pub(crate) fn diagonal(x: &[Vector3<f64>]) -> f64 {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in x {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    (hi - lo).norm()
+}
+
+/// The vertices a selection picks, ascending, or an error if it picks none.
+pub(crate) fn select(
+    doc: &Doc<'_>,
+    sel: &SelectionSpec,
+    mesh: &TriMesh,
+    grid: Option<&Grid>,
+) -> Result<Vec<u32>, SceneError> {
+    let n = mesh.num_vertices();
+    let err = |kind| doc.error(&sel.span, kind);
+    let mut picked = vec![false; n];
+    match &sel.selector {
+        Selector::Where(p) => {
+            let tol = TOLERANCE * diagonal(mesh.positions());
+            for (v, x) in mesh.positions().iter().enumerate() {
+                picked[v] = p.holds(x, tol);
+            }
+        }
+        Selector::Vertices(ids) => {
+            for &v in ids {
+                if v as usize >= n {
+                    return Err(err(SceneErrorKind::OutOfRange {
+                        key: sel.key.clone(),
+                        value: v.to_string(),
+                        allowed: format!("vertex ids 0..{n} (the mesh has {n} vertices)"),
+                    }));
+                }
+                picked[v as usize] = true;
+            }
+        }
+        Selector::Grid(places) => {
+            let Some(g) = grid else {
+                return Err(err(SceneErrorKind::Unsupported {
+                    key: sel.key.clone(),
+                    why: "named corners and edges exist only on a `mesh.grid`; select with `where` or \
+                          `vertices` instead"
+                        .into(),
+                }));
+            };
+            let (a, b) = match g.plane {
+                Plane::XY => (0, 1),
+                Plane::XZ => (0, 2),
+                Plane::YZ => (1, 2),
+            };
+            let letters = ["x", "y", "z"];
+            let plane = format!("{}{}", letters[a], letters[b]);
+            let [nx, ny] = g.cells;
+            let end = |high: bool, n: usize| if high { n } else { 0 };
+            for place in places {
+                match *place {
+                    GridPlace::Corner { axes, high } => {
+                        let (hi_i, hi_j) = if axes == [a, b] {
+                            (high[0], high[1])
+                        } else if axes == [b, a] {
+                            (high[1], high[0])
+                        } else {
+                            return Err(err(SceneErrorKind::Unsupported {
+                                key: sel.key.clone(),
+                                why: format!(
+                                    "this grid lies in the {plane} plane: name its corners \
+                                     {0}0{1}0, {0}1{1}0, {0}0{1}1, {0}1{1}1",
+                                    letters[a], letters[b]
+                                ),
+                            }));
+                        };
+                        picked[g.vertex(end(hi_i, nx), end(hi_j, ny)) as usize] = true;
+                    }
+                    GridPlace::Side { axis, high } => {
+                        if axis == a {
+                            for j in 0..=ny {
+                                picked[g.vertex(end(high, nx), j) as usize] = true;
+                            }
+                        } else if axis == b {
+                            for i in 0..=nx {
+                                picked[g.vertex(i, end(high, ny)) as usize] = true;
+                            }
+                        } else {
+                            return Err(err(SceneErrorKind::Unsupported {
+                                key: sel.key.clone(),
+                                why: format!(
+                                    "this grid lies in the {plane} plane: name its edges {0}0, {0}1, \
+                                     {1}0, {1}1",
+                                    letters[a], letters[b]
+                                ),
+                            }));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let ids: Vec<u32> = (0..n as u32).filter(|&v| picked[v as usize]).collect();
+    if ids.is_empty() {
+        let bbox = bounding_box(mesh.positions());
+        return Err(err(SceneErrorKind::EmptySelection {
+            key: sel.key.clone(),
+            what: "vertex",
+            hint: format!(
+                "no vertex of the mesh satisfies it; the mesh spans x in [{:.6}, {:.6}], y in [{:.6}, \
+                 {:.6}], z in [{:.6}, {:.6}]",
+                bbox.0.x, bbox.1.x, bbox.0.y, bbox.1.y, bbox.0.z, bbox.1.z
+            ),
+        }));
+    }
+    Ok(ids)
+}
+
+fn bounding_box(x: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
+    x.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    )
+}
+
+/// The pins of `[[pin]]` and `[[clamp]]`, one per vertex. A vertex selected twice keeps its first pin
+/// if both are fixed; two different motions on one vertex are an error.
+pub(crate) fn pins(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+    grid: Option<&Grid>,
+) -> Result<(Vec<Pin>, Vec<Vec<u32>>), SceneError> {
+    let n = mesh.num_vertices();
+    let mut owner: Vec<Option<(usize, MotionSpec)>> = vec![None; n];
+    let mut out = Vec::new();
+    let mut add = |v: u32,
+                   motion: MotionSpec,
+                   who: usize,
+                   sel: &SelectionSpec|
+     -> Result<(), SceneError> {
+        match owner[v as usize] {
+            None => {
+                owner[v as usize] = Some((who, motion));
+                out.push(Pin {
+                    vertex: v,
+                    motion: match motion {
+                        MotionSpec::Fixed => Motion::Fixed,
+                        MotionSpec::Translate(velocity) => Motion::Translate { velocity },
+                        MotionSpec::Rotate {
+                            axis,
+                            centre,
+                            angular_velocity,
+                        } => Motion::Rotate {
+                            centre,
+                            axis,
+                            angular_velocity,
+                        },
+                    },
+                });
+                Ok(())
+            }
+            Some((_, m)) if m == motion => Ok(()),
+            Some((first, _)) => Err(doc.error(
+                &sel.span,
+                SceneErrorKind::Conflict {
+                    key: sel.key.clone(),
+                    other: if first < spec.pins.len() {
+                        format!("pin[{first}]")
+                    } else {
+                        format!("clamp[{}]", first - spec.pins.len())
+                    },
+                    hint: format!(
+                        "vertex {v} is selected by both with different motions; a vertex has one motion"
+                    ),
+                },
+            )),
+        }
+    };
+    for (i, p) in spec.pins.iter().enumerate() {
+        for v in select(doc, &p.selection, mesh, grid)? {
+            add(v, p.motion, i, &p.selection)?;
+        }
+    }
+    let mut clamped = Vec::new();
+    for (i, c) in spec.clamps.iter().enumerate() {
+        let ids = select(doc, c, mesh, grid)?;
+        for &v in &ids {
+            add(v, MotionSpec::Fixed, spec.pins.len() + i, c)?;
+        }
+        clamped.push(ids);
+    }
+    Ok((out, clamped))
+}
+
+/// The clamped-edge term of every `[[clamp]]`, with the stiffness of the scene's hinge term.
+pub(crate) fn clamp_terms(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+    terms: &[Term],
+    clamped: &[Vec<u32>],
+) -> Result<Vec<Term>, SceneError> {
+    let hinge_k = terms.iter().find_map(|t| match t {
+        Term::Hinge(h) => Some(h.stiffness()),
+        _ => None,
+    });
+    let has_quadratic = terms.iter().any(|t| matches!(t, Term::QuadraticBending(_)));
+    let mut out = Vec::new();
+    for (c, ids) in spec.clamps.iter().zip(clamped) {
+        // Every clamp must hold at least one boundary edge, whatever the energies.
+        let selected: std::collections::HashSet<u32> = ids.iter().copied().collect();
+        let holds_edge = mesh
+            .edges()
+            .vertices()
+            .iter()
+            .zip(mesh.edges().faces())
+            .any(|(e, f)| {
+                (f[0] == NO_FACE || f[1] == NO_FACE)
+                    && selected.contains(&e[0])
+                    && selected.contains(&e[1])
+            });
+        if !holds_edge {
+            return Err(doc.error(
+                &c.span,
+                SceneErrorKind::EmptySelection {
+                    key: c.key.clone(),
+                    what: "boundary edge",
+                    hint: "a clamp holds the boundary edges whose two end vertices it selects; select a \
+                           run of boundary vertices (for a single fixed vertex use [[pin]])"
+                        .into(),
+                },
+            ));
+        }
+        match hinge_k {
+            Some(k) => {
+                let t = ClampedEdges::with_stiffness(mesh, k, ids).map_err(|e| {
+                    doc.error(
+                        &c.span,
+                        SceneErrorKind::Term {
+                            key: c.key.clone(),
+                            message: e.to_string(),
+                        },
+                    )
+                })?;
+                out.push(Term::Clamp(Arc::new(t)));
+            }
+            None if has_quadratic => {
+                return Err(doc.error(
+                    &c.span,
+                    SceneErrorKind::Unsupported {
+                        key: c.key.clone(),
+                        why: "clamped edges are implemented for `hinge` bending (ghost hinges); with \
+                              `quadratic-bending` pin two rows of vertices instead, or use `hinge`"
+                            .into(),
+                    },
+                ));
+            }
+            // No bending energy: nothing resists rotation, the clamp is its pins.
+            None => {}
+        }
+    }
+    Ok(out)
+}
