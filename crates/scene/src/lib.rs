@@ -330,7 +330,12 @@ impl Scene {
         if solve.kind != SolveKind::Static {
             return None;
         }
-        let base = drape_integrate::StaticParams::default();
+        let mut base = drape_integrate::StaticParams::default();
+        // A flat sheet under in-plane load has no stiffness out of its plane and is indefinite where
+        // compressed: without inertia, Newton on the raw Hessian stalls (measured on membrane_static:
+        // no convergence in 400 iterations; `clamp` 247 without converging, `abs` 18). The mirrored
+        // projection is the scene default for static solves; it changes the path, not the equilibrium.
+        base.newton.projection = drape_forces::Projection::Abs;
         Some(drape_integrate::StaticParams {
             load_steps: solve.load_steps.unwrap_or(base.load_steps),
             newton: newton_params(&solve.newton, base.newton),
