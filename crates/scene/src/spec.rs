@@ -316,6 +316,9 @@ pub struct SceneSpec {
     pub output: OutputSpec,
 }
 
+/// The largest number of cells a generated mesh may have (a typo must not allocate gigabytes).
+const MAX_CELLS: usize = 1 << 24;
+
 const TOP: &[&str] = &[
     "description",
     "mesh",
@@ -527,8 +530,12 @@ fn parse_mesh(t: &Table<'_, '_>, base_dir: &std::path::Path) -> Result<MeshSourc
             }
             let cells_v = g.req("cells", "the cell counts, e.g. cells = [16, 16]")?;
             let cells = cells_v.counts::<2>()?;
-            if !cells.iter().all(|&c| (1..=100_000).contains(&c)) {
-                return Err(cells_v.out_of_range(format!("{cells:?}"), "two counts in 1..=100000"));
+            if !cells.iter().all(|&c| (1..=100_000).contains(&c)) || cells[0] * cells[1] > MAX_CELLS
+            {
+                return Err(cells_v.out_of_range(
+                    format!("{cells:?}"),
+                    "two counts in 1..=100000 with at most 2^24 cells in all",
+                ));
             }
             let diagonal = match g.get("diagonal") {
                 None => Diagonal::IJ,
@@ -584,6 +591,13 @@ fn parse_mesh(t: &Table<'_, '_>, base_dir: &std::path::Path) -> Result<MeshSourc
                 "an angle in (0, 2 pi] radians (2 pi, the default, closes the tube)",
             )?
             .unwrap_or(TAU);
+            if around * along > MAX_CELLS {
+                let s = c.get("segments_along").expect("present");
+                return Err(s.out_of_range(
+                    along,
+                    "at most 2^24 cells in all (segments_around x segments_along)",
+                ));
+            }
             if angle == TAU && around < 3 {
                 let s = c.get("segments_around").expect("present");
                 return Err(s.out_of_range(around, "at least 3 for a closed tube"));
