@@ -83,9 +83,9 @@ fn membrane_static_solves_to_an_equilibrium_that_sags_along_the_load() {
         .max_by(|&a, &b| rest[a].x.total_cmp(&rest[b].x))
         .unwrap();
     assert!(state.x[tip].y < rest[tip].y);
-    for v in 0..rest.len() {
-        if rest[v].x == 0.0 {
-            assert_eq!(state.x[v], rest[v]);
+    for (x, x0) in state.x.iter().zip(rest) {
+        if x0.x == 0.0 {
+            assert_eq!(x, x0);
         }
     }
 }
