@@ -226,6 +226,13 @@ pub(crate) fn minimise(
                 n_in += ii * ii;
             }
         }
+        // the elastic forces of the pinned DOFs are the reactions: part of the forces in balance
+        for pin in pins.pins() {
+            let i = pin.vertex as usize;
+            for c in 0..3 {
+                n_int += eval.gradient[3 * i + c] * eval.gradient[3 * i + c];
+            }
+        }
         let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt();
         let g_norm = buffers.g.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !g_norm.is_finite() {
@@ -393,6 +400,11 @@ pub(crate) fn minimise(
                     params.max_backtracks, out.residual
                 ),
             });
+        }
+        if std::env::var_os("DRAPE_NEWTON_DEBUG").is_some() {
+            eprintln!(
+                "newton {iteration}: phi0 {phi0:e} |g| {g_norm:e} F {force_scale:e} slope {slope:e} rms_dx {rms_dx:e} alpha {alpha}"
+            );
         }
         std::mem::swap(x, &mut buffers.trial);
         if small_step && alpha == 1.0 {

@@ -1,5 +1,6 @@
 //! Static equilibrium: Newton with load stepping.
 
+use drape_forces::Projection;
 use nalgebra::Vector3;
 
 use crate::error::IntegrateError;
@@ -14,8 +15,11 @@ pub struct StaticParams {
     /// The number of load steps `K`: the load is applied as `1/K, 2/K, .., 1` of its full value, each
     /// solve starting from the previous equilibrium.
     pub load_steps: usize,
-    /// Newton's parameters for each load step. Without inertia the Hessian of a free or slack cloth is
-    /// singular or indefinite; regularise-and-retry handles it.
+    /// Newton's parameters for each load step. Without inertia the Hessian of a slack or compressed cloth
+    /// is singular or indefinite: the default projects each element Hessian to PSD
+    /// (`Projection::Clamp`), and regularise-and-retry handles the remaining singular directions (rigid
+    /// motions about the pins). With `Projection::None` a buckling cloth needs large shifts and Newton
+    /// degrades to slow, gradient-like steps.
     pub newton: NewtonParams,
 }
 
