@@ -154,3 +154,43 @@ fn the_default_scene_takes_a_few_steps() {
         / rest.len() as f64;
     assert!(mean_dz < 0.0);
 }
+
+#[test]
+fn every_dynamic_example_takes_two_steps() {
+    for name in [
+        "default.toml",
+        "hanging_cloth.toml",
+        "wind_flag.toml",
+        "cylinder_shell.toml",
+        "mass_spring.toml",
+    ] {
+        let mut scene = load(name);
+        let dt = scene.solve().dt.unwrap();
+        let mut integrator = scene.integrator().unwrap();
+        let mut state = scene.initial_state();
+        for _ in 0..2 {
+            integrator
+                .step(scene.model_mut(), &mut state, dt)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        assert!(
+            state.x.iter().all(|p| p.iter().all(|c| c.is_finite())),
+            "{name}"
+        );
+        assert!(state.t > 0.0);
+    }
+}
+
+#[test]
+fn the_explicit_mass_spring_example_steps_below_both_critical_time_steps() {
+    let mut scene = load("mass_spring.toml");
+    let dt = scene.solve().dt.unwrap();
+    let rest = scene.mesh().positions().to_vec();
+    let baseline = scene.baseline().unwrap().unwrap();
+    let h_springs = baseline.stable_step(&rest).unwrap();
+    let h_energy = drape_integrate::critical_time_step(scene.model_mut(), &rest).unwrap();
+    assert!(
+        dt < h_springs && dt < h_energy,
+        "dt {dt}, baseline bound {h_springs}, energy bound {h_energy}"
+    );
+}
