@@ -36,7 +36,9 @@ use crate::report::Timings;
 ///   words: the step's RMS displacement divided by `h` is below `step_tolerance` times the velocity
 ///   scale. A static solve has no `h` and uses `1e-12 L + rms(x - x_0)`.
 ///
-/// Both are scale-free: the same tolerances serve a handkerchief and a sail, in any units.
+/// Both are scale-free: the same tolerances serve a handkerchief and a sail, in any units. A line search
+/// that finds no decrease when the predicted decrease `-g . dx` is already below the round-off of `Phi`
+/// also ends the iteration as converged (stagnation at the answer).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonParams {
     /// Iteration limit per step (per load step in a static solve). Reaching it is not an error; the
@@ -233,7 +235,14 @@ pub(crate) fn minimise(
                 n_int += eval.gradient[3 * i + c] * eval.gradient[3 * i + c];
             }
         }
-        let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt();
+        // floor: the inertial force that moves each vertex by the absolute step scale (zero in statics)
+        let floor = problem.step_scale
+            * free
+                .iter()
+                .map(|&v| 3.0 * problem.c[v as usize].powi(2))
+                .sum::<f64>()
+                .sqrt();
+        let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt() + floor;
         let g_norm = buffers.g.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !g_norm.is_finite() {
             let k = buffers.g.iter().position(|v| !v.is_finite()).unwrap_or(0);
@@ -386,6 +395,11 @@ pub(crate) fn minimise(
             out.backtracks += 1;
         }
         out.timings.assembly += t0.elapsed();
+        if !accepted && last_error.is_none() && -slope <= roundoff {
+            // the predicted decrease is below the round-off of Phi: Newton has stagnated at the answer
+            out.converged = true;
+            break;
+        }
         if !accepted {
             if let Some(e) = last_error {
                 return Err(eval_error(e, step));
@@ -400,11 +414,6 @@ pub(crate) fn minimise(
                     params.max_backtracks, out.residual
                 ),
             });
-        }
-        if std::env::var_os("DRAPE_NEWTON_DEBUG").is_some() {
-            eprintln!(
-                "newton {iteration}: phi0 {phi0:e} |g| {g_norm:e} F {force_scale:e} slope {slope:e} rms_dx {rms_dx:e} alpha {alpha}"
-            );
         }
         std::mem::swap(x, &mut buffers.trial);
         if small_step && alpha == 1.0 {

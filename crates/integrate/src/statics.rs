@@ -30,6 +30,7 @@ impl Default for StaticParams {
             newton: NewtonParams {
                 max_iterations: 100,
                 gradient_tolerance: 1e-10,
+                projection: Projection::Clamp,
                 ..NewtonParams::default()
             },
         }
