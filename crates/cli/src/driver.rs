@@ -80,7 +80,7 @@ impl PointField {
 pub struct Plan {
     /// Steps to take.
     pub steps: u64,
-    /// A frame and an energy record at step 0 and every `every` steps (`>= 1`).
+    /// A frame and an energy record at step 0, every `every` steps (`>= 1`) and at the last step.
     pub every: u64,
     /// The point fields of each frame.
     pub fields: Vec<PointField>,
@@ -250,11 +250,11 @@ pub fn run(
                 progress.step(step, stepper.time(), &detail);
             }
             Err(e) => {
-                outcome.status = Status::Failed(format!("step {step}: {e}"));
+                outcome.status = Status::Failed(format!("{e} (after {} complete steps)", step - 1));
                 break;
             }
         }
-        if step % every == 0
+        if (step % every == 0 || step == plan.steps)
             && let Err(e) = output(step, stepper, &mut outcome)
         {
             outcome.status = Status::Failed(format!("writing the frame of step {step}: {e}"));

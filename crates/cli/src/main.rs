@@ -1,21 +1,76 @@
 //! # drape: the command line
 //!
-//! (essay written below once the commands exist)
+//! `drape run`, `drape check` and `drape info` on a scene file (docs/cli.md has every option, the output
+//! layout, the summary.json schema and the exit codes). This binary owns no physics: drape-scene turns
+//! the file into a model, drape-integrate (or drape-springs, for the baseline) moves it, drape-mesh writes
+//! the frames. What is here is what a person at a terminal, or a script, needs from a research code:
+//!
+//! **Raw arguments, then a validated configuration.** clap parses the command line into plain structs
+//! ([`args`]); [`config`] loads and builds the scene, checks every option against it (`--steps` on a
+//! static scene, `--baseline` on a scene that is not springs-only) and checks the output directory, all
+//! before anything is created. A broken or missing scene, a bad option or an unusable `--out` therefore
+//! leaves the file system untouched and exits with 2; the message is drape-scene's `FILE:LINE:COL`.
+//!
+//! **One time loop, two pipelines.** [`driver`] steps a [`driver::Stepper`] (the energy pipeline or the
+//! mass-spring baseline), polls Ctrl-C between steps, and writes a frame and an energy record every N
+//! steps. Both pipelines write the same files, so the baseline can be compared with the energy model
+//! frame by frame.
+//!
+//! **Outputs that are never half-written.** Every file is written atomically (drape-mesh's
+//! `atomic_write`), and the PVD index is rewritten after each frame, so whatever stops the run (Ctrl-C,
+//! a diverging step, a full disk) leaves an index listing only complete frames and a summary saying why it
+//! stopped. An interrupted run exits with 130, a failed one with 1.
+//!
+//! **Checks that are honest at rest.** `drape check` runs drape-forces' derivative check at the rest state
+//! and at a perturbed state; at rest an elastic gradient is zero and relative gradient errors are
+//! round-off over round-off, so there only the Hessians are judged ([`check`]).
+//!
+//! **Quiet when asked, no terminal noise in logs.** The progress bar is drawn only on a terminal; with
+//! `--quiet` a successful run prints nothing at all.
 
 mod args;
 mod baseline;
+mod check;
+mod config;
 mod driver;
 mod error;
+mod info;
 mod interrupt;
 mod outdir;
+mod pipeline;
 mod progress;
+mod run;
 mod summary;
 
 use std::process::ExitCode;
 
 use clap::Parser;
 
+use crate::args::{Cli, Command};
+use crate::error::{CliError, exit};
+
 fn main() -> ExitCode {
-    let _cli = args::Cli::parse();
-    ExitCode::SUCCESS
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // --help and --version are not errors; everything else clap reports is bad usage (2).
+            let code = if e.use_stderr() {
+                exit::INPUT
+            } else {
+                exit::OK
+            };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Check(a) => check::check(a)
+            .map(|passed| ExitCode::from(if passed { exit::OK } else { exit::FAILED })),
+        Command::Info(a) => info::info(a).map(|()| ExitCode::SUCCESS),
+    };
+    result.unwrap_or_else(|e: CliError| {
+        eprintln!("drape: error: {e}");
+        e.exit_code()
+    })
 }

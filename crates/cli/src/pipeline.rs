@@ -1,0 +1,107 @@
+//! The energy pipeline as a [`Stepper`]: a drape-integrate [`Integrator`] stepping a [`Model`].
+
+use drape_integrate::{Integrator, Model, State};
+use nalgebra::Vector3;
+
+use crate::driver::{StepStats, Stepper};
+
+/// A model, its integrator, the state and the time step.
+pub struct EnergyStepper<'a> {
+    model: &'a mut Model,
+    integrator: Option<Box<dyn Integrator>>,
+    state: State,
+    dt: f64,
+}
+
+impl<'a> EnergyStepper<'a> {
+    /// Steps `model` from `state` with `integrator` and time step `dt` (s). Without an integrator
+    /// (a static solve's result) the stepper only observes the state, and [`Stepper::step`] fails.
+    pub fn new(
+        model: &'a mut Model,
+        integrator: Option<Box<dyn Integrator>>,
+        state: State,
+        dt: f64,
+    ) -> EnergyStepper<'a> {
+        EnergyStepper {
+            model,
+            integrator,
+            state,
+            dt,
+        }
+    }
+}
+
+impl Stepper for EnergyStepper<'_> {
+    fn positions(&self) -> &[Vector3<f64>] {
+        &self.state.x
+    }
+
+    fn velocities(&self) -> &[Vector3<f64>] {
+        &self.state.v
+    }
+
+    fn time(&self) -> f64 {
+        self.state.t
+    }
+
+    fn step(&mut self) -> Result<StepStats, String> {
+        let Some(integrator) = self.integrator.as_mut() else {
+            return Err("a static solve's state cannot be stepped".into());
+        };
+        let r = integrator
+            .step(self.model, &mut self.state, self.dt)
+            .map_err(|e| e.to_string())?;
+        Ok(StepStats {
+            newton_iterations: r.newton_iterations as u64,
+            line_search_backtracks: r.line_search_backtracks as u64,
+            residual: r.residual,
+            converged: r.converged,
+            assembly: r.timings.assembly,
+            factorization: r.timings.factorization,
+            solve: r.timings.solve,
+        })
+    }
+
+    fn energies(&mut self) -> Result<(f64, Vec<(String, f64)>), String> {
+        let e = self
+            .model
+            .energies(&self.state)
+            .map_err(|e| e.to_string())?;
+        let mut terms: Vec<(String, f64)> = e
+            .terms
+            .iter()
+            .map(|t| (t.name.to_string(), t.energy))
+            .collect();
+        if self.model.gravity() != Vector3::zeros() {
+            terms.push(("gravity".into(), e.gravity));
+        }
+        Ok((e.kinetic, terms))
+    }
+
+    fn forces(&mut self) -> Result<Vec<Vector3<f64>>, String> {
+        model_forces(self.model, &self.state)
+    }
+}
+
+/// The total force on every vertex (N): `-grad E(x) + m g - a v + fields(x, v, t)`.
+pub fn model_forces(model: &mut Model, state: &State) -> Result<Vec<Vector3<f64>>, String> {
+    let n = model.num_vertices();
+    let mut f = vec![0.0; 3 * n];
+    for field in model.fields() {
+        field.add_force(&state.x, &state.v, state.t, &mut f);
+    }
+    let (g, a) = (model.gravity(), model.drag());
+    let masses = model.masses().to_vec();
+    let (_, gradient) = model
+        .potential_mut()
+        .gradient(&state.x)
+        .map_err(|e| e.to_string())?;
+    Ok((0..n)
+        .map(|i| {
+            Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2])
+                - Vector3::new(gradient[3 * i], gradient[3 * i + 1], gradient[3 * i + 2])
+                + g * masses[i]
+                - state.v[i] * a
+        })
+        .collect())
+}

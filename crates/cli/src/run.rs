@@ -1,0 +1,305 @@
+//! `drape run`: validate, create the output directory, step (or solve), write the final state and the
+//! summary, and choose the exit code.
+
+use std::process::ExitCode;
+use std::time::Instant;
+
+use drape_integrate::solve_static;
+use drape_mesh::TriMesh;
+use drape_springs::{MassSpring, SymplecticEuler, SymplecticEulerParams};
+
+use crate::args::RunArgs;
+use crate::baseline::SpringsStepper;
+use crate::config::{LoadedScene, Pipeline, RunConfig};
+use crate::driver::{self, FrameTarget, Outcome, Plan, PointField, Status, Stepper};
+use crate::error::{CliError, exit};
+use crate::interrupt;
+use crate::outdir::OutputDir;
+use crate::pipeline::EnergyStepper;
+use crate::progress::Progress;
+use crate::summary::{self, EnergyRecord, NewtonStats, SceneRecord, Summary, Timing};
+
+/// What a pipeline produced, before the summary is assembled.
+struct Ran {
+    pipeline: &'static str,
+    integrator: Option<String>,
+    dt: Option<f64>,
+    time: f64,
+    outcome: Outcome,
+    static_report: Option<serde_json::Value>,
+    final_written: bool,
+}
+
+/// Runs `drape run`.
+///
+/// # Errors
+/// [`CliError::Input`] before anything is written; [`CliError::Failed`] if the output directory or the
+/// summary cannot be written. A failed or interrupted run is not an `Err`: it writes its summary, says
+/// what happened on stderr and returns exit code 1 or 130.
+pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
+    let start = Instant::now();
+    let RunConfig {
+        mut loaded,
+        pipeline,
+        steps,
+        every,
+        fields,
+        out,
+        quiet,
+    } = RunConfig::new(args)?;
+    if let Err(e) = interrupt::install()
+        && !quiet
+    {
+        eprintln!("drape: warning: {e}; Ctrl-C will end the run without a summary");
+    }
+    let is_static = matches!(pipeline, Pipeline::Static);
+    out.create(!is_static)?;
+    let plan = Plan {
+        steps,
+        every,
+        fields,
+    };
+    let mesh = loaded.scene.mesh().clone();
+    let progress = Progress::new(steps, !quiet);
+    let ran = match pipeline {
+        Pipeline::Static => run_static(&mut loaded, &mesh, &plan, &out),
+        Pipeline::Energy { dt } => {
+            let scene = &mut loaded.scene;
+            let state = scene.initial_state();
+            let integrator = scene.integrator().ok_or_else(|| {
+                CliError::Failed("the scene's dynamic solve has no integrator".into())
+            })?;
+            let name = integrator.name().to_string();
+            let mut stepper = EnergyStepper::new(scene.model_mut(), Some(integrator), state, dt);
+            run_dynamic(
+                &mesh,
+                &mut stepper,
+                &plan,
+                &out,
+                &progress,
+                "energy",
+                name,
+                dt,
+            )
+        }
+        Pipeline::Baseline { system, dt } => {
+            let mut stepper = baseline_stepper(*system, &loaded, dt)?;
+            run_dynamic(
+                &mesh,
+                &mut stepper,
+                &plan,
+                &out,
+                &progress,
+                "baseline",
+                "drape-springs symplectic-euler".into(),
+                dt,
+            )
+        }
+    };
+    progress.finish();
+
+    let mut timing = ran.outcome.timing.clone();
+    timing.total = start.elapsed().as_secs_f64();
+    let status = ran.outcome.status.clone();
+    let record = Summary {
+        drape_version: env!("CARGO_PKG_VERSION"),
+        command: "run",
+        scene: SceneRecord {
+            name: loaded.short_name(),
+            file: loaded.file.as_ref().map(|f| f.display().to_string()),
+            echo: serde_json::Value::String(loaded.scene.echo().to_string()),
+        },
+        pipeline: ran.pipeline,
+        integrator: ran.integrator,
+        status: status.describe(),
+        dt: ran.dt,
+        steps_planned: steps,
+        steps_completed: ran.outcome.steps_completed,
+        time: ran.time,
+        output_every: (!is_static).then_some(every),
+        frames: ran.outcome.frames,
+        energies: ran.outcome.energies,
+        newton: ran.outcome.newton,
+        timing,
+        static_report: ran.static_report,
+        final_state: ran.final_written.then(|| "final.vtu".to_string()),
+    };
+    summary::write(&out.summary(), &record)?;
+
+    let dir = out.root().display();
+    Ok(match status {
+        Status::Completed => {
+            if !quiet {
+                if is_static {
+                    println!(
+                        "drape: solved {} statically; wrote {dir}",
+                        record.scene.name
+                    );
+                } else {
+                    println!(
+                        "drape: ran {} for {} steps ({} frames); wrote {dir}",
+                        record.scene.name,
+                        record.steps_completed,
+                        record.frames.len()
+                    );
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Status::Interrupted(n) => {
+            eprintln!(
+                "drape: interrupted at step {n} of {steps}; {} complete frames, final.vtu and summary.json \
+                 are in {dir}",
+                record.frames.len()
+            );
+            ExitCode::from(exit::INTERRUPTED)
+        }
+        Status::Failed(m) => {
+            eprintln!(
+                "drape: error: the run failed: {m}\n  the frames finished before it and summary.json are in {dir}"
+            );
+            ExitCode::from(exit::FAILED)
+        }
+    })
+}
+
+/// The baseline's stepper: the scene's cloth as drape-springs builds it, from the scene's initial state.
+fn baseline_stepper(
+    system: MassSpring,
+    loaded: &LoadedScene,
+    dt: f64,
+) -> Result<SpringsStepper, CliError> {
+    let euler = SymplecticEuler::new(SymplecticEulerParams { h: dt }).map_err(CliError::input)?;
+    let initial = loaded.scene.initial_state();
+    let state = drape_springs::State {
+        x: initial.x,
+        v: initial.v,
+        t: initial.t,
+    };
+    Ok(SpringsStepper::new(system, euler, state))
+}
+
+/// The fields of final.vtu: `displacement` first, then the scene's others.
+fn final_fields(fields: &[PointField]) -> Vec<PointField> {
+    let mut all = vec![PointField::Displacement];
+    all.extend(fields.iter().filter(|&&f| f != PointField::Displacement));
+    all
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_dynamic(
+    mesh: &TriMesh,
+    stepper: &mut dyn Stepper,
+    plan: &Plan,
+    out: &OutputDir,
+    progress: &Progress,
+    pipeline: &'static str,
+    integrator: String,
+    dt: f64,
+) -> Ran {
+    let mut outcome = driver::run(mesh, stepper, plan, out, progress);
+    let mut final_written = false;
+    if !matches!(outcome.status, Status::Failed(_)) {
+        let start = Instant::now();
+        match driver::write_frame(
+            mesh,
+            stepper,
+            &final_fields(&plan.fields),
+            FrameTarget::File(&out.final_vtu()),
+        ) {
+            Ok(()) => final_written = true,
+            Err(e) => outcome.status = Status::Failed(format!("writing final.vtu: {e}")),
+        }
+        outcome.timing.output += start.elapsed().as_secs_f64();
+    }
+    Ran {
+        pipeline,
+        integrator: Some(integrator),
+        dt: Some(dt),
+        time: stepper.time(),
+        outcome,
+        static_report: None,
+        final_written,
+    }
+}
+
+fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &OutputDir) -> Ran {
+    let scene = &mut loaded.scene;
+    let params = scene.static_params().unwrap_or_default();
+    let mut state = scene.initial_state();
+    let mut outcome = Outcome {
+        status: Status::Completed,
+        steps_completed: 0,
+        frames: Vec::new(),
+        energies: Vec::new(),
+        newton: NewtonStats::default(),
+        timing: Timing::default(),
+    };
+    let start = Instant::now();
+    let result = solve_static(scene.model_mut(), &mut state, &params);
+    let mut static_report = None;
+    match result {
+        Ok(r) => {
+            outcome.timing.add_step(
+                start.elapsed(),
+                r.timings.assembly,
+                r.timings.factorization,
+                r.timings.solve,
+            );
+            outcome.newton.add(
+                r.newton_iterations as u64,
+                r.line_search_backtracks as u64,
+                r.residual,
+                r.converged,
+            );
+            outcome.newton.finish(r.load_steps as u64);
+            static_report = Some(serde_json::json!({
+                "load_steps": r.load_steps,
+                "newton_iterations": r.newton_iterations,
+                "residual": r.residual,
+                "converged": r.converged,
+                "regularizations": r.regularizations,
+                "line_search_backtracks": r.line_search_backtracks,
+            }));
+            if !r.converged {
+                outcome.status = Status::Failed(format!(
+                    "the static solve did not converge: relative residual {:.3e} after {} Newton \
+                     iterations over {} load steps; raise `[solve] max_iterations` or `load_steps`",
+                    r.residual, r.newton_iterations, r.load_steps
+                ));
+            }
+        }
+        Err(e) => outcome.status = Status::Failed(format!("static solve: {e}")),
+    }
+    let t = state.t;
+    let mut final_written = false;
+    if outcome.status == Status::Completed {
+        let start = Instant::now();
+        let mut stepper = EnergyStepper::new(scene.model_mut(), None, state, 0.0);
+        let written = stepper.energies().and_then(|(kinetic, terms)| {
+            outcome
+                .energies
+                .push(EnergyRecord::new(0, t, kinetic, &terms));
+            driver::write_frame(
+                mesh,
+                &mut stepper,
+                &final_fields(&plan.fields),
+                FrameTarget::File(&out.final_vtu()),
+            )
+        });
+        match written {
+            Ok(()) => final_written = true,
+            Err(e) => outcome.status = Status::Failed(format!("writing final.vtu: {e}")),
+        }
+        outcome.timing.output += start.elapsed().as_secs_f64();
+    }
+    Ran {
+        pipeline: "static",
+        integrator: None,
+        dt: None,
+        time: t,
+        outcome,
+        static_report,
+        final_written,
+    }
+}

@@ -1,0 +1,121 @@
+//! Bad input: a clear message with the place, exit code 2, and nothing written.
+
+mod common;
+
+use common::*;
+
+fn assert_nothing_written(out: &std::path::Path) {
+    assert!(
+        !out.exists(),
+        "{} must not exist after a failed validation",
+        out.display()
+    );
+}
+
+#[test]
+fn a_missing_scene_file_is_named_and_nothing_is_written() {
+    let dir = temp_dir("missing");
+    let out = dir.join("out");
+    let o = run(drape()
+        .args(["run", "no/such/scene.toml", "--out"])
+        .arg(&out));
+    assert_exit(&o, 2);
+    assert!(stderr(&o).contains("no/such/scene.toml"), "{}", stderr(&o));
+    assert_nothing_written(&out);
+    // Nor under the default directory.
+    let o = run(drape().current_dir(&dir).args(["run", "no_such.toml"]));
+    assert_exit(&o, 2);
+    assert_nothing_written(&dir.join("drape-out"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_toml_syntax_error_gives_file_line_and_nothing_is_written() {
+    let dir = temp_dir("syntax");
+    let text = std::fs::read_to_string(scene("default.toml")).unwrap();
+    // Break line 3 (whatever it holds): an unterminated string.
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    while lines.len() < 3 {
+        lines.push(String::new());
+    }
+    lines[2] = "broken = \"unterminated".into();
+    let path = write_scene(&dir, "broken.toml", &lines.join("\n"));
+    let out = dir.join("out");
+    let o = run(drape().arg("run").arg(&path).arg("--out").arg(&out));
+    assert_exit(&o, 2);
+    let err = stderr(&o);
+    assert!(err.contains("broken.toml:3"), "file:line in {err}");
+    assert_nothing_written(&out);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_unknown_key_gives_file_line_for_every_command() {
+    let dir = temp_dir("unknown-key");
+    let text = std::fs::read_to_string(scene("default.toml")).unwrap();
+    let path = write_scene(&dir, "typo.toml", &format!("nonsense_key = 3\n{text}"));
+    for cmd in ["check", "info"] {
+        let o = run(drape().current_dir(&dir).arg(cmd).arg(&path));
+        assert_exit(&o, 2);
+        let err = stderr(&o);
+        assert!(err.contains("typo.toml:1"), "{cmd}: file:line in {err}");
+        assert!(err.contains("nonsense_key"), "{cmd}: the key in {err}");
+    }
+    let out = dir.join("out");
+    let o = run(drape()
+        .current_dir(&dir)
+        .arg("run")
+        .arg(&path)
+        .arg("--out")
+        .arg(&out));
+    assert_exit(&o, 2);
+    let err = stderr(&o);
+    assert!(err.contains("typo.toml:1"), "file:line in {err}");
+    assert!(err.contains("nonsense_key"), "the key in {err}");
+    assert_nothing_written(&out);
+    assert_nothing_written(&dir.join("drape-out"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_output_path_that_is_a_file_is_refused_before_running() {
+    let dir = temp_dir("out-file");
+    let file = write_scene(&dir, "occupied", "keep me");
+    let o = run(drape().args(["run", "--steps", "1", "--out"]).arg(&file));
+    assert_exit(&o, 2);
+    assert!(stderr(&o).contains("not a directory"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_usage_exits_2() {
+    for args in [
+        &["run", "--steps", "0"][..],
+        &["run", "--steps", "-3"],
+        &["run", "--no-such-option"],
+        &["frobnicate"],
+    ] {
+        let dir = temp_dir("usage");
+        let o = run(drape().current_dir(&dir).args(args));
+        assert_exit(&o, 2);
+        assert!(!stderr(&o).is_empty());
+        assert_nothing_written(&dir.join("drape-out"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
+#[test]
+fn steps_on_a_static_scene_is_refused() {
+    let dir = temp_dir("static-steps");
+    let out = dir.join("out");
+    let o = run(drape()
+        .arg("run")
+        .arg(scene("membrane_static.toml"))
+        .args(["--steps", "3", "--out"])
+        .arg(&out));
+    assert_exit(&o, 2);
+    assert!(stderr(&o).contains("--steps"), "{}", stderr(&o));
+    assert_nothing_written(&out);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,71 @@
+//! Ctrl-C: SIGINT during a run keeps every complete frame, writes a summary saying where the run
+//! stopped, and exits with 130.
+
+mod common;
+
+use std::time::{Duration, Instant};
+
+use common::*;
+
+#[test]
+fn sigint_after_the_first_frames_keeps_them_and_says_where_the_run_stopped() {
+    let out = temp_dir("sigint").join("out");
+    // Far more steps than the test will let it take.
+    let mut child = drape()
+        .args(["run", "--quiet", "--steps", "1000000", "--out"])
+        .arg(&out)
+        .arg(scene("default.toml"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for a frame after the initial one to be listed.
+    let pvd = out.join("run.pvd");
+    let start = Instant::now();
+    loop {
+        if pvd.is_file() && pvd_frames(&pvd).len() >= 2 {
+            break;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("drape ended before it was interrupted: {status:?}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no frame after two minutes"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_exit(&o, 130);
+
+    let s = summary(&out);
+    let status = s["status"].as_str().unwrap();
+    let n = s["steps_completed"].as_u64().unwrap();
+    assert_eq!(status, format!("interrupted at step {n}"));
+    assert!((1..1_000_000).contains(&n));
+
+    // Every listed frame exists and is complete; the summary lists the same frames, none past step n.
+    let frames = pvd_frames(&pvd);
+    assert!(frames.len() >= 2);
+    let listed = s["frames"].as_array().unwrap();
+    assert_eq!(listed.len(), frames.len());
+    for ((_, file), rec) in frames.iter().zip(listed) {
+        let v = Vtu::read(&out.join(file));
+        assert!(!v.points.is_empty());
+        assert_eq!(rec["file"].as_str(), Some(file.as_str()));
+        assert!(rec["step"].as_u64().unwrap() <= n);
+    }
+    assert_eq!(s["energies"].as_array().unwrap().len(), frames.len());
+    // The final state of the last complete step was written.
+    let fin = Vtu::read(&out.join("final.vtu"));
+    assert_eq!(
+        fin.points.len(),
+        Vtu::read(&out.join(&frames[0].1)).points.len()
+    );
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}

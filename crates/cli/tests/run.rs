@@ -1,0 +1,175 @@
+//! `drape run`: the outputs of a dynamic run and of a static solve, read back from disk.
+
+mod common;
+
+use common::*;
+
+/// The default scene's mesh size, read from its own output rather than assumed.
+fn check_dynamic_outputs(out: &std::path::Path, steps: u64) -> serde_json::Value {
+    let s = summary(out);
+    assert_eq!(s["status"], "completed", "{s:#}");
+    assert_eq!(s["steps_completed"].as_u64(), Some(steps));
+    let every = s["output_every"].as_u64().expect("output_every") as usize;
+    assert!(every >= 1);
+
+    // run.pvd lists frame 0, every `every` steps and the last step, each file complete, times
+    // increasing.
+    let frame_steps: Vec<u64> = (0..=steps)
+        .filter(|&k| k % every as u64 == 0 || k == steps)
+        .collect();
+    let frames = pvd_frames(&out.join("run.pvd"));
+    assert_eq!(frames.len(), frame_steps.len());
+    for w in frames.windows(2) {
+        assert!(w[1].0 > w[0].0, "PVD times increase: {frames:?}");
+    }
+    let listed: Vec<&str> = frames.iter().map(|(_, f)| f.as_str()).collect();
+    let on_disk = std::fs::read_dir(out.join("frames")).unwrap().count();
+    assert_eq!(on_disk, frames.len(), "no unlisted frame files");
+
+    // One energy record per output step, at the frames' steps and times.
+    let energies = s["energies"].as_array().unwrap();
+    assert_eq!(energies.len(), frames.len());
+    let summary_frames = s["frames"].as_array().unwrap();
+    for (k, ((t, file), e)) in frames.iter().zip(energies).enumerate() {
+        assert_eq!(e["step"].as_u64(), Some(frame_steps[k]));
+        let te = e["time"].as_f64().unwrap();
+        assert!((te - t).abs() <= 1e-12 * t.abs().max(1.0));
+        assert_eq!(summary_frames[k]["file"].as_str(), Some(file.as_str()));
+        let kinetic = e["kinetic"].as_f64().unwrap();
+        assert!(kinetic >= 0.0 && kinetic.is_finite());
+        let potential = e["potential"].as_object().unwrap();
+        assert!(!potential.is_empty());
+        let sum: f64 = kinetic + potential.values().map(|v| v.as_f64().unwrap()).sum::<f64>();
+        let total = e["total"].as_f64().unwrap();
+        assert!((sum - total).abs() <= 1e-12 * total.abs().max(1.0));
+    }
+    // The cloth was at rest at step 0 and moves afterwards.
+    assert_eq!(energies[0]["kinetic"].as_f64(), Some(0.0));
+    assert!(energies.last().unwrap()["kinetic"].as_f64().unwrap() > 0.0);
+
+    // Every frame has the mesh's points, and final.vtu is the last frame's state with a displacement.
+    let first = Vtu::read(&out.join(listed[0]));
+    let last = Vtu::read(&out.join(listed[listed.len() - 1]));
+    let fin = Vtu::read(&out.join("final.vtu"));
+    assert_eq!(fin.points.len(), first.points.len());
+    assert_eq!(fin.cells, first.cells);
+    let u = fin.vectors("displacement");
+    for ((p, p0), u) in fin.points.iter().zip(&first.points).zip(&u) {
+        for k in 0..3 {
+            assert!((p[k] - p0[k] - u[k]).abs() <= 1e-12 * (1.0 + p0[k].abs()));
+        }
+    }
+    assert_eq!(
+        fin.points, last.points,
+        "final.vtu is the last frame's state"
+    );
+    s
+}
+
+#[test]
+fn run_without_a_scene_runs_the_embedded_default_and_reports_where_it_wrote() {
+    let cwd = temp_dir("default");
+    let steps = 5;
+    let o = run(drape()
+        .current_dir(&cwd)
+        .args(["run", "--steps", &steps.to_string()]));
+    assert_exit(&o, 0);
+    let out = cwd.join("drape-out/default");
+    assert!(
+        stdout(&o).contains("drape-out/default"),
+        "stdout names the output directory: {}",
+        stdout(&o)
+    );
+    let s = check_dynamic_outputs(&out, steps);
+    assert_eq!(s["scene"]["file"], serde_json::Value::Null);
+    assert_eq!(s["pipeline"], "energy");
+    // The default scene is implicit: Newton iterated on every step.
+    assert!(s["newton"]["iterations_total"].as_u64().unwrap() >= steps);
+    std::fs::remove_dir_all(&cwd).unwrap();
+}
+
+#[test]
+fn a_second_run_into_the_same_directory_leaves_no_stale_frames() {
+    let out = temp_dir("rerun").join("out");
+    let scene = scene("default.toml");
+    let first = run(drape()
+        .args(["run", "--quiet", "--steps", "8", "--out"])
+        .arg(&out)
+        .arg(&scene));
+    assert_exit(&first, 0);
+    let second = run(drape()
+        .args(["run", "--quiet", "--steps", "2", "--out"])
+        .arg(&out)
+        .arg(&scene));
+    assert_exit(&second, 0);
+    check_dynamic_outputs(&out, 2);
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn quiet_prints_nothing_on_success() {
+    let out = temp_dir("quiet").join("out");
+    let o = run(drape()
+        .args(["run", "--quiet", "--steps", "2", "--out"])
+        .arg(&out)
+        .arg(scene("default.toml")));
+    assert_exit(&o, 0);
+    assert_eq!(stdout(&o), "");
+    assert_eq!(stderr(&o), "");
+    assert!(out.join("summary.json").is_file());
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn membrane_static_sags_down_and_pinned_vertices_stay() {
+    let out = temp_dir("static").join("sag");
+    let o = run(drape()
+        .args(["run", "--quiet"])
+        .arg(scene("membrane_static.toml"))
+        .arg("--out")
+        .arg(&out));
+    assert_exit(&o, 0);
+    let s = summary(&out);
+    assert_eq!(s["status"], "completed", "{s:#}");
+    assert_eq!(s["pipeline"], "static");
+    assert!(s["static_report"].is_object(), "{s:#}");
+    assert!(!out.join("run.pvd").exists() && !out.join("frames").exists());
+
+    let fin = Vtu::read(&out.join("final.vtu"));
+    assert_eq!(fin.points.len(), 13 * 7);
+    let u = fin.vectors("displacement");
+    let scale = u
+        .iter()
+        .map(|d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt())
+        .fold(0.0, f64::max);
+    assert!(scale > 0.0, "the membrane moved");
+    // Gravity is -y: the displacement points down on the whole, and no vertex rises noticeably.
+    let mean_y: f64 = u.iter().map(|d| d[1]).sum::<f64>() / u.len() as f64;
+    assert!(mean_y < 0.0, "mean vertical displacement {mean_y}");
+    assert!(u.iter().all(|d| d[1] <= 1e-9 * scale));
+    // Pinned vertices: the scene's own info lists how many DOFs are pinned; exactly those vertices
+    // have zero displacement.
+    let info = run(drape().arg("info").arg(scene("membrane_static.toml")));
+    assert_exit(&info, 0);
+    let pinned_dofs = number_after(&stdout(&info), "pinned DOFs");
+    let fixed = u.iter().filter(|d| d.iter().all(|c| *c == 0.0)).count();
+    assert!(pinned_dofs > 0.0);
+    assert_eq!(
+        3 * fixed,
+        pinned_dofs as usize,
+        "zero displacement exactly at the pins"
+    );
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
+/// The first number on the line of `text` containing `label`.
+pub fn number_after(text: &str, label: &str) -> f64 {
+    let line = text
+        .lines()
+        .find(|l| l.contains(label))
+        .unwrap_or_else(|| panic!("no line with {label:?} in\n{text}"));
+    let rest = &line[line.find(label).unwrap() + label.len()..];
+    rest.split(|c: char| !(c.is_ascii_digit() || ".eE+-".contains(c)))
+        .find_map(|t| t.parse::<f64>().ok())
+        .unwrap_or_else(|| panic!("no number after {label:?} in {line:?}"))
+}
