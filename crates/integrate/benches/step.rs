@@ -1,0 +1,85 @@
+//! The CLI's default scene (a 1 m square cloth pinned at two corners, StVK membrane + hinge bending,
+//! gravity, drag, backward Euler at dt = 1/60 s) at 64^2, 128^2 and 256^2 cells: Newton iterations per
+//! step, the time split per step, the symbolic analysis (once), the ratio of the time per Newton iteration
+//! to one numeric Cholesky factorisation, and the peak RSS. Plain harness: `cargo bench -p drape-integrate`.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane, lumped_masses};
+use drape_forces::{Energy, Potential, ReducedAd};
+use drape_integrate::{BackwardEuler, Integrator, Model, Pins, State, StepReport};
+use drape_mesh::Grid;
+use nalgebra::Vector3;
+
+fn peak_rss_mb() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|kb| kb.parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    println!(
+        "cells  dofs    symbolic  steps  newton/step  assembly/step  factor/step  solve/step  step      \
+         per-newton  numeric-llt  ratio  regul.  peak-RSS"
+    );
+    for (cells, steps) in [(64usize, 8usize), (128, 4), (256, 2)] {
+        let grid = Grid::new([cells, cells], [1.0, 1.0]);
+        let mesh = grid.build()?;
+        let n = mesh.num_vertices();
+        let material = PlaneStress::new("cloth", 1.0e6, 0.3, 5.0e-4)?;
+        let terms: Vec<Box<dyn Energy>> = vec![
+            Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(&mesh, material, RestFrame::Flattened)?))),
+            Box::new(ReducedAd::new(Arc::new(HingeBending::new(&mesh, material)?))),
+        ];
+        let potential = Potential::new(n, terms)?;
+        let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
+        let mut model = Model::new(lumped_masses(&mesh, 0.2)?, potential)?
+            .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+            .with_drag(1e-4)?
+            .with_pins(pins)?;
+        let mut state = State::at_rest(&mesh);
+        let mut be = BackwardEuler::default();
+        let dt = 1.0 / 60.0;
+        // the first step pays the symbolic analysis
+        be.step(&mut model, &mut state, dt)?;
+        let symbolic = model.symbolic_time().unwrap_or_default();
+        let mut total = StepReport::default();
+        let start = Instant::now();
+        for _ in 0..steps {
+            let r = be.step(&mut model, &mut state, dt)?;
+            total.newton_iterations += r.newton_iterations;
+            total.regularizations += r.regularizations;
+            total.timings.assembly += r.timings.assembly;
+            total.timings.factorization += r.timings.factorization;
+            total.timings.solve += r.timings.solve;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let s = steps as f64;
+        let iterations = total.newton_iterations.max(1) as f64;
+        let factorizations = (total.newton_iterations + total.regularizations).max(1) as f64;
+        let llt = total.timings.factorization.as_secs_f64() / factorizations;
+        let per_newton = wall / iterations;
+        println!(
+            "{cells:>5}  {:>6}  {:>7.3}s  {steps:>5}  {:>11.2}  {:>12.3}s  {:>10.3}s  {:>9.3}s  {:>7.3}s  {:>9.3}s  \
+             {:>10.3}s  {:>5.2}  {:>6}  {:>6.0} MB",
+            3 * (n - 2),
+            symbolic.as_secs_f64(),
+            iterations / s,
+            total.timings.assembly.as_secs_f64() / s,
+            total.timings.factorization.as_secs_f64() / s,
+            total.timings.solve.as_secs_f64() / s,
+            wall / s,
+            per_newton,
+            llt,
+            per_newton / llt,
+            total.regularizations,
+            peak_rss_mb(),
+        );
+    }
+    Ok(())
+}
