@@ -62,6 +62,11 @@ pub struct CheckArgs {
     /// Seed of the perturbation.
     #[arg(long, value_name = "S", default_value_t = 1)]
     pub seed: u64,
+
+    /// Pass threshold of the finite-difference comparisons (gradient and Hessian, relative error at
+    /// the best step).
+    #[arg(long, value_name = "T", default_value_t = 1e-6)]
+    pub fd_tolerance: f64,
 }
 
 #[derive(Debug, Args)]

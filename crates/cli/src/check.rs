@@ -41,6 +41,12 @@ pub fn check(args: CheckArgs) -> Result<bool, CliError> {
             args.amplitude
         )));
     }
+    if !(args.fd_tolerance.is_finite() && args.fd_tolerance > 0.0) {
+        return Err(CliError::Input(format!(
+            "--fd-tolerance {} is out of range: give a positive relative error, for example 1e-6",
+            args.fd_tolerance
+        )));
+    }
     if args.max_vertices == 0 {
         return Err(CliError::Input(
             "--max-vertices 0 checks nothing: give 1 or more".into(),
@@ -51,10 +57,12 @@ pub fn check(args: CheckArgs) -> Result<bool, CliError> {
     let terms = scene.checkable_terms().map_err(CliError::input)?;
     let energies = scene.model().potential().terms();
     let rest: Vec<Vector3<f64>> = scene.mesh().positions().to_vec();
-    let options = CheckOptions {
+    let mut options = CheckOptions {
         max_vertices: Some(args.max_vertices),
         ..CheckOptions::default()
     };
+    options.tolerances.fd_gradient = args.fd_tolerance;
+    options.tolerances.fd_hessian = args.fd_tolerance;
     let fail = |e: drape_forces::EvalError| CliError::Failed(format!("{}: {e}", scene.name()));
     // The scene's own adapter of term i, when the model lists the terms in the same order.
     let aligned = energies.len() == terms.len()
@@ -74,9 +82,10 @@ pub fn check(args: CheckArgs) -> Result<bool, CliError> {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "drape check {}: {} terms, at the rest state and at a perturbed state (amplitude {}, seed {})",
+        "drape check {}: {} term{}, at the rest state and at a perturbed state (amplitude {}, seed {})",
         scene.name(),
         terms.len(),
+        if terms.len() == 1 { "" } else { "s" },
         args.amplitude,
         args.seed
     );
@@ -125,7 +134,12 @@ pub fn check(args: CheckArgs) -> Result<bool, CliError> {
     }
     let _ = writeln!(out);
     if failed.is_empty() {
-        let _ = writeln!(out, "all {} terms pass at both states", terms.len());
+        let _ = writeln!(
+            out,
+            "PASSED: all {} of {} at both states",
+            terms.len(),
+            scene.name()
+        );
     } else {
         let _ = writeln!(out, "FAILED: {}", failed.join("; "));
     }

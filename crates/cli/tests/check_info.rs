@@ -29,6 +29,41 @@ fn check_passes_on_a_valid_scene_with_a_table_per_term_and_state() {
 }
 
 #[test]
+fn check_exits_1_and_says_fail_when_a_comparison_misses_its_tolerance() {
+    // Central differences cannot reach 1e-14 relative (their best is near 1e-10): every term fails.
+    let o = run(drape()
+        .arg("check")
+        .arg(scene("membrane_static.toml"))
+        .args(["--fd-tolerance", "1e-14"]));
+    assert_exit(&o, 1);
+    let out = stdout(&o);
+    assert!(out.contains("FAIL: FD Hessian"), "{out}");
+    assert!(out.contains("FAIL: one-ring FD gradient"), "{out}");
+    assert!(
+        out.contains("FAILED: stvk at the rest state; stvk at the perturbed state"),
+        "{out}"
+    );
+}
+
+#[test]
+fn check_refuses_bad_options_with_2() {
+    for args in [
+        &["--amplitude", "0"][..],
+        &["--amplitude", "nan"],
+        &["--fd-tolerance=-1"],
+        &["--max-vertices", "0"],
+    ] {
+        let o = run(drape()
+            .arg("check")
+            .arg(scene("membrane_static.toml"))
+            .args(args));
+        assert_exit(&o, 2);
+        let option = args[0].split('=').next().unwrap();
+        assert!(stderr(&o).contains(option), "{args:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
 fn check_runs_the_default_scene_when_none_is_given() {
     let o = run(drape().arg("check"));
     assert_exit(&o, 0);
