@@ -136,8 +136,9 @@ pub fn check(args: CheckArgs) -> Result<bool, CliError> {
     if failed.is_empty() {
         let _ = writeln!(
             out,
-            "PASSED: all {} of {} at both states",
+            "PASSED: {} term{} of {} at both states",
             terms.len(),
+            if terms.len() == 1 { "" } else { "s" },
             scene.name()
         );
     } else {
