@@ -11,6 +11,8 @@
 //! | [`energy`] | drape-energy | energy terms written once, generic over the scalar; rest data; masses |
 //! | [`forces`] | drape-forces | AD, reduced AD, hand-derived and one-ring FD derivatives; sparse Hessian; checks |
 //! | [`springs`] | drape-springs | the classic mass-spring cloth, an independent baseline |
+//! | [`integrate`] | drape-integrate | explicit and implicit integrators, static equilibrium, pins, fields, sparse Cholesky |
+//! | [`scene`] | drape-scene | TOML scene files, validated, built into a model that holds only what they declare |
 //!
 //! A model is a [`forces::Potential`]: the sum of the terms a problem declares, each wrapped in the
 //! differentiation method of your choice, with its Hessian pattern built once.
@@ -41,7 +43,9 @@
 
 pub use drape_energy as energy;
 pub use drape_forces as forces;
+pub use drape_integrate as integrate;
 pub use drape_mesh as mesh;
+pub use drape_scene as scene;
 pub use drape_springs as springs;
 /// The linear algebra types of every interface.
 pub use nalgebra;

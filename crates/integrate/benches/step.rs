@@ -1,5 +1,6 @@
-//! The CLI's default scene (a 1 m square cloth pinned at two corners, StVK membrane + hinge bending,
-//! gravity, drag, backward Euler at dt = 1/60 s) at 64^2, 128^2 and 256^2 cells: Newton iterations per
+//! The CLI's default scene (`docs/scenes/default.toml`: a 1 m square cloth held flat by two adjacent
+//! corners and released, StVK membrane + hinge bending, gravity, drag, backward Euler at dt = 1/60 s with
+//! no projection (regularise-and-retry); the same constants) at 64^2, 128^2 and 256^2 cells: Newton iterations per
 //! step, the time split per step, the symbolic analysis (once), the ratio of the time per Newton iteration
 //! to one numeric Cholesky factorisation, and the peak RSS. Plain harness: `cargo bench -p drape-integrate`.
 
@@ -7,9 +8,9 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane, lumped_masses};
-use drape_forces::{Energy, Potential, ReducedAd};
-use drape_integrate::{BackwardEuler, Integrator, Model, Pins, State, StepReport};
-use drape_mesh::Grid;
+use drape_forces::{Energy, Potential, Projection, ReducedAd};
+use drape_integrate::{BackwardEuler, Integrator, Model, NewtonParams, Pins, State, StepReport};
+use drape_mesh::{Diagonal, Grid};
 use nalgebra::Vector3;
 
 fn peak_rss_mb() -> f64 {
@@ -28,22 +29,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
          per-newton  numeric-llt  ratio  regul.  peak-RSS"
     );
     for (cells, steps) in [(64usize, 8usize), (128, 4), (256, 2)] {
-        let grid = Grid::new([cells, cells], [1.0, 1.0]);
+        let grid = Grid::new([cells, cells], [1.0, 1.0]).diagonal(Diagonal::Alternating);
         let mesh = grid.build()?;
         let n = mesh.num_vertices();
-        let material = PlaneStress::new("cloth", 1.0e6, 0.3, 5.0e-4)?;
+        let material = PlaneStress::new("cloth", 5.0e5, 0.3, 1.0e-3)?;
         let terms: Vec<Box<dyn Energy>> = vec![
-            Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(&mesh, material, RestFrame::Flattened)?))),
-            Box::new(ReducedAd::new(Arc::new(HingeBending::new(&mesh, material)?))),
+            Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+                &mesh,
+                material,
+                RestFrame::Flattened,
+            )?))),
+            Box::new(ReducedAd::new(Arc::new(HingeBending::new(
+                &mesh, material,
+            )?))),
         ];
         let potential = Potential::new(n, terms)?;
         let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
         let mut model = Model::new(lumped_masses(&mesh, 0.2)?, potential)?
             .with_gravity(Vector3::new(0.0, 0.0, -9.81))
-            .with_drag(1e-4)?
+            .with_drag(0.002)?
             .with_pins(pins)?;
         let mut state = State::at_rest(&mesh);
-        let mut be = BackwardEuler::default();
+        let mut be = BackwardEuler::new(NewtonParams {
+            projection: Projection::None,
+            ..NewtonParams::default()
+        });
         let dt = 1.0 / 60.0;
         // the first step pays the symbolic analysis
         be.step(&mut model, &mut state, dt)?;

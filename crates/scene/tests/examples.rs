@@ -143,16 +143,21 @@ fn the_default_scene_takes_a_few_steps() {
             .unwrap_or_else(|e| panic!("{e}"));
         assert!(r.converged);
     }
-    // The free cloth falls (gravity along -z), the pinned corners stay.
+    // The free cloth falls (gravity along -y, the cloth starts horizontal), the pinned corners stay.
     let rest = scene.mesh().positions();
-    let mean_dz: f64 = state
+    let mean_dy: f64 = state
         .x
         .iter()
         .zip(rest)
-        .map(|(a, b)| a.z - b.z)
+        .map(|(a, b)| a.y - b.y)
         .sum::<f64>()
         / rest.len() as f64;
-    assert!(mean_dz < 0.0);
+    assert!(mean_dy < 0.0);
+    for v in 0..rest.len() {
+        if scene.model().pins().is_pinned(v) {
+            assert_eq!(state.x[v], rest[v]);
+        }
+    }
 }
 
 #[test]
