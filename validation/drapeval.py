@@ -1,0 +1,153 @@
+"""Shared helpers for drape's validation: find the repository, build the `drape` binary once, run scenes.
+
+Every drape number in `validation/` comes from the real `drape` binary (`drape run SCENE --out DIR -q`) on
+a scene file, read back with meshio and json; nothing of drape is re-implemented in Python. A scene is
+either a file under `validation/scenes/` or TOML text (optionally with `{placeholders}` filled by
+`str.format`) written to a temporary folder.
+
+    from drapeval import run_scene, scene_text
+    result = run_scene(scene_text("membrane_linear.toml", nx=12, ny=6, gy=-1e-4))
+    result.points, result.displacement, result.summary
+
+The binary is built with `cargo build --release -p drape-cli` the first time `drape_binary()` is called in
+a process (cached), unless the environment variable `DRAPE_BIN` names an existing binary.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+"""The repository root (the folder holding the workspace Cargo.toml)."""
+
+VALIDATION = REPO / "validation"
+SCENES = VALIDATION / "scenes"
+FIGURES = VALIDATION / "figures"
+
+
+class DrapeError(RuntimeError):
+    """The drape binary could not be built, or a run failed (its stderr is in the message)."""
+
+
+@functools.cache
+def drape_binary() -> Path:
+    """The release `drape` binary, built once per process (`cargo build --release -p drape-cli`)."""
+    env = os.environ.get("DRAPE_BIN")
+    if env:
+        path = Path(env)
+        if not path.is_file():
+            raise DrapeError(f"DRAPE_BIN={env} is not a file; unset it to build target/release/drape")
+        return path
+    cmd = ["cargo", "build", "--quiet", "--release", "-p", "drape-cli"]
+    done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise DrapeError(f"{' '.join(cmd)} failed ({done.returncode}):\n{done.stderr}")
+    path = REPO / "target" / "release" / "drape"
+    if not path.is_file():
+        raise DrapeError(f"cargo built drape-cli but {path} does not exist")
+    return path
+
+
+def scene_text(name: str, **values) -> str:
+    """The text of `validation/scenes/NAME`, with `{key}` placeholders filled from `values` (str.format;
+    literal braces in the TOML are written `{{ }}`). Without values the file is returned as is."""
+    text = (SCENES / name).read_text()
+    return text.format(**values) if values else text
+
+
+@dataclass
+class Result:
+    """What one drape run produced."""
+
+    points: np.ndarray
+    """Final positions, (n, 3)."""
+    displacement: np.ndarray
+    """Final displacement x - X, (n, 3)."""
+    triangles: np.ndarray
+    """Triangles, (m, 3), drape's vertex order."""
+    summary: dict
+    """summary.json."""
+    out: Path
+    """The output folder."""
+
+    @property
+    def rest(self) -> np.ndarray:
+        """Rest positions X = x - u."""
+        return self.points - self.displacement
+
+
+def read_vtu(path: Path):
+    """meshio.read, with meshio's sys.exit on an unreadable file turned into a DrapeError."""
+    import meshio
+
+    try:
+        return meshio.read(path)
+    except SystemExit as e:  # meshio calls sys.exit(1) on some read failures
+        raise DrapeError(f"meshio could not read {path} (SystemExit {e.code})") from None
+
+
+def run_scene(scene: str | Path, out: Path | None = None, extra_args=()) -> Result:
+    """Runs `drape run SCENE --out OUT -q`. `scene` is a path to a scene file or the TOML text itself
+    (written to `OUT/scene.toml`). `out` defaults to a fresh temporary folder. Raises DrapeError when drape
+    exits non-zero or the run did not complete."""
+    if out is None:
+        out = Path(tempfile.mkdtemp(prefix="drapeval_"))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if isinstance(scene, Path):
+        path = scene
+    else:
+        path = out / "scene.toml"
+        path.write_text(scene)
+    cmd = [str(drape_binary()), "run", str(path), "--out", str(out / "run"), "-q", *map(str, extra_args)]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise DrapeError(f"{' '.join(cmd)} exited {done.returncode}:\n{done.stderr}")
+    summary = json.loads((out / "run" / "summary.json").read_text())
+    if summary.get("status") != "completed":
+        raise DrapeError(f"{path}: status {summary.get('status')!r}")
+    mesh = read_vtu(out / "run" / "final.vtu")
+    tri = [c.data for c in mesh.cells if c.type == "triangle"]
+    if len(tri) != 1:
+        raise DrapeError(f"{out}/run/final.vtu: expected one block of triangles")
+    return Result(
+        points=np.asarray(mesh.points, dtype=float),
+        displacement=np.asarray(mesh.point_data["displacement"], dtype=float),
+        triangles=np.asarray(tri[0], dtype=np.int64),
+        summary=summary,
+        out=out,
+    )
+
+
+def observed_orders(h, err):
+    """Observed orders log(e_k / e_{k+1}) / log(h_k / h_{k+1}) between successive levels (len - 1 values)."""
+    h = np.asarray(h, dtype=float)
+    err = np.asarray(err, dtype=float)
+    return np.log(err[:-1] / err[1:]) / np.log(h[:-1] / h[1:])
+
+
+def markdown_table(header, rows, fmt=None) -> str:
+    """A markdown table; `fmt` maps a column index to a format string (default `{:.4g}` for floats)."""
+    fmt = fmt or {}
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        cells = []
+        for k, v in enumerate(row):
+            if isinstance(v, str):
+                cells.append(v)
+            elif v is None or (isinstance(v, float) and np.isnan(v)):
+                cells.append("-")
+            elif isinstance(v, (int, np.integer)):
+                cells.append(str(v))
+            else:
+                cells.append(fmt.get(k, "{:.4g}").format(v))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
