@@ -331,6 +331,8 @@ const TOP: &[&str] = &[
     "initial",
     "solve",
     "output",
+    "reference",
+    "variant",
 ];
 
 pub(crate) const ENERGY_KINDS: [&str; 7] = [
@@ -426,6 +428,7 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         None => OutputSpec::default(),
         Some(v) => parse_output(&v.table()?)?,
     };
+    check_study_keys(&top)?;
     Ok(SceneSpec {
         description,
         mesh,
@@ -439,6 +442,42 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         solve,
         output,
     })
+}
+
+/// `[reference]` and `[[variant]]`, read by `drape converge` (docs/converge.md) and ignored by a run:
+/// checked here only for their shape, so a typo is caught by `drape run` and `drape check` too.
+/// `[reference]` takes `value` (a number, or three numbers for a vertex probe) and `probe` (a string);
+/// each `[[variant]]` takes a `name` (string) and tables of top-level keys merged over the scene.
+fn check_study_keys(top: &Table<'_, '_>) -> Result<(), SceneError> {
+    if let Some(v) = top.get("reference") {
+        let t = v.table()?;
+        t.check_keys(&["value", "probe"])?;
+        if let Some(value) = t.get("value")
+            && value.f64().is_err()
+        {
+            value.numbers::<3>()?;
+        }
+        if let Some(probe) = t.get("probe") {
+            probe.str()?;
+        }
+    }
+    if let Some(v) = top.get("variant") {
+        let allowed: Vec<&str> = TOP
+            .iter()
+            .copied()
+            .filter(|k| !["reference", "variant"].contains(k))
+            .chain(["name"])
+            .collect();
+        for item in array_of_tables(&v)? {
+            item.check_keys(&allowed)?;
+            item.req(
+                "name",
+                "a name for the variant, e.g. name = \"backward Euler\"",
+            )?
+            .str()?;
+        }
+    }
+    Ok(())
 }
 
 /// `[[name]]` entries (an array of tables).

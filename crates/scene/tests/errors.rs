@@ -518,3 +518,24 @@ fn no_mutation_or_truncation_of_a_valid_scene_panics() {
     // Some mutations (in comments, or harmless) still build; most do not.
     assert!(accepted < 600);
 }
+
+#[test]
+fn study_tables_are_accepted_and_checked_for_shape() {
+    let with = format!(
+        "{VALID}\n[reference]\nvalue = [0.0, -0.5, 0.0]\nprobe = \"vertex:1,0.5,0\"\n\n\
+         [[variant]]\nname = \"bdf2\"\nsolve = {{ kind = \"bdf2\" }}\n"
+    );
+    assert!(parse(&with).is_ok(), "{:?}", parse(&with).err());
+    let scalar = format!("{VALID}\n[reference]\nvalue = 2.5\n");
+    assert!(parse(&scalar).is_ok());
+    // A misspelt key in [reference], a variant without a name, a variant key that is no top-level key.
+    for bad in [
+        format!("{VALID}\n[reference]\nvalu = 1.0\n"),
+        format!("{VALID}\n[reference]\nvalue = \"one\"\n"),
+        format!("{VALID}\n[[variant]]\nsolve = {{ kind = \"bdf2\" }}\n"),
+        format!("{VALID}\n[[variant]]\nname = \"x\"\nsolver = {{ kind = \"bdf2\" }}\n"),
+    ] {
+        let e = parse(&bad).expect_err(&bad);
+        assert!(e.to_string().contains("scene.toml:"), "{e}");
+    }
+}
