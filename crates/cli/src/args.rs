@@ -21,6 +21,9 @@ pub enum Command {
     Check(CheckArgs),
     /// Print the sizes of a scene: vertices, triangles, hinges, DOFs, terms, mass, critical time step.
     Info(InfoArgs),
+    /// Convergence study: run the scene at several resolutions and/or time steps, report error against
+    /// h and against wall time (docs/converge.md).
+    Converge(ConvergeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -73,4 +76,63 @@ pub struct CheckArgs {
 pub struct InfoArgs {
     /// The scene file (TOML). Without one, describes the embedded default scene.
     pub scene: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct ConvergeArgs {
+    /// The scene file (TOML); not with --merge.
+    #[arg(required_unless_present = "merge", conflicts_with = "merge")]
+    pub scene: Option<PathBuf>,
+
+    /// Refinement levels: grid cells along x (cells [a, b] become [n, n*b/a]), e.g. 8,16,32.
+    #[arg(
+        long,
+        value_name = "N,N,...",
+        value_delimiter = ',',
+        conflicts_with = "merge"
+    )]
+    pub refine: Vec<usize>,
+
+    /// Time steps (s), e.g. 1e-2,5e-3; with --refine, paired level by level.
+    #[arg(
+        long,
+        value_name = "DT,DT,...",
+        value_delimiter = ',',
+        conflicts_with = "merge"
+    )]
+    pub dt: Vec<f64>,
+
+    /// What errors are measured against: analytic (the scene's `[reference] value`) or finest.
+    #[arg(
+        long,
+        value_name = "REF",
+        default_value = "finest",
+        conflicts_with = "merge"
+    )]
+    pub reference: String,
+
+    /// The measured quantity: vertex:X,Y,Z, energy, energy:TERM or max-displacement
+    /// [default: the scene's `[reference] probe`].
+    #[arg(long, value_name = "PROBE", conflicts_with = "merge")]
+    pub probe: Option<String>,
+
+    /// Output directory [default: drape-out/<scene file stem>-converge].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    /// Run this many points in parallel (their timings are then marked concurrent).
+    #[arg(long, value_name = "N", default_value_t = 1, conflicts_with = "merge")]
+    pub jobs: usize,
+
+    /// Run only shard K of N (the points i with i mod N = K) and write a partial study.json.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    pub shard: Option<String>,
+
+    /// Combine the partial studies in these directories into one study (written to --out).
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    pub merge: Vec<PathBuf>,
+
+    /// Print nothing on success (errors still go to stderr); no progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

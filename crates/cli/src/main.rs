@@ -32,6 +32,7 @@ mod args;
 mod baseline;
 mod check;
 mod config;
+mod converge;
 mod driver;
 mod error;
 mod info;
@@ -68,6 +69,7 @@ fn main() -> ExitCode {
         Command::Check(a) => check::check(a)
             .map(|passed| ExitCode::from(if passed { exit::OK } else { exit::FAILED })),
         Command::Info(a) => info::info(a).map(|()| ExitCode::SUCCESS),
+        Command::Converge(a) => converge::converge(a),
     };
     result.unwrap_or_else(|e: CliError| {
         eprintln!("drape: error: {e}");
