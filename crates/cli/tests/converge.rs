@@ -1,0 +1,300 @@
+//! `drape converge` through the real binary: a mesh-refinement study against the Richardson-extrapolated
+//! finest run, a time-step study against an analytic answer, sharding + merging, and bad inputs.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::*;
+
+fn converge_scene(name: &str) -> PathBuf {
+    workspace().join("validation/scenes").join(name)
+}
+
+fn study(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("study.json")).expect("study.json");
+    serde_json::from_str(&text).expect("study.json is JSON")
+}
+
+/// The `error` of every row, variant by variant, as f64 bit patterns (None for a reference row).
+fn error_bits(s: &serde_json::Value) -> Vec<(String, Option<u64>)> {
+    s["analysis"]
+        .as_array()
+        .expect("analysis")
+        .iter()
+        .flat_map(|a| {
+            let name = a["variant"].as_str().unwrap().to_string();
+            a["rows"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(move |r| (name.clone(), r["error"].as_f64().map(f64::to_bits)))
+        })
+        .collect()
+}
+
+/// Checks that `text` is well-formed XML as far as element nesting goes: every start tag is closed, in
+/// order, and there is exactly one root element.
+fn assert_well_formed_xml(text: &str) {
+    let mut stack: Vec<String> = Vec::new();
+    let mut roots = 0;
+    let mut rest = text;
+    while let Some(start) = rest.find('<') {
+        let end = rest[start..].find('>').expect("an unterminated tag") + start;
+        let tag = &rest[start + 1..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('?') || tag.starts_with('!') {
+            continue;
+        }
+        if let Some(name) = tag.strip_prefix('/') {
+            let open = stack
+                .pop()
+                .unwrap_or_else(|| panic!("</{name}> closes nothing"));
+            assert_eq!(open, name.trim(), "mismatched closing tag");
+            continue;
+        }
+        let name = tag
+            .split_whitespace()
+            .next()
+            .unwrap_or("")
+            .trim_end_matches('/');
+        assert!(!name.is_empty(), "an empty tag");
+        if stack.is_empty() {
+            roots += 1;
+        }
+        if !tag.ends_with('/') {
+            stack.push(name.to_string());
+        }
+    }
+    assert!(stack.is_empty(), "unclosed elements {stack:?}");
+    assert_eq!(roots, 1, "one root element");
+}
+
+#[test]
+fn membrane_mesh_refinement_against_the_finest_run() {
+    let out = temp_dir("converge-membrane").join("study");
+    let o = run(drape()
+        .args(["converge", "--refine", "4,8,16", "--quiet", "--out"])
+        .arg(&out)
+        .arg(converge_scene("converge_membrane.toml")));
+    assert_exit(&o, 0);
+    assert!(stdout(&o).is_empty(), "--quiet prints nothing");
+
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4, "a header and 3 rows:\n{csv}");
+    assert!(lines[0].starts_with("variant,level,cells_x,cells_y,dofs,h,dt,error,order"));
+
+    let s = study(&out);
+    let a = &s["analysis"][0];
+    assert_eq!(a["reference_kind"], "richardson", "{a}");
+    let rows = a["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    let errors: Vec<f64> = rows.iter().map(|r| r["error"].as_f64().unwrap()).collect();
+    assert!(errors[0] > errors[1] && errors[1] > errors[2], "{errors:?}");
+    for r in &rows[1..] {
+        let p = r["order"].as_f64().unwrap();
+        assert!((0.5..=3.0).contains(&p), "observed order {p}");
+    }
+    // DOFs follow the grid: (n + 1)(n/2 + 1) vertices.
+    let points = s["points"].as_array().unwrap();
+    for (p, n) in points.iter().zip([4usize, 8, 16]) {
+        assert_eq!(
+            p["dofs"].as_u64().unwrap() as usize,
+            3 * (n + 1) * (n / 2 + 1)
+        );
+        assert!(p["runs"].as_u64().unwrap() >= 1);
+        assert!(p["newton_iterations"].as_u64().unwrap() >= 1);
+    }
+
+    let svg = std::fs::read_to_string(out.join("study.svg")).unwrap();
+    assert!(
+        svg.trim_start().starts_with("<svg"),
+        "{}",
+        &svg[..100.min(svg.len())]
+    );
+    assert_well_formed_xml(&svg);
+    assert!(svg.contains("error against wall time"));
+    assert!(svg.contains("error against mesh or step size"));
+}
+
+/// Free fall: both integrators end at g T (T + dt) / 2, an error of |g| T dt / 2, exactly first order.
+#[test]
+fn free_fall_time_step_refinement_against_the_analytic_answer() {
+    let out = temp_dir("converge-fall").join("study");
+    let o = run(drape()
+        .args([
+            "converge",
+            "--dt",
+            "0.1,0.05,0.025",
+            "--reference",
+            "analytic",
+            "--out",
+        ])
+        .arg(&out)
+        .arg(converge_scene("converge_free_fall.toml")));
+    assert_exit(&o, 0);
+    let table = stdout(&o);
+    assert!(
+        table.contains("backward-euler") && table.contains("symplectic-euler"),
+        "{table}"
+    );
+    assert!(table.contains("runs"), "{table}");
+
+    let s = study(&out);
+    let analysis = s["analysis"].as_array().unwrap();
+    assert_eq!(analysis.len(), 2);
+    for a in analysis {
+        let rows = a["rows"].as_array().unwrap();
+        for (r, dt) in rows.iter().zip([0.1, 0.05, 0.025]) {
+            let expected = 9.81 * 1.0 * dt / 2.0;
+            let e = r["error"].as_f64().unwrap();
+            assert!(
+                (e - expected).abs() < 1e-9 * expected.max(1.0),
+                "{e} vs {expected}"
+            );
+        }
+        for r in &rows[1..] {
+            let p = r["order"].as_f64().unwrap();
+            assert!((p - 1.0).abs() < 0.02, "{} order {p}", a["variant"]);
+        }
+    }
+    let svg = std::fs::read_to_string(out.join("study.svg")).unwrap();
+    assert_well_formed_xml(&svg);
+}
+
+#[test]
+fn two_shards_merged_equal_the_unsharded_study() {
+    let root = temp_dir("converge-shards");
+    let scene = converge_scene("converge_free_fall.toml");
+    let base = [
+        "converge",
+        "--dt",
+        "0.1,0.05,0.025",
+        "--reference",
+        "analytic",
+        "-q",
+    ];
+    let whole = root.join("whole");
+    assert_exit(
+        &run(drape().args(base).arg("--out").arg(&whole).arg(&scene)),
+        0,
+    );
+    for k in 0..2 {
+        let dir = root.join(format!("shard{k}"));
+        let o = run(drape()
+            .args(base)
+            .args(["--shard", &format!("{k}/2"), "--out"])
+            .arg(&dir)
+            .arg(&scene));
+        assert_exit(&o, 0);
+        let part = study(&dir);
+        let n = part["points"].as_array().unwrap().len();
+        assert_eq!(n, 3, "6 points, every second one");
+        assert!(
+            !dir.join("study.csv").exists(),
+            "a shard writes only its partial study.json"
+        );
+    }
+    // One shard alone is not a study.
+    let lone = root.join("lone");
+    let o = run(drape()
+        .args(["converge", "--merge"])
+        .arg(root.join("shard0"))
+        .arg("--out")
+        .arg(&lone));
+    assert_exit(&o, 2);
+    assert!(stderr(&o).contains("miss points"), "{}", stderr(&o));
+    assert!(!lone.exists());
+
+    let merged = root.join("merged");
+    let o = run(drape()
+        .args(["converge", "-q", "--merge"])
+        .arg(root.join("shard0"))
+        .arg(root.join("shard1"))
+        .arg("--out")
+        .arg(&merged));
+    assert_exit(&o, 0);
+    let (a, b) = (study(&whole), study(&merged));
+    assert_eq!(error_bits(&a), error_bits(&b));
+    assert_eq!(error_bits(&a).len(), 6);
+    assert_eq!(a["header"], b["header"]);
+    for f in ["study.csv", "study.svg"] {
+        assert!(merged.join(f).is_file(), "{f}");
+    }
+    let rows = |dir: &Path| {
+        std::fs::read_to_string(dir.join("study.csv"))
+            .unwrap()
+            .lines()
+            .count()
+    };
+    assert_eq!(rows(&whole), rows(&merged));
+}
+
+#[test]
+fn bad_inputs_exit_2_and_write_nothing() {
+    let root = temp_dir("converge-bad");
+    let membrane = converge_scene("converge_membrane.toml");
+    let fall = converge_scene("converge_free_fall.toml");
+    let cylinder = scene("cylinder_shell.toml");
+    let cases: Vec<(Vec<&str>, &Path, &str)> = vec![
+        (vec!["--refine", "4,8,0"], &membrane, "--refine 0"),
+        (vec!["--refine", "3,6"], &membrane, "not an integer"),
+        (vec![], &membrane, "nothing to refine"),
+        (
+            vec!["--refine", "4,8", "--probe", "max-displacement"],
+            &cylinder,
+            "no `[mesh] grid`",
+        ),
+        (vec!["--dt", "0.1,0.05"], &membrane, "static solve"),
+        (
+            vec!["--refine", "4,8", "--reference", "analytic"],
+            &membrane,
+            "[reference] value",
+        ),
+        (
+            vec!["--refine", "4,8", "--probe", "vertex:2,0,0"],
+            &membrane,
+            "outside the mesh",
+        ),
+        (
+            vec!["--refine", "4,8", "--probe", "energy:bending"],
+            &membrane,
+            "names no term",
+        ),
+        (
+            vec!["--refine", "4,8", "--probe", "speed"],
+            &membrane,
+            "unknown probe",
+        ),
+        (
+            vec!["--refine", "4,8", "--reference", "no-such.vtu"],
+            &membrane,
+            "existing file",
+        ),
+        (vec!["--dt", "0.1,0.03"], &fall, "does not divide"),
+        (vec!["--dt", "0.1,-0.05"], &fall, "finite numbers > 0"),
+        (vec!["--dt", "0.1,0.05", "--shard", "2/2"], &fall, "--shard"),
+        (vec!["--dt", "0.1,0.05", "--jobs", "0"], &fall, "--jobs 0"),
+        (vec!["--refine", "4,8", "--dt", "0.1"], &fall, "paired"),
+    ];
+    for (k, (args, scene, message)) in cases.iter().enumerate() {
+        let out = root.join(format!("out{k}"));
+        let o = run(drape()
+            .arg("converge")
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .arg(scene));
+        assert_exit(&o, 2);
+        assert!(stderr(&o).contains(message), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let o = run(drape()
+        .args(["converge", "--merge"])
+        .arg(root.join("nowhere"))
+        .arg("--out")
+        .arg(root.join("m")));
+    assert_exit(&o, 2);
+    assert!(!root.join("m").exists());
+}
