@@ -298,3 +298,205 @@ fn bad_inputs_exit_2_and_write_nothing() {
     assert_exit(&o, 2);
     assert!(!root.join("m").exists());
 }
+
+/// An ASCII VTU (meshio's `binary=False` layout) of the square [0, side]^2 in n x n cells, two triangles
+/// per cell, with the constant displacement `u`.
+fn reference_vtu(path: &Path, side: f64, n: usize, u: [f64; 3], format: &str) {
+    let mut points = String::new();
+    let mut disp = String::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, y) = (side * i as f64 / n as f64, side * j as f64 / n as f64);
+            points.push_str(&format!("{x} {y} 0\n"));
+            disp.push_str(&format!("{} {} {}\n", u[0], u[1], u[2]));
+        }
+    }
+    let (mut conn, mut offsets, mut types) = (String::new(), String::new(), String::new());
+    let id = |i: usize, j: usize| j * (n + 1) + i;
+    let mut k = 0;
+    for j in 0..n {
+        for i in 0..n {
+            for t in [
+                [id(i, j), id(i + 1, j), id(i + 1, j + 1)],
+                [id(i, j), id(i + 1, j + 1), id(i, j + 1)],
+            ] {
+                conn.push_str(&format!("{} {} {}\n", t[0], t[1], t[2]));
+                k += 3;
+                offsets.push_str(&format!("{k}\n"));
+                types.push_str("5\n");
+            }
+        }
+    }
+    let cells = 2 * n * n;
+    let np = (n + 1) * (n + 1);
+    let text = format!(
+        r#"<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="0.1">
+<UnstructuredGrid>
+<Piece NumberOfPoints="{np}" NumberOfCells="{cells}">
+<Points>
+<DataArray type="Float64" NumberOfComponents="3" format="{format}">
+{points}</DataArray>
+</Points>
+<Cells>
+<DataArray type="Int64" Name="connectivity" format="ascii">
+{conn}</DataArray>
+<DataArray type="Int64" Name="offsets" format="ascii">
+{offsets}</DataArray>
+<DataArray type="UInt8" Name="types" format="ascii">
+{types}</DataArray>
+</Cells>
+<PointData>
+<DataArray type="Float64" Name="displacement" NumberOfComponents="3" format="ascii">
+{disp}</DataArray>
+</PointData>
+</Piece>
+</UnstructuredGrid>
+</VTKFile>
+"#
+    );
+    std::fs::write(path, text).unwrap();
+}
+
+/// A reference file holding the exact free-fall displacement g T^2 / 2 on a different (3 x 3) mesh:
+/// the vertex probe reproduces the analytic study, the field probe's RMS error is |g| T dt / 2 too.
+#[test]
+fn a_reference_file_is_interpolated_and_matches_the_analytic_answer() {
+    let root = temp_dir("converge-file");
+    let reference = root.join("reference.vtu");
+    reference_vtu(&reference, 1.0, 3, [0.0, 0.0, -4.905], "ascii");
+    let scene = converge_scene("converge_free_fall.toml");
+    let dts = "0.1,0.05,0.025";
+    let analytic = root.join("analytic");
+    assert_exit(
+        &run(drape()
+            .args([
+                "converge",
+                "-q",
+                "--dt",
+                dts,
+                "--reference",
+                "analytic",
+                "--out",
+            ])
+            .arg(&analytic)
+            .arg(&scene)),
+        0,
+    );
+    let by_file = root.join("file");
+    let mut cmd = drape();
+    cmd.args(["converge", "-q", "--dt", dts, "--reference"])
+        .arg(&reference)
+        .arg("--out")
+        .arg(&by_file)
+        .arg(&scene);
+    assert_exit(&run(&mut cmd), 0);
+    let errors = |dir: &Path| -> Vec<f64> {
+        error_bits(&study(dir))
+            .into_iter()
+            .map(|(_, b)| f64::from_bits(b.unwrap()))
+            .collect()
+    };
+    for (a, b) in errors(&analytic).iter().zip(errors(&by_file)) {
+        assert!((a - b).abs() <= 1e-12 * a, "{a} vs {b}");
+    }
+    let field = root.join("field");
+    let mut cmd = drape();
+    cmd.args([
+        "converge",
+        "-q",
+        "--dt",
+        dts,
+        "--probe",
+        "field",
+        "--reference",
+    ])
+    .arg(&reference)
+    .arg("--out")
+    .arg(&field)
+    .arg(&scene);
+    assert_exit(&run(&mut cmd), 0);
+    let e = errors(&field);
+    assert_eq!(e.len(), 6);
+    for (e, dt) in e.iter().zip([0.1, 0.05, 0.025, 0.1, 0.05, 0.025]) {
+        let expected = 9.81 * dt / 2.0;
+        assert!((e - expected).abs() < 1e-9 * expected, "{e} vs {expected}");
+    }
+
+    // A binary file, a reference that does not cover the mesh, a field probe without a file.
+    let binary = root.join("binary.vtu");
+    reference_vtu(&binary, 1.0, 2, [0.0; 3], "binary");
+    let small = root.join("small.vtu");
+    reference_vtu(&small, 0.5, 2, [0.0; 3], "ascii");
+    for (extra, message) in [
+        (
+            vec!["--reference", binary.to_str().unwrap()],
+            "binary=False",
+        ),
+        (
+            vec!["--probe", "field", "--reference", small.to_str().unwrap()],
+            "outside the reference mesh",
+        ),
+        (vec!["--probe", "field"], "give --reference FILE"),
+        (
+            vec![
+                "--probe",
+                "energy",
+                "--reference",
+                reference.to_str().unwrap(),
+            ],
+            "has no value in a reference file",
+        ),
+    ] {
+        let out = root.join("bad");
+        let o = run(drape()
+            .args(["converge", "--dt", dts])
+            .args(&extra)
+            .arg("--out")
+            .arg(&out)
+            .arg(&scene));
+        assert_exit(&o, 2);
+        assert!(stderr(&o).contains(message), "{extra:?}: {}", stderr(&o));
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn parallel_points_are_marked_concurrent_and_give_the_same_errors() {
+    let root = temp_dir("converge-jobs");
+    let scene = converge_scene("converge_free_fall.toml");
+    let args = [
+        "converge",
+        "--dt",
+        "0.1,0.05,0.025",
+        "--reference",
+        "analytic",
+    ];
+    let (serial, parallel) = (root.join("serial"), root.join("parallel"));
+    assert_exit(
+        &run(drape()
+            .args(args)
+            .arg("-q")
+            .arg("--out")
+            .arg(&serial)
+            .arg(&scene)),
+        0,
+    );
+    let o = run(drape()
+        .args(args)
+        .args(["--jobs", "2", "--out"])
+        .arg(&parallel)
+        .arg(&scene));
+    assert_exit(&o, 0);
+    assert!(stdout(&o).contains("ran concurrently"), "{}", stdout(&o));
+    let (a, b) = (study(&serial), study(&parallel));
+    assert_eq!(error_bits(&a), error_bits(&b));
+    for p in b["points"].as_array().unwrap() {
+        assert_eq!(p["concurrent"], true);
+    }
+    for p in a["points"].as_array().unwrap() {
+        assert_eq!(p["concurrent"], false);
+    }
+    let csv = std::fs::read_to_string(parallel.join("study.csv")).unwrap();
+    assert!(csv.lines().skip(1).all(|l| l.contains(",true,")), "{csv}");
+}

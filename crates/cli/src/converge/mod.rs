@@ -21,6 +21,7 @@
 //! writes the same outputs as an unsharded run, with the same errors bit for bit (values round-trip
 //! through JSON exactly).
 
+mod reference;
 mod report;
 pub mod study;
 
@@ -39,6 +40,7 @@ use toml::{Table, Value};
 use crate::args::ConvergeArgs;
 use crate::error::CliError;
 use crate::outdir::OutputDir;
+use reference::ReferenceField;
 use report::StudyFile;
 use study::{Header, Point, Probe, Reference, Refines};
 
@@ -58,6 +60,8 @@ struct Job {
     text: String,
     name: String,
     probe_vertex: Option<usize>,
+    /// The reference field at each vertex's material point (the field probe).
+    field_reference: Option<Vec<nalgebra::Vector3<f64>>>,
 }
 
 /// Runs `drape converge`.
@@ -167,6 +171,7 @@ pub fn converge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
             ))
         })?;
     let probe = Probe::parse(&probe_text)?;
+    let mut reference_field = None;
     let reference = match args.reference.as_str() {
         "finest" => {
             if levels < 2 {
@@ -208,16 +213,45 @@ pub fn converge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
             Reference::Analytic { value }
         }
         file => {
-            return Err(CliError::Input(if Path::new(file).exists() {
-                format!(
-                    "--reference {file}: reading reference solution files is not implemented in this \
-                     drape; use --reference analytic or finest"
-                )
-            } else {
-                format!("--reference {file:?}: give analytic, finest, or an existing file")
-            }));
+            if !Path::new(file).is_file() {
+                return Err(CliError::Input(format!(
+                    "--reference {file:?}: give analytic, finest, or an existing file (a VTU with a \
+                     `displacement` point field)"
+                )));
+            }
+            let field = ReferenceField::read(Path::new(file))?;
+            let value = match &probe {
+                Probe::Vertex { point } => {
+                    let u = field.at(&nalgebra::Vector3::from(*point)).ok_or_else(|| {
+                        CliError::Input(format!(
+                            "--probe {}: the point is outside the reference mesh of {file}",
+                            probe.describe()
+                        ))
+                    })?;
+                    vec![u.x, u.y, u.z]
+                }
+                Probe::MaxDisplacement => vec![field.max_displacement()],
+                Probe::Field => vec![0.0],
+                Probe::Energy { .. } => {
+                    return Err(CliError::Input(format!(
+                        "--probe {} has no value in a reference file, which holds displacements: \
+                         use a vertex, max-displacement or field probe",
+                        probe.describe()
+                    )));
+                }
+            };
+            reference_field = Some(field);
+            Reference::File {
+                path: file.to_string(),
+                value,
+            }
         }
     };
+    if probe == Probe::Field && reference_field.is_none() {
+        return Err(CliError::Input(
+            "--probe field compares with a reference field: give --reference FILE".into(),
+        ));
+    }
 
     // Variants.
     let variants: Vec<(String, Table)> = match table.remove("variant") {
@@ -279,6 +313,10 @@ pub fn converge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
                 }
             }
             let probe_vertex = check_probe(&probe, &mut scene, &name)?;
+            let field_reference = match &reference_field {
+                Some(f) if probe == Probe::Field => Some(field_at_vertices(f, &scene, &name)?),
+                _ => None,
+            };
             let h = grid_h(&t);
             jobs.push(Job {
                 index: jobs.len(),
@@ -290,6 +328,7 @@ pub fn converge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
                 text,
                 name,
                 probe_vertex,
+                field_reference,
             });
         }
     }
@@ -566,6 +605,17 @@ fn run_once(
             let u = state.x[i] - rest[i];
             vec![u.x, u.y, u.z]
         }
+        Probe::Field => {
+            let reference = job.field_reference.as_ref().expect("checked");
+            let sum: f64 = state
+                .x
+                .iter()
+                .zip(rest)
+                .zip(reference)
+                .map(|((x, x0), u)| (x - x0 - u).norm_squared())
+                .sum();
+            vec![(sum / reference.len().max(1) as f64).sqrt()]
+        }
         Probe::MaxDisplacement => vec![
             state
                 .x
@@ -635,6 +685,30 @@ fn check_probe(probe: &Probe, scene: &mut Scene, name: &str) -> Result<Option<us
         }
         _ => Ok(None),
     }
+}
+
+/// The reference displacement at every vertex's rest position.
+fn field_at_vertices(
+    field: &ReferenceField,
+    scene: &Scene,
+    name: &str,
+) -> Result<Vec<nalgebra::Vector3<f64>>, CliError> {
+    scene
+        .mesh()
+        .positions()
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            field.at(x).ok_or_else(|| {
+                CliError::Input(format!(
+                    "{name}: vertex {i} at {:?} is outside the reference mesh (farther than {:.1e} m): \
+                     the reference must cover the scene's mesh",
+                    [x.x, x.y, x.z],
+                    field.tolerance
+                ))
+            })
+        })
+        .collect()
 }
 
 fn unreachable_shape<T>() -> Result<T, CliError> {

@@ -47,6 +47,7 @@ pub fn table(header: &Header, points: &[Point], analysis: &[VariantAnalysis]) ->
         match &header.reference {
             super::study::Reference::Analytic { .. } => "analytic",
             super::study::Reference::Finest => "finest",
+            super::study::Reference::File { .. } => "file",
         }
     );
     let _ = writeln!(

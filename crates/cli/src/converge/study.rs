@@ -16,6 +16,10 @@ pub enum Probe {
     Energy { term: Option<String> },
     /// `max_i |x_i - X_i|` (m).
     MaxDisplacement,
+    /// The RMS over the mesh's vertices of `|u_i - u_ref(X_i)|` (m), `u_ref` the reference file's
+    /// displacement interpolated linearly at each vertex's material point. Its value is already the
+    /// error; the reference value is 0.
+    Field,
 }
 
 impl Probe {
@@ -23,8 +27,8 @@ impl Probe {
     pub fn parse(s: &str) -> Result<Probe, CliError> {
         let bad = |why: &str| {
             CliError::Input(format!(
-                "--probe {s:?}: {why}; give vertex:X,Y,Z (a material point, m), energy, energy:TERM \
-                 or max-displacement"
+                "--probe {s:?}: {why}; give vertex:X,Y,Z (a material point, m), energy, energy:TERM, \
+                 max-displacement or field"
             ))
         };
         let s = s.trim();
@@ -53,6 +57,8 @@ impl Probe {
             })
         } else if s == "max-displacement" {
             Ok(Probe::MaxDisplacement)
+        } else if s == "field" {
+            Ok(Probe::Field)
         } else {
             Err(bad("unknown probe"))
         }
@@ -73,6 +79,7 @@ impl Probe {
             Probe::Energy { term: None } => "energy".into(),
             Probe::Energy { term: Some(t) } => format!("energy:{t}"),
             Probe::MaxDisplacement => "max-displacement".into(),
+            Probe::Field => "field".into(),
         }
     }
 }
@@ -85,6 +92,9 @@ pub enum Reference {
     Analytic { value: Vec<f64> },
     /// Each variant's finest run, Richardson-extrapolated from its three finest runs when they allow it.
     Finest,
+    /// A reference solution file (`--reference FILE`), its displacement read at the probe (`value`;
+    /// `[0]` for the field probe, whose value is already the difference).
+    File { path: String, value: Vec<f64> },
 }
 
 /// Which parameter a study refines: the mesh (grid cells), the time step, or both together.
@@ -201,6 +211,7 @@ pub fn analyse(header: &Header, points: &[Point]) -> Vec<VariantAnalysis> {
         let sizes: Vec<Option<f64>> = pts.iter().map(|p| step_size(header.refines, p)).collect();
         let (kind, reference, richardson_order) = match &header.reference {
             Reference::Analytic { value } => ("analytic", value.clone(), None),
+            Reference::File { value, .. } => ("file", value.clone(), None),
             Reference::Finest => {
                 let n = pts.len();
                 let finest = pts.last().map(|p| p.value.clone()).unwrap_or_default();
