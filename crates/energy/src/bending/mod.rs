@@ -79,10 +79,10 @@ fn face_areas(x: &[Vector3<f64>; 4]) -> (f64, f64) {
     )
 }
 
+pub use clamp::{ClampRest, ClampedEdges};
 pub use dihedral::{
     HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
     dihedral_angle_gradient, wrap_angle,
 };
-pub use clamp::{ClampRest, ClampedEdges};
 pub use hinge::{HingeBending, HingeRest};
 pub use quadratic::{FLATNESS_TOLERANCE, QuadraticBending, QuadraticRest, cotangent_stencil};
