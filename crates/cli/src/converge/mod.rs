@@ -313,6 +313,18 @@ pub fn converge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
                 }
             }
             let probe_vertex = check_probe(&probe, &mut scene, &name)?;
+            if let (Some(i), Probe::Vertex { point }) = (probe_vertex, &probe)
+                && !args.quiet
+            {
+                let offset = (scene.mesh().positions()[i] - nalgebra::Vector3::from(*point)).norm();
+                let h = grid_h(&t).unwrap_or(1.0);
+                if offset > 1e-6 * h {
+                    eprintln!(
+                        "drape: warning: {name}: the probe point is {offset:.3e} m from its nearest vertex \
+                         {i}; choose a point that is a vertex at every level, or the error includes the offset"
+                    );
+                }
+            }
             let field_reference = match &reference_field {
                 Some(f) if probe == Probe::Field => Some(field_at_vertices(f, &scene, &name)?),
                 _ => None,
