@@ -207,6 +207,33 @@ fn two_shards_merged_equal_the_unsharded_study() {
     assert!(stderr(&o).contains("miss points"), "{}", stderr(&o));
     assert!(!lone.exists());
 
+    // A shard of another study (other time steps) does not merge with these.
+    let other = root.join("other");
+    assert_exit(
+        &run(drape()
+            .args([
+                "converge",
+                "--dt",
+                "0.1,0.02",
+                "--reference",
+                "analytic",
+                "-q",
+            ])
+            .args(["--shard", "1/2", "--out"])
+            .arg(&other)
+            .arg(&scene)),
+        0,
+    );
+    let o = run(drape()
+        .args(["converge", "--merge"])
+        .arg(root.join("shard0"))
+        .arg(&other)
+        .arg("--out")
+        .arg(&lone));
+    assert_exit(&o, 2);
+    assert!(stderr(&o).contains("another study"), "{}", stderr(&o));
+    assert!(!lone.exists());
+
     let merged = root.join("merged");
     let o = run(drape()
         .args(["converge", "-q", "--merge"])
