@@ -3,7 +3,8 @@
 //! `drape run`, `drape check`, `drape info` and `drape converge` (convergence studies, docs/converge.md)
 //! on a scene file (docs/cli.md has every option, the output layout, the summary.json schema and the exit
 //! codes). This binary owns no physics: drape-scene turns the file into a model, drape-integrate (or
-//! drape-springs, for the baseline) moves it, drape-mesh writes the frames. What is here is what a person at a terminal, or a script, needs from a research code:
+//! drape-springs, for the baseline) moves it, drape-mesh writes the frames. What is here is what a person
+//! at a terminal, or a script, needs from a research code:
 //!
 //! **Raw arguments, then a validated configuration.** clap parses the command line into plain structs
 //! ([`args`]); [`config`] loads and builds the scene, checks every option against it (`--steps` on a
