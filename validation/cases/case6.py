@@ -78,15 +78,17 @@ def drape_membrane(nx, ny):
     return u, _timing(wall, (plus, minus))
 
 
-DRAPE_TOLERANCE = 5e-9
-"""Newton's relative force tolerance for the membrane runs. Case 1's 1e-9 is below the round-off floor at
-64x32 and up (measured: the residual stagnates at 1.4e-9 at 64x32)."""
+def drape_tolerance(nx) -> float:
+    """Newton's relative force tolerance for the membrane runs: 1e-8 at 64 cells, scaled with nx^2 like
+    the round-off floor of the relative residual (measured stagnation: 1.4e-9 at 64x32, 1.05e-8 at
+    128x64; case 1's 1e-9 is below the floor from 64x32 on)."""
+    return 1e-8 * max(1.0, (nx / 64) ** 2)
 
 
 def _drape_static(nx, ny, g):
     text = drapeval.scene_text(
         "membrane_linear.toml", nx=nx, ny=ny, diagonal="ij", gx=0.0, gy=repr(-g), load_steps=1,
-        tolerance=DRAPE_TOLERANCE,
+        tolerance=drape_tolerance(nx),
     )
     return drapeval.run_scene(text)
 
