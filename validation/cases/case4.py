@@ -158,8 +158,15 @@ def plot(res: dict, path=None):
     return fig
 
 
-def section() -> str:
+def section(figdir=None) -> str:
+    """Markdown for docs/validation.md; with `figdir`, the plot is saved there as case4_dynamics.png and linked."""
     res = study()
+    figure = ""
+    if figdir is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(plot(res, figdir / "case4_dynamics.png"))
+        figure = "![case4](validation/case4_dynamics.png)"
     return f"""## Case 4: dynamics, observed orders under time-step refinement
 
 Scene `validation/scenes/dynamics_cloth.toml` (8x8 StVK + hinge cloth pinned at two corners, released
@@ -177,6 +184,8 @@ pre-asymptotic at the coarse steps (orders 0.7-0.9): their numerical damping rem
 oscillation, an O(1) error on those modes until omega dt << 1. BDF2's successive orders overshoot 2 before
 settling. The check (`validation/tests/test_case4_dynamics.py`) asserts the fitted order over the finest
 {FIT_LEVELS} levels: 0.8-1.2 for the first-order schemes, 1.7-2.3 for BDF2.
+
+{figure}
 
 Reproduce: `validation/.venv/bin/python -c "import sys; sys.path.insert(0, 'validation'); from cases import case4; print(case4.section())"`
 or run the notebook `validation/notebooks/04_dynamics.py`.

@@ -176,8 +176,15 @@ def plot(res, path=None):
     return fig
 
 
-def section() -> str:
+def section(figdir=None) -> str:
+    """Markdown for docs/validation.md; with `figdir`, the plot is saved there as case5_mass_spring.png and linked."""
     res = study()
+    figure = ""
+    if figdir is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(plot(res, figdir / "case5_mass_spring.png"))
+        figure = "![case5](validation/case5_mass_spring.png)"
     fem_b = res["bend"]["FEM StVK + hinge"]
     spr = res["bend"]["springs, k_bend = 200 N/m"]
     free = res["bend"]["springs, no bend springs"]
@@ -210,6 +217,8 @@ below the bending-free lattice: {', '.join(f'{g:.4f}' for g in gap)} m) vanishes
 k_bend the spring strip tends to a strip with no bending stiffness at all ({free[-1]:.3f} m), while the FEM
 strip keeps D ({fem_b[-1]:.4f} m at {BEND_LEVELS[-1]} cells). A spring constant tuned to match the FEM at
 one resolution is wrong at the next.
+
+{figure}
 
 Reproduce: notebook `validation/notebooks/05_mass_spring.py`; check `validation/tests/test_case5_mass_spring.py`.
 """
