@@ -11,8 +11,16 @@ P1 total-Lagrangian StVK element: on each triangle the deformation gradient is c
   scikit-fem's P1 linear elasticity `K u = f`: the same discretisation, so only round-off and the O(s^2)
   term remain. Both must use the LUMPED load (drape lumps masses, `A rho / 3` per triangle to each vertex),
   which scikit-fem gives as the row sums of its P1 mass matrix.
-* **finite**: drape at a load giving about 1% strain against a StVK Newton solve in scikit-fem (residual
+* **finite**: drape at g = 5 m/s^2 (the linear and StVK answers differ by about 4%; the largest Green
+  strain, at the pinned corners, is several percent) against a StVK Newton solve in scikit-fem (residual
   and tangent of the same energy written as skfem forms).
+
+Errors are `max_i |u_i - u_ref,i| / max_i |u_ref,i|` over all vertices and both components. The
+linearisation scale is s = 1e-3 of the finite load: the O(s^2) term is then ~1e-9 relative, and the
+solver's round-off floor (relative residual ~1e-10 at this tiny load, hence `tolerance = 1e-9` for the two
+small runs) is of the same size. The scene adds hinge bending, which is exactly zero for the flat sheet but
+makes the out-of-plane Hessian positive definite (without it the static Newton solve needed
+regularisation and, at tolerances below 1e-10, wandered out of plane).
 """
 
 from __future__ import annotations
@@ -179,8 +187,8 @@ def table(results):
         for r in results
     ]
     return drapeval.markdown_table(
-        ["cells", "pattern", "linear: max|u_lin - u_P1| / max|u_P1|", "finite: max|u - u_StVK| / max|u_StVK|",
-         "nonlinearity |u_lin g - u_StVK| / |u_StVK|", "tip u_y at g = 5 (m)", "Newton drape", "Newton skfem"],
+        ["cells", "pattern", "linear: rel. error vs P1", "finite: rel. error vs skfem StVK",
+         "nonlinearity (linear vs StVK)", "tip u_y at g = 5 (m)", "Newton drape", "Newton skfem"],
         rows, fmt={2: "{:.2e}", 3: "{:.2e}", 4: "{:.2e}", 5: "{:.6e}"},
     )
 

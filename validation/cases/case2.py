@@ -190,6 +190,36 @@ def plot(rows, path):
     plt.close(fig)
 
 
+def findings(rows):
+    """The measured conclusions, as markdown bullets computed from the rows."""
+    get = {(r["support"], r["model"], r["pattern"]): r for r in rows}
+    out = []
+    for support in ("simply_supported", "clamped"):
+        m = get[(support, "Morley (skfem)", "ij")]
+        out.append(f"- {support.replace('_', ' ')}: Morley converges to the analytic value at order "
+                   f"{m['order'][-1]:.2f} ({m['err'][-1]:.2%} at n = {m['levels'][-1]}).")
+        theory = get[(support, "Morley, hinge-ij limit density", "ij")]["limit"]
+        h = get[(support, "hinge", "ij")]
+        out.append(f"  - drape `hinge` on `ij` extrapolates to {h['limit'] / theory:.4f} x the limit predicted by "
+                   f"the `ij` hinge density of docs/bending.md ({theory / exact(support):.3f} x the plate): the "
+                   "analysis is confirmed, and the `ij` models converge to the wrong plate.")
+        for pattern in PATTERNS:
+            r = get[(support, "hinge", pattern)]
+            out.append(f"  - `{pattern}`: limit {r['limit'] / exact(support):.3f} x the plate, self-convergence "
+                       f"order {r['self_order'][-1]:.2f}, error at n = {r['levels'][-1]}: {r['err'][-1]:.2%}.")
+    q = get[("simply_supported", "quadratic-bending", "crossed")]["coef"]
+    hc = get[("simply_supported", "hinge", "crossed")]["coef"]
+    out.append(f"- `quadratic-bending` equals `hinge` in this linear regime (largest relative difference "
+               f"{max(abs(a / b - 1) for a, b in zip(q, hc)):.1e} on `crossed`), as its construction says.")
+    c = get[("clamped", "hinge", "crossed")]
+    k = int(np.argmin(c["err"]))
+    out.append("- No drape bending model converges to the Kirchhoff plate on these grid patterns. The clamped "
+               f"`crossed` error passes through {c['err'][k]:.2%} at n = {c['levels'][k]} on its way to a limit "
+               f"{abs(c['limit'] / exact('clamped') - 1):.1%} off: a single small error at one resolution is not "
+               "evidence of convergence.")
+    return "\n".join(out)
+
+
 def section(figdir=None):
     rows = study()
     md = [
@@ -204,6 +234,10 @@ def section(figdir=None):
         "Richardson from the last three levels.",
         "",
         table(rows),
+        "**Findings.**",
+        "",
+        findings(rows),
+        "",
         "Check: `validation/tests/test_case2_plate.py`.",
     ]
     if figdir is not None:

@@ -181,10 +181,28 @@ def plot(res, path):
     plt.close(fig)
 
 
+def findings(res):
+    ij = [d for d in res["drape"] if d["pattern"] == "ij"]
+    cr = [d for d in res["drape"] if d["pattern"] == "crossed"]
+    target = [m["ratio"] for m in res["morley"] if m["density"] == "hinge-ij"][-1]
+    return "\n".join([
+        f"- `ij`: the small-load tip is {ij[-1]['ratio_eb']:.3f} x Euler-Bernoulli at {ij[-1]['cells'][0]} cells, "
+        f"approaching the Morley solution of the `ij` hinge density ({target:.3f}) at first order; the tip edge "
+        f"twists ({ij[-1]['spread']:.1%} spread across the width). This is the discrete energy's anisotropy, "
+        "not a solver error.",
+        f"- `crossed`: within {max(abs(d['ratio_eb'] - 1) for d in cr):.1%} of Euler-Bernoulli over the levels, "
+        "no twist, but drifting below 1 (not converging to the beam either).",
+        f"- Large deflection: against the elastica with the strip's effective EI the tip error is at most "
+        f"{max(abs(d['err_elastica_eff']) for d in res['drape']):.2%} (`crossed`: "
+        + ", ".join(f"{abs(d['err_elastica_eff']):.2%}" for d in cr)
+        + " under refinement): the geometrically exact hinge and membrane reproduce the elastica's nonlinearity.",
+    ])
+
+
 def section(figdir=None):
     res = study()
     md = ["## 3. Cantilever strip: Euler-Bernoulli and the elastica", "", __doc__.split("\n", 2)[2].strip(), "",
-          table(res), "", "Check: `validation/tests/test_case3_cantilever.py`."]
+          table(res), "", "**Findings.**", "", findings(res), "", "Check: `validation/tests/test_case3_cantilever.py`."]
     if figdir is not None:
         plot(res, figdir / "case3_cantilever.png")
         md += ["", "![case 3](validation/case3_cantilever.png)"]
