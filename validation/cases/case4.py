@@ -180,7 +180,7 @@ reference at T/{REF_STEPS} Richardson-extrapolated with T/{REF_STEPS // 2} (corr
 {table(res)}
 
 Backward Euler and Baraff-Witkin (its one-Newton-step linearisation, which here is indistinguishable) are
-pre-asymptotic at the coarse steps (orders 0.7-0.9): their numerical damping removes the stiff in-plane
+pre-asymptotic at the coarse steps (successive orders 0.8-0.94): their numerical damping removes the stiff in-plane
 oscillation, an O(1) error on those modes until omega dt << 1. BDF2's successive orders overshoot 2 before
 settling. The check (`validation/tests/test_case4_dynamics.py`) asserts the fitted order over the finest
 {FIT_LEVELS} levels: 0.8-1.2 for the first-order schemes, 1.7-2.3 for BDF2.
