@@ -7,9 +7,9 @@ stability plus `hinge` or `quadratic-bending` with `k = D/6`, gravity along -z a
 * the analytic solutions: Navier's double sine series for the simply supported plate,
   `w(a/2, a/2) = 16 q a^4 / (pi^6 D) sum_{m,n odd} (-1)^((m+n)/2 - 1) / (m n (m^2 + n^2)^2)`
   (computed here, 0.00406235 q a^4 / D), and the classical clamped value `0.00126532 q a^4 / D`
-  (Timoshenko & Woinowsky-Krieger, table 35);
-* scikit-fem's Morley element (`ElementTriMorley`, as in scikit-fem's example ex02), the conforming-enough
-  nonconforming Kirchhoff element, whose centre deflection converges at order 2.
+  (Timoshenko & Woinowsky-Krieger, Theory of Plates and Shells, ch. 6);
+* scikit-fem's Morley element (`ElementTriMorley`, as in scikit-fem's example ex02), the classic
+  nonconforming Kirchhoff plate element, whose centre deflection converges at order 2.
 
 Reported: the centre deflection as the coefficient `w D / (q a^4)`, its error against the analytic value,
 and the observed order `log2(e_n / e_2n)`. Hinge-type energies on structured grids are anisotropic
