@@ -70,3 +70,21 @@ def test_clamped_best_pattern(rows):
     for pattern in case2.PATTERNS:
         limit = find(rows, "clamped", "hinge", pattern)["limit"]
         assert abs(limit / case2.exact("clamped") - 1) > 0.03, f"{pattern}: does not converge to the plate"
+
+
+def test_a_ten_percent_stiffness_error_is_caught(rows):
+    """The same `ij` study with k = 1.1 D/6 (explicit `stiffness`) misses the predicted limit by ~9%,
+    far outside the 1% of test_ij_limit_is_the_anisotropic_plate_of_the_analysis."""
+    import drapeval
+
+    coef = []
+    for n in (16, 32, 64):
+        text = drapeval.scene_text("plate_simply_supported.toml", nx=n, diagonal="ij", bending="hinge", gravity=-case2.Q)
+        nominal = 'kind = "hinge"\nyoung = 1.0e6\npoisson = 0.3\nthickness = 0.01'
+        assert text.count(nominal) == 1
+        text = text.replace(nominal, f'kind = "hinge"\nstiffness = {1.1 * case2.D / 6!r}')
+        r = drapeval.run_scene(text)
+        (i,) = np.flatnonzero(np.all(np.abs(r.rest[:, :2] - 0.5) < 1e-12, axis=1))
+        coef.append(-r.displacement[i, 2] * case2.D / case2.Q)
+    theory = find(rows, "simply_supported", "Morley, hinge-ij limit density")["limit"]
+    assert abs(case2._richardson(np.array(coef)) / theory - 1) > 5e-2
