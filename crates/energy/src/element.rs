@@ -86,6 +86,9 @@ pub trait ReducedEnergy<const N: usize, const R: usize>: ElementEnergy<N> {
     fn reduced_map(&self, e: usize, x: &[Vector3<f64>; N]) -> ReducedMap<N, R>;
 }
 
+/// `hessians[k][a][b] = d^2 q_k / dx_a dx_b`: the 3 x 3 blocks of each reduced coordinate's Hessian.
+pub type MapHessians<const N: usize, const R: usize> = [[[Matrix3<f64>; N]; N]; R];
+
 /// `q = phi(x)` with its Jacobian and, for a non-affine map, its Hessians.
 #[derive(Clone, Debug)]
 pub struct ReducedMap<const N: usize, const R: usize> {
@@ -94,7 +97,7 @@ pub struct ReducedMap<const N: usize, const R: usize> {
     /// `jacobian[k][a] = dq_k / dx_a`.
     pub jacobian: [[Vector3<f64>; N]; R],
     /// `hessian[k][a][b] = d^2 q_k / dx_a dx_b`; `None` when `phi` is affine (all zero).
-    pub hessian: Option<Box<[[[Matrix3<f64>; N]; N]; R]>>,
+    pub hessian: Option<Box<MapHessians<N, R>>>,
 }
 
 /// Hand-derived value, gradient and Hessian: a third opinion beside AD and finite differences, for terms

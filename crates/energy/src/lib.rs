@@ -40,7 +40,9 @@ pub mod scalar;
 pub mod springs;
 
 pub use bending::*;
-pub use element::{ElementDerivatives, ElementEnergy, HandDerived, ReducedEnergy, ReducedMap};
+pub use element::{
+    ElementDerivatives, ElementEnergy, HandDerived, MapHessians, ReducedEnergy, ReducedMap,
+};
 pub use error::EnergyError;
 pub use gravity::*;
 pub use mass::*;

@@ -183,28 +183,45 @@ fn step_scale(model: &Model, state: &State, h: f64) -> f64 {
     v * h
 }
 
-fn backward_euler_step(
+/// The scheme-specific parts of one implicit step: Newton minimises
+/// `Phi(x) = inertia/2 |x - x_pred|_M^2 + damping a/2 |x - z|^2 + E(x) - f_ext . x`,
+/// then `velocity(x_new, x_old)` gives the new velocities.
+/// New velocities from the new and the old positions.
+type VelocityUpdate<'a> = &'a dyn Fn(&[Vector3<f64>], &[Vector3<f64>]) -> Vec<Vector3<f64>>;
+
+struct ImplicitScheme<'a> {
+    x_pred: Vec<Vector3<f64>>,
+    z: &'a [Vector3<f64>],
+    inertia: f64,
+    damping: f64,
+    velocity: VelocityUpdate<'a>,
+}
+
+/// One implicit step (backward Euler or BDF2): external forces at the start of the step, pins applied at
+/// the end time, Newton on the scheme's incremental potential, velocities, finiteness check.
+fn implicit_step(
     model: &mut Model,
     state: &mut State,
     h: f64,
     params: &NewtonParams,
     buffers: &mut Buffers,
     step: usize,
+    scheme: ImplicitScheme<'_>,
 ) -> Result<StepReport, IntegrateError> {
     let t0 = Instant::now();
     let n = model.num_vertices();
     let mut f_ext = vec![0.0; 3 * n];
     model.external_force(&state.x, &state.v, state.t, 1.0, &mut f_ext);
     model.check_external(&f_ext, Some(step))?;
-    let x_pred: Vec<Vector3<f64>> = state
-        .x
-        .iter()
-        .zip(&state.v)
-        .map(|(x, v)| x + v * h)
-        .collect();
-    let (c, y) = weights(model, 1.0 / (h * h), 1.0 / h, &x_pred, &state.x);
+    let (c, y) = weights(
+        model,
+        scheme.inertia,
+        scheme.damping,
+        &scheme.x_pred,
+        scheme.z,
+    );
     let t = state.t + h;
-    let mut x = x_pred;
+    let mut x = scheme.x_pred;
     model.pins().apply_positions(&mut x, t);
     let problem = Problem {
         c: &c,
@@ -215,16 +232,40 @@ fn backward_euler_step(
     let setup = t0.elapsed();
     let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;
     outcome.timings.assembly += setup;
-    let mut v: Vec<Vector3<f64>> = x
-        .iter()
-        .zip(&state.x)
-        .map(|(x1, x0)| (x1 - x0) / h)
-        .collect();
+    let mut v = (scheme.velocity)(&x, &state.x);
     model.pins().apply(&mut x, &mut v, t);
     let next = State { x, v, t };
     next.check_finite(Some(step))?;
     *state = next;
     Ok(report(t, &outcome))
+}
+
+fn backward_euler_step(
+    model: &mut Model,
+    state: &mut State,
+    h: f64,
+    params: &NewtonParams,
+    buffers: &mut Buffers,
+    step: usize,
+) -> Result<StepReport, IntegrateError> {
+    let x_pred: Vec<Vector3<f64>> = state
+        .x
+        .iter()
+        .zip(&state.v)
+        .map(|(x, v)| x + v * h)
+        .collect();
+    let z = state.x.clone();
+    let velocity = |x1: &[Vector3<f64>], x0: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+        x1.iter().zip(x0).map(|(a, b)| (a - b) / h).collect()
+    };
+    let scheme = ImplicitScheme {
+        x_pred,
+        z: &z,
+        inertia: 1.0 / (h * h),
+        damping: 1.0 / h,
+        velocity: &velocity,
+    };
+    implicit_step(model, state, h, params, buffers, step, scheme)
 }
 
 impl Integrator for BackwardEuler {
@@ -269,11 +310,6 @@ impl Integrator for Bdf2 {
             backward_euler_step(model, state, h, &self.params, &mut self.buffers, step)?
         } else {
             let hist = self.history.as_ref().expect("usable");
-            let t0 = Instant::now();
-            let n = model.num_vertices();
-            let mut f_ext = vec![0.0; 3 * n];
-            model.external_force(&state.x, &state.v, state.t, 1.0, &mut f_ext);
-            model.check_external(&f_ext, Some(step))?;
             let z: Vec<Vector3<f64>> = state
                 .x
                 .iter()
@@ -287,37 +323,29 @@ impl Integrator for Bdf2 {
                 .zip(&z)
                 .map(|((vn, vp), z)| z + (vn * 4.0 - vp) / 3.0 * (2.0 * h / 3.0))
                 .collect();
-            let (c, y) = weights(model, 9.0 / (4.0 * h * h), 3.0 / (2.0 * h), &x_pred, &z);
-            let t = state.t + h;
-            let mut x = x_pred;
-            model.pins().apply_positions(&mut x, t);
-            let problem = Problem {
-                c: &c,
-                y: &y,
-                f_ext: &f_ext,
-                step_scale: step_scale(model, state, h),
+            let velocity = |x1: &[Vector3<f64>], x0: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+                x1.iter()
+                    .zip(x0)
+                    .zip(&hist.x)
+                    .map(|((x1, x0), xm)| (x1 * 3.0 - x0 * 4.0 + xm) / (2.0 * h))
+                    .collect()
             };
-            let setup = t0.elapsed();
-            let mut outcome = minimise(
+            let scheme = ImplicitScheme {
+                x_pred,
+                z: &z,
+                inertia: 9.0 / (4.0 * h * h),
+                damping: 3.0 / (2.0 * h),
+                velocity: &velocity,
+            };
+            implicit_step(
                 model,
-                &mut x,
-                &problem,
+                state,
+                h,
                 &self.params,
                 &mut self.buffers,
-                Some(step),
-            )?;
-            outcome.timings.assembly += setup;
-            let mut v: Vec<Vector3<f64>> = x
-                .iter()
-                .zip(&state.x)
-                .zip(&hist.x)
-                .map(|((x1, x0), xm)| (x1 * 3.0 - x0 * 4.0 + xm) / (2.0 * h))
-                .collect();
-            model.pins().apply(&mut x, &mut v, t);
-            let next = State { x, v, t };
-            next.check_finite(Some(step))?;
-            *state = next;
-            report(t, &outcome)
+                step,
+                scheme,
+            )?
         };
         self.history = Some(History {
             x: x_prev,

@@ -153,9 +153,9 @@ fn the_default_scene_takes_a_few_steps() {
         .sum::<f64>()
         / rest.len() as f64;
     assert!(mean_dy < 0.0);
-    for v in 0..rest.len() {
+    for (v, (x, x0)) in state.x.iter().zip(rest).enumerate() {
         if scene.model().pins().is_pinned(v) {
-            assert_eq!(state.x[v], rest[v]);
+            assert_eq!(x, x0);
         }
     }
 }
