@@ -24,6 +24,9 @@ pub enum Command {
     /// Convergence study: run the scene at several resolutions and/or time steps, report error against
     /// h and against wall time (docs/converge.md).
     Converge(ConvergeArgs),
+    /// Stability study: sweep stiffness against time step for every integrator, record stable / unstable /
+    /// failed per cell, and measure the explicit critical time step by bisection (docs/stability.md).
+    Stability(StabilityArgs),
 }
 
 #[derive(Debug, Args)]
@@ -43,6 +46,16 @@ pub struct RunArgs {
     /// Take this many time steps instead of the scene's duration / dt (dynamic scenes only).
     #[arg(long, value_name = "N")]
     pub steps: Option<u64>,
+
+    /// Overwrite an output directory that already holds another run's outputs (without it, such a
+    /// directory is refused and left untouched).
+    #[arg(long)]
+    pub force: bool,
+
+    /// Continue the stopped run in DIR from its last complete checkpoint (its scene is read from DIR);
+    /// the final state equals an uninterrupted run's bit for bit.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out", "baseline", "force"])]
+    pub resume: Option<PathBuf>,
 
     /// Print nothing on success (errors still go to stderr); no progress bar.
     #[arg(long, short)]
@@ -131,6 +144,24 @@ pub struct ConvergeArgs {
     /// Combine the partial studies in these directories into one study (written to --out).
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub merge: Vec<PathBuf>,
+
+    /// Print nothing on success (errors still go to stderr); no progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct StabilityArgs {
+    /// The scene file (TOML) whose stiffness and time step are swept.
+    pub scene: PathBuf,
+
+    /// Output directory [default: drape-out/<scene file stem>-stability].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    /// Overwrite an output directory that already holds another study.
+    #[arg(long)]
+    pub force: bool,
 
     /// Print nothing on success (errors still go to stderr); no progress bar.
     #[arg(long, short)]

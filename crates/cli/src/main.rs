@@ -42,6 +42,7 @@ mod outdir;
 mod pipeline;
 mod progress;
 mod run;
+mod stability;
 mod summary;
 
 use std::process::ExitCode;
@@ -71,6 +72,7 @@ fn main() -> ExitCode {
             .map(|passed| ExitCode::from(if passed { exit::OK } else { exit::FAILED })),
         Command::Info(a) => info::info(a).map(|()| ExitCode::SUCCESS),
         Command::Converge(a) => converge::converge(a),
+        Command::Stability(a) => stability::stability(a),
     };
     result.unwrap_or_else(|e: CliError| {
         eprintln!("drape: error: {e}");
