@@ -220,9 +220,12 @@ impl Model {
     pub fn reset_run(&mut self) {
         self.steps = 0;
         self.monitor = None;
-        let n = self.masses.len();
-        let pins = std::mem::replace(&mut self.pins, Pins::none(n));
-        self.pins = Pins::new(n, pins.pins().to_vec()).expect("the pins were valid");
+        let restarted = self.pins.restarted();
+        if restarted.free_vertices() != self.pins.free_vertices() {
+            // a pin released during the last run holds again: the free set changed
+            self.system = None;
+        }
+        self.pins = restarted;
     }
 
     /// The size of the reduced (free-DOF) linear system: 3 x the number of free vertices.
@@ -309,11 +312,19 @@ impl Model {
         Ok(())
     }
 
-    /// Checks the state and sets the pins' anchors before a step; returns the step index.
+    /// Checks the state, releases the pins due at `state.t` and sets the anchors of the others before a
+    /// step; returns the step index.
+    ///
+    /// A release changes the free set: the reduced system (pattern, `src` map, symbolic Cholesky) is
+    /// dropped here and rebuilt by the next implicit step; everything else that depends on the free set
+    /// (Newton's buffers, the explicit loop, the Baraff-Witkin right-hand side) reads it afresh each step.
     pub(crate) fn begin_step(&mut self, state: &State, dt: f64) -> Result<usize, IntegrateError> {
         crate::error::positive("dt", dt)?;
         self.check_state(state)?;
         state.check_finite(Some(self.steps))?;
+        if self.pins.release_due(state.t, dt) {
+            self.system = None;
+        }
         self.pins.ensure_anchors(&state.x, state.t)?;
         Ok(self.steps)
     }

@@ -106,10 +106,23 @@ impl Pin {
 /// The anchors `p0` (positions at `t = 0`) are taken from the first state a model is stepped from, by
 /// inverting the motion at that state's time (so a run restarted at `t > 0` keeps the same trajectory),
 /// or set explicitly with [`Pins::set_anchors`].
+///
+/// **Pins that let go.** A pin may carry a release time `T` ([`Pins::with_release_times`]): it holds its
+/// vertex with its motion on every step that *starts* before `T`, and the first step starting at
+/// `t_n >= T` (within `1e-9 dt` of round-off) begins with the vertex free, at the position and with the
+/// velocity the motion gave it at `t_n` (so a vertex pulled at speed `u` flies on at `u`). A step that
+/// straddles `T` keeps the pin to its end: the release happens on the time grid, never inside a step.
+/// Releasing changes the free set, so the model drops its reduced linear system (pattern and symbolic
+/// Cholesky analysis) and rebuilds it on the next implicit step; [`Pins::pins`],
+/// [`Pins::free_vertices`] and [`Pins::is_pinned`] always describe the pins still holding.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pins {
     num_vertices: usize,
     pins: Vec<Pin>,
+    /// `release[k]` = the release time of `pins[k]` (s), if it has one.
+    release: Vec<Option<f64>>,
+    /// The pins as first given, with their release times, for [`Pins::restarted`].
+    original: Vec<(Pin, Option<f64>)>,
     /// `slot[v]` = index into `pins`, or `u32::MAX` for a free vertex.
     slot: Vec<u32>,
     /// `free[k]` = the `k`-th free vertex, ascending.
@@ -185,12 +198,102 @@ impl Pins {
         }
         Ok(Pins {
             num_vertices,
+            release: vec![None; pins.len()],
+            original: pins.iter().map(|&p| (p, None)).collect(),
             pins,
             slot,
             free,
             free_index,
             anchors: None,
         })
+    }
+
+    /// The same pins with release times: `release_at[k]` (s, finite and `>= 0`) lets pin `k` go at that
+    /// time, `None` keeps it for the whole run. See the type's documentation for the exact timing.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] unless there is one entry per pin, [`IntegrateError::InvalidPin`]
+    /// for a release time that is negative or not finite.
+    pub fn with_release_times(
+        mut self,
+        release_at: Vec<Option<f64>>,
+    ) -> Result<Pins, IntegrateError> {
+        if release_at.len() != self.pins.len() {
+            return Err(IntegrateError::SizeMismatch {
+                what: "release times",
+                found: release_at.len(),
+                expected: self.pins.len(),
+                fix: "give one release time (or None) per pin, in pin order",
+            });
+        }
+        for (index, (pin, r)) in self.pins.iter().zip(&release_at).enumerate() {
+            if let Some(t) = *r
+                && !(t.is_finite() && t >= 0.0)
+            {
+                return Err(IntegrateError::InvalidPin {
+                    index,
+                    vertex: pin.vertex,
+                    reason: format!("release time {t} s: give a finite time >= 0"),
+                });
+            }
+        }
+        self.original = self
+            .pins
+            .iter()
+            .copied()
+            .zip(release_at.iter().copied())
+            .collect();
+        self.release = release_at;
+        Ok(self)
+    }
+
+    /// The release time of the `k`-th pin still holding (s), if it has one.
+    pub fn release_time(&self, k: usize) -> Option<f64> {
+        self.release.get(k).copied().flatten()
+    }
+
+    /// The pins as first given (before any release), anchors unset: the pins of a new run.
+    pub fn restarted(&self) -> Pins {
+        let (pins, release): (Vec<Pin>, Vec<Option<f64>>) = self.original.iter().copied().unzip();
+        Pins::new(self.num_vertices, pins)
+            .and_then(|p| p.with_release_times(release))
+            .expect("the pins were valid")
+    }
+
+    /// Lets go every pin whose release time is due at the start of a step from `t` of length `dt`
+    /// (`T <= t + 1e-9 dt`); the anchors of the others are kept. Returns whether any pin was released
+    /// (the free set changed).
+    pub(crate) fn release_due(&mut self, t: f64, dt: f64) -> bool {
+        let due = |r: &Option<f64>| r.is_some_and(|r| r <= t + 1e-9 * dt);
+        if !self.release.iter().any(due) {
+            return false;
+        }
+        let keep: Vec<bool> = self.release.iter().map(|r| !due(r)).collect();
+        fn filter<T>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = 0;
+            v.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
+        filter(&mut self.pins, &keep);
+        filter(&mut self.release, &keep);
+        if let Some(a) = self.anchors.as_mut() {
+            filter(a, &keep);
+        }
+        self.slot.iter_mut().for_each(|s| *s = NONE);
+        for (k, pin) in self.pins.iter().enumerate() {
+            self.slot[pin.vertex as usize] = k as u32;
+        }
+        self.free.clear();
+        self.free_index.iter_mut().for_each(|f| *f = NONE);
+        for v in 0..self.num_vertices {
+            if self.slot[v] == NONE {
+                self.free_index[v] = self.free.len() as u32;
+                self.free.push(v as u32);
+            }
+        }
+        true
     }
 
     /// No pins.

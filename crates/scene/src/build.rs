@@ -16,8 +16,8 @@ use crate::doc::Doc;
 use crate::error::{SceneError, SceneErrorKind};
 use crate::predicate::TOLERANCE;
 use crate::spec::{
-    BendingStiffness, DsConstants, EnergySpec, ForcesMethod, GridPlace, MassSpec,
-    MembraneConstants, MeshSource, MotionSpec, SceneSpec, SelectionSpec, Selector,
+    BendingStiffness, DsConstants, EnergySpec, ForcesMethod, GridPlace, InitialPositions, MassSpec,
+    MembraneConstants, MeshSource, MotionSpec, RandomStart, SceneSpec, SelectionSpec, Selector,
 };
 
 /// A built energy term, kept by its concrete type so it can be wrapped for forces and for checks.
@@ -389,25 +389,29 @@ fn bounding_box(x: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
-/// The pins of `[[pin]]` and `[[clamp]]`, one per vertex. A vertex selected twice keeps its first pin
-/// if both are fixed; two different motions on one vertex are an error.
+/// The pins of `[[pin]]` and `[[clamp]]`, one per vertex, with their release times. A vertex selected
+/// twice keeps its first pin if both have the same motion and release time; otherwise it is an error.
+#[allow(clippy::type_complexity)]
 pub(crate) fn pins(
     doc: &Doc<'_>,
     spec: &SceneSpec,
     mesh: &TriMesh,
     grid: Option<&Grid>,
-) -> Result<(Vec<Pin>, Vec<Vec<u32>>), SceneError> {
+) -> Result<(Vec<Pin>, Vec<Option<f64>>, Vec<Vec<u32>>), SceneError> {
     let n = mesh.num_vertices();
-    let mut owner: Vec<Option<(usize, MotionSpec)>> = vec![None; n];
+    let mut owner: Vec<Option<(usize, MotionSpec, Option<f64>)>> = vec![None; n];
     let mut out = Vec::new();
+    let mut release = Vec::new();
     let mut add = |v: u32,
                    motion: MotionSpec,
+                   release_at: Option<f64>,
                    who: usize,
                    sel: &SelectionSpec|
      -> Result<(), SceneError> {
         match owner[v as usize] {
             None => {
-                owner[v as usize] = Some((who, motion));
+                owner[v as usize] = Some((who, motion, release_at));
+                release.push(release_at);
                 out.push(Pin {
                     vertex: v,
                     motion: match motion {
@@ -426,8 +430,8 @@ pub(crate) fn pins(
                 });
                 Ok(())
             }
-            Some((_, m)) if m == motion => Ok(()),
-            Some((first, _)) => Err(doc.error(
+            Some((_, m, r)) if m == motion && r == release_at => Ok(()),
+            Some((first, ..)) => Err(doc.error(
                 &sel.span,
                 SceneErrorKind::Conflict {
                     key: sel.key.clone(),
@@ -437,7 +441,8 @@ pub(crate) fn pins(
                         format!("clamp[{}]", first - spec.pins.len())
                     },
                     hint: format!(
-                        "vertex {v} is selected by both with different motions; a vertex has one motion"
+                        "vertex {v} is selected by both with different motions or release times; a \
+                         vertex has one motion"
                     ),
                 },
             )),
@@ -445,18 +450,131 @@ pub(crate) fn pins(
     };
     for (i, p) in spec.pins.iter().enumerate() {
         for v in select(doc, &p.selection, mesh, grid)? {
-            add(v, p.motion, i, &p.selection)?;
+            add(v, p.motion, p.release_at, i, &p.selection)?;
         }
     }
     let mut clamped = Vec::new();
     for (i, c) in spec.clamps.iter().enumerate() {
         let ids = select(doc, c, mesh, grid)?;
         for &v in &ids {
-            add(v, MotionSpec::Fixed, spec.pins.len() + i, c)?;
+            add(v, MotionSpec::Fixed, None, spec.pins.len() + i, c)?;
         }
         clamped.push(ids);
     }
-    Ok((out, clamped))
+    Ok((out, release, clamped))
+}
+
+/// The positions at `t = 0` of `[initial]`: the rest mesh, an OBJ file's vertices (same vertex count and
+/// triangles as the mesh), or a seeded random start on the free vertices (`pinned[v]` true for a pinned
+/// vertex, which stays at its rest position).
+pub(crate) fn initial_positions(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+    pinned: &dyn Fn(usize) -> bool,
+) -> Result<Vec<Vector3<f64>>, SceneError> {
+    let rest = mesh.positions();
+    match &spec.initial_positions {
+        InitialPositions::Rest => Ok(rest.to_vec()),
+        InitialPositions::File { path, span } => {
+            let bad = |message: String| {
+                doc.error(
+                    span,
+                    SceneErrorKind::Mesh {
+                        key: "initial.positions".into(),
+                        message,
+                    },
+                )
+            };
+            if let Err(e) = std::fs::metadata(path) {
+                return Err(bad(format!(
+                    "cannot open {}: {e} (paths are relative to the scene file's folder)",
+                    path.display()
+                )));
+            }
+            let obj = drape_mesh::io::read_obj(path)
+                .map_err(|e| doc.error(span, SceneErrorKind::Obj(e)))?;
+            let m = &obj.mesh;
+            if m.num_vertices() != mesh.num_vertices() {
+                return Err(bad(format!(
+                    "{} has {} vertices but the scene's mesh has {}: give the same mesh in another \
+                     configuration (same vertices in the same order, same faces)",
+                    path.display(),
+                    m.num_vertices(),
+                    mesh.num_vertices()
+                )));
+            }
+            if m.num_triangles() != mesh.num_triangles() {
+                return Err(bad(format!(
+                    "{} has {} triangles but the scene's mesh has {}: give the same faces",
+                    path.display(),
+                    m.num_triangles(),
+                    mesh.num_triangles()
+                )));
+            }
+            if let Some((t, (a, b))) = m
+                .triangles()
+                .iter()
+                .zip(mesh.triangles())
+                .enumerate()
+                .find(|(_, (a, b))| a != b)
+            {
+                return Err(bad(format!(
+                    "triangle {t} of {} (line {}) is {:?} but the scene's mesh has {:?}: give the same \
+                     faces in the same order",
+                    path.display(),
+                    obj.triangle_lines.get(t).copied().unwrap_or(0),
+                    a,
+                    b
+                )));
+            }
+            Ok(m.positions().to_vec())
+        }
+        &InitialPositions::Random {
+            kind,
+            amplitude,
+            seed,
+        } => {
+            let mut rng = SplitMix64(seed);
+            let n = rest.len() as f64;
+            let centroid = rest.iter().sum::<Vector3<f64>>() / n;
+            Ok(rest
+                .iter()
+                .enumerate()
+                .map(|(v, p)| {
+                    // draw for every vertex so a vertex's position does not depend on which are pinned
+                    let u = Vector3::new(rng.uniform(), rng.uniform(), rng.uniform());
+                    if pinned(v) {
+                        return *p;
+                    }
+                    match kind {
+                        RandomStart::Perturb => p + (u * 2.0 - Vector3::repeat(1.0)) * amplitude,
+                        RandomStart::Box => centroid + (u - Vector3::repeat(0.5)) * amplitude,
+                    }
+                })
+                .collect())
+        }
+    }
+}
+
+/// SplitMix64 (Steele, Lea and Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014):
+/// a tiny generator with a fixed, documented stream, so a seeded start is the same on every platform and
+/// every version of every dependency.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`, 53 random bits.
+    fn uniform(&mut self) -> f64 {
+        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
 }
 
 /// The clamped-edge term of every `[[clamp]]`, with the stiffness of the scene's hinge term.

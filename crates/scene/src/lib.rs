@@ -52,8 +52,8 @@ use nalgebra::Vector3;
 pub use error::{SceneError, SceneErrorKind};
 pub use predicate::{Predicate, PredicateError};
 pub use spec::{
-    EnergySpec, ForcesMethod, LinearSolverSpec, MassSpec, MeshSource, NewtonSpec, OutputSpec,
-    ProjectionSpec, SceneSpec, SolveKind, SolveSpec, WindSpec,
+    EnergySpec, ForcesMethod, InitialPositions, LinearSolverSpec, MassSpec, MeshSource, NewtonSpec,
+    OutputSpec, ProjectionSpec, RandomStart, SceneSpec, SolveKind, SolveSpec, WindSpec,
 };
 
 use build::Term;
@@ -150,7 +150,7 @@ impl Scene {
             _ => None,
         };
         let masses = build::masses(&doc, &spec, &mesh)?;
-        let (pins, clamped) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
+        let (pins, release_at, clamped) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
         let mut terms = build::terms(&doc, &spec, &mesh)?;
         let clamps = build::clamp_terms(&doc, &spec, &mesh, &terms, &clamped)?;
         terms.extend(clamps);
@@ -197,7 +197,10 @@ impl Scene {
             model = model.with_field(field);
         }
         let mut initial = State::at_rest(&mesh);
-        let pins = Pins::new(mesh.num_vertices(), pins).map_err(|e| model_error(e.to_string()))?;
+        let pins = Pins::new(mesh.num_vertices(), pins)
+            .and_then(|p| p.with_release_times(release_at))
+            .map_err(|e| model_error(e.to_string()))?;
+        initial.x = build::initial_positions(&doc, &spec, &mesh, &|v| pins.is_pinned(v))?;
         for (v, vel) in initial.v.iter_mut().enumerate() {
             if !pins.is_pinned(v) {
                 *vel = spec.initial_velocity;
@@ -246,8 +249,9 @@ impl Scene {
         &mut self.model
     }
 
-    /// The state at `t = 0`: rest positions; free vertices at `initial.velocity`, pinned ones at their
-    /// prescribed velocity.
+    /// The state at `t = 0`: the positions of `[initial]` (the rest mesh by default, else an OBJ file's
+    /// vertices or a seeded random start of the free vertices); free vertices at `initial.velocity`,
+    /// pinned ones at their prescribed velocity.
     pub fn initial_state(&self) -> State {
         self.initial.clone()
     }

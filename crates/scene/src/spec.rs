@@ -169,6 +169,41 @@ pub enum MotionSpec {
 pub struct PinSpec {
     pub selection: SelectionSpec,
     pub motion: MotionSpec,
+    /// `release_at = T` (s): the pin lets go of its vertices at `T` (drape-integrate
+    /// [`Pins::with_release_times`](drape_integrate::Pins::with_release_times)).
+    pub release_at: Option<f64>,
+}
+
+/// A seeded random start of `[initial] random`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RandomStart {
+    /// `kind = "perturb"`: rest positions plus independent uniform noise in `[-A, A]` per coordinate.
+    Perturb,
+    /// `kind = "box"`: every free vertex uniformly in the cube of side `A` centred on the rest centroid.
+    Box,
+}
+
+/// Where the positions at `t = 0` come from (`[initial]`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum InitialPositions {
+    /// The rest mesh (the default).
+    #[default]
+    Rest,
+    /// `positions = "file.obj"`: the vertices of an OBJ file with the mesh's vertex count and triangles.
+    File {
+        /// The path, resolved against the scene's folder.
+        path: std::path::PathBuf,
+        /// Span of the value, for errors found when the file is read.
+        span: Range<usize>,
+    },
+    /// `random = { kind, amplitude, seed }`.
+    Random {
+        kind: RandomStart,
+        /// A (m): the noise amplitude (perturb) or the cube's side (box).
+        amplitude: f64,
+        /// The seed of the generator (SplitMix64, the same stream on every platform).
+        seed: u64,
+    },
 }
 
 /// The wind field of `load.wind`.
@@ -312,6 +347,8 @@ pub struct SceneSpec {
     pub clamps: Vec<SelectionSpec>,
     pub load: LoadSpec,
     pub initial_velocity: Vector3<f64>,
+    /// `[initial] positions` or `random`: the positions at `t = 0` (the rest mesh by default).
+    pub initial_positions: InitialPositions,
     pub solve: SolveSpec,
     pub output: OutputSpec,
 }
@@ -405,16 +442,9 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         None => LoadSpec::default(),
         Some(v) => parse_load(&v.table()?)?,
     };
-    let initial_velocity = match top.get("initial") {
-        None => Vector3::zeros(),
-        Some(v) => {
-            let t = v.table()?;
-            t.check_keys(&["velocity"])?;
-            t.get("velocity")
-                .map(|v| v.vec3())
-                .transpose()?
-                .unwrap_or_else(Vector3::zeros)
-        }
+    let (initial_velocity, initial_positions) = match top.get("initial") {
+        None => (Vector3::zeros(), InitialPositions::Rest),
+        Some(v) => parse_initial(&v.table()?, base_dir)?,
     };
     let solve = parse_solve(
         &top.req(
@@ -439,6 +469,7 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         clamps,
         load,
         initial_velocity,
+        initial_positions,
         solve,
         output,
     })
@@ -1074,10 +1105,74 @@ fn grid_place(v: &Value<'_, '_>, corner: bool) -> Result<GridPlace, SceneError> 
     })
 }
 
+/// `[initial]`: `velocity`, and at most one of `positions` and `random`.
+fn parse_initial(
+    t: &Table<'_, '_>,
+    base_dir: &std::path::Path,
+) -> Result<(Vector3<f64>, InitialPositions), SceneError> {
+    t.check_keys(&["velocity", "positions", "random"])?;
+    let velocity = t
+        .get("velocity")
+        .map(|v| v.vec3())
+        .transpose()?
+        .unwrap_or_else(Vector3::zeros);
+    let positions = match t.one_of(
+        &["positions", "random"],
+        "the initial positions come from a file or from a random start, not both",
+    )? {
+        None => InitialPositions::Rest,
+        Some("positions") => {
+            let v = t.get("positions").expect("present");
+            let p = v.str()?;
+            if p.is_empty() {
+                return Err(v.out_of_range("\"\"", "a path to an OBJ file"));
+            }
+            InitialPositions::File {
+                path: base_dir.join(p),
+                span: v.span(),
+            }
+        }
+        Some(_) => {
+            let r = t.get("random").expect("present").table()?;
+            r.check_keys(&["kind", "amplitude", "seed"])?;
+            let kind = match r
+                .req(
+                    "kind",
+                    "\"perturb\" (rest + noise) or \"box\" (crumpled in a cube)",
+                )?
+                .name("random start", &["perturb", "box"])?
+            {
+                "perturb" => RandomStart::Perturb,
+                _ => RandomStart::Box,
+            };
+            let amplitude = req_positive(
+                &r,
+                "amplitude",
+                "m",
+                "the noise amplitude (perturb) or the cube's side (box), in m",
+            )?;
+            let seed = r.req("seed", "an integer seed, e.g. seed = 1")?.usize()? as u64;
+            InitialPositions::Random {
+                kind,
+                amplitude,
+                seed,
+            }
+        }
+    };
+    Ok((velocity, positions))
+}
+
 fn parse_pin(t: &Table<'_, '_>) -> Result<PinSpec, SceneError> {
     t.check_keys(&[
-        "where", "vertices", "corners", "edges", "velocity", "rotate",
+        "where",
+        "vertices",
+        "corners",
+        "edges",
+        "velocity",
+        "rotate",
+        "release_at",
     ])?;
+    let release_at = non_negative(t, "release_at", "s")?;
     let selection = parse_selection(t)?;
     let motion = match t.one_of(
         &["velocity", "rotate"],
@@ -1110,7 +1205,11 @@ fn parse_pin(t: &Table<'_, '_>) -> Result<PinSpec, SceneError> {
             }
         }
     };
-    Ok(PinSpec { selection, motion })
+    Ok(PinSpec {
+        selection,
+        motion,
+        release_at,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------------
