@@ -55,8 +55,8 @@ pub struct ObjMesh {
 /// 1-based line or the mesh element at fault.
 #[derive(Debug, Error)]
 pub enum ObjError {
-    /// The file could not be opened or read.
-    #[error("cannot read OBJ file {}: {source}", file.display())]
+    /// The file could not be opened or read (missing, a directory, no permission).
+    #[error("cannot read OBJ file {}: {source}{}", file.display(), read_hint(source))]
     Read {
         file: PathBuf,
         #[source]
@@ -84,6 +84,20 @@ pub enum ObjError {
         token: String,
     },
 
+    /// A finite number too large for the geometry computed from it.
+    #[error(
+        "{}:{line}: `{token}` in a `{keyword}` statement is too large: coordinates must be at most {MAX_COORDINATE:e} \
+         in magnitude, beyond which the squared lengths and areas drape computes overflow f64; rescale the mesh \
+         (use other length units)",
+        file.display()
+    )]
+    Magnitude {
+        file: PathBuf,
+        line: usize,
+        keyword: &'static str,
+        token: String,
+    },
+
     /// A statement with the wrong number of entries.
     #[error("{}:{line}: `{keyword}` statement with {found} entries; expected {expected}", file.display())]
     Arity {
@@ -94,15 +108,30 @@ pub enum ObjError {
         expected: &'static str,
     },
 
-    /// A face corner that is not `v`, `v/vt`, `v//vn` or `v/vt/vn` with integer indices.
-    #[error(
-        "{}:{line}: face corner `{token}` is malformed; write `v`, `v/vt`, `v//vn` or `v/vt/vn` with integer indices",
-        file.display()
-    )]
+    /// A face corner that is not `v`, `v/vt`, `v//vn` or `v/vt/vn` with integer indices, or whose
+    /// index does not fit a 64-bit integer (`reason` says which).
+    #[error("{}:{line}: face corner `{token}` {reason}", file.display())]
     Corner {
         file: PathBuf,
         line: usize,
         token: String,
+        reason: &'static str,
+    },
+
+    /// A byte that cannot be in an OBJ text line outside a comment: invalid UTF-8, NUL or another
+    /// control character. The file is binary, in another encoding, or damaged.
+    #[error(
+        "{}:{line}:{column}: byte {byte:#04x} is not text: an OBJ file is UTF-8 (or ASCII) text; \
+         this looks like a binary, damaged or differently encoded file (export it again as text OBJ, \
+         or remove the stray byte)",
+        file.display()
+    )]
+    NotText {
+        file: PathBuf,
+        line: usize,
+        /// 1-based byte column.
+        column: usize,
+        byte: u8,
     },
 
     /// Index 0, which OBJ does not have (indices start at 1; negative ones count back from the last).
@@ -174,6 +203,18 @@ pub enum ObjError {
     },
 }
 
+/// The fix for a read error, by its kind.
+fn read_hint(e: &io::Error) -> &'static str {
+    match e.kind() {
+        io::ErrorKind::NotFound => {
+            "; check the path (a relative path is relative to the current folder, or to the scene file's)"
+        }
+        io::ErrorKind::IsADirectory => "; give the path of an .obj file, not of a folder",
+        io::ErrorKind::PermissionDenied => "; make the file readable",
+        _ => "",
+    }
+}
+
 /// Reads an OBJ file into a validated mesh, keeping the file's vertex order. See the module
 /// documentation for the accepted subset.
 ///
@@ -183,12 +224,25 @@ pub enum ObjError {
 /// fails validation ([`ObjError::Mesh`], with the lines of the elements at fault).
 pub fn read_obj(path: impl AsRef<Path>) -> Result<ObjMesh, ObjError> {
     let path = path.as_ref();
-    let bytes = fs::read(path).map_err(|source| ObjError::Read {
+    // `fs::read` on a folder fails with `IsADirectory` on Linux but not everywhere: check first.
+    let read = match fs::metadata(path) {
+        Ok(m) if m.is_dir() => Err(io::Error::from(io::ErrorKind::IsADirectory)),
+        _ => fs::read(path),
+    };
+    let bytes = read.map_err(|source| ObjError::Read {
         file: path.to_path_buf(),
         source,
     })?;
     parse_obj(&bytes, path)
 }
+
+/// The largest coordinate magnitude read (m, or the file's length unit): squared lengths and cross
+/// products of edge vectors then stay below about `1.2e301`, well inside `f64` (max `1.8e308`; its square
+/// root `1.3e154` is where they would overflow to infinity and validation would see a NaN area).
+const MAX_COORDINATE: f64 = 1e150;
+
+/// Statements read and ignored (every group goes into the one mesh).
+const IGNORED: [&str; 5] = ["o", "g", "s", "usemtl", "mtllib"];
 
 /// A face corner: 0-based vertex and texture indices (not yet range-checked against the whole file).
 #[derive(Clone, Copy)]
@@ -198,7 +252,9 @@ struct Corner {
 }
 
 /// Parses OBJ text already in memory; `file` is used only in error messages. Never panics, whatever the
-/// bytes (invalid UTF-8 is replaced, so it can only end up in a token that fails to parse).
+/// bytes. A UTF-8 byte order mark at the start is skipped; comments and the names in ignored statements
+/// (`o`, `g`, `usemtl`, ...) may hold any bytes; elsewhere invalid UTF-8 and control characters other
+/// than tab, CR and form feed are [`ObjError::NotText`].
 ///
 /// # Errors
 /// As [`read_obj`], without [`ObjError::Read`].
@@ -213,10 +269,22 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
     let mut triangle_lines = Vec::new();
     let mut corners = Vec::new();
 
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line = k + 1;
-        let text = String::from_utf8_lossy(raw);
-        let content = text.split('#').next().unwrap_or("");
+        // `#` is ASCII, so cutting the comment off the raw bytes never splits a UTF-8 sequence.
+        let raw = raw.split(|&b| b == b'#').next().unwrap_or(&[]);
+        // The names of ignored statements may be in any encoding (old exporters write Latin-1).
+        let first = raw.split(u8::is_ascii_whitespace).find(|t| !t.is_empty());
+        if first.is_some_and(|k| IGNORED.iter().any(|i| i.as_bytes() == k)) {
+            continue;
+        }
+        let content = text_of(raw).map_err(|(column, byte)| ObjError::NotText {
+            file: file.to_path_buf(),
+            line,
+            column,
+            byte,
+        })?;
         let mut tokens = content.split_ascii_whitespace();
         let Some(keyword) = tokens.next() else {
             continue;
@@ -280,7 +348,6 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
                     triangle_lines.push(line);
                 }
             }
-            "o" | "g" | "s" | "usemtl" | "mtllib" => {}
             other => {
                 return Err(ObjError::Unsupported {
                     file: file.to_path_buf(),
@@ -381,6 +448,19 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
     }
 }
 
+/// The line as text, or the 1-based column and value of the first byte that is not text: invalid
+/// UTF-8, or a control character other than tab, CR and form feed (the ASCII whitespace OBJ allows).
+fn text_of(raw: &[u8]) -> Result<&str, (usize, u8)> {
+    let text = std::str::from_utf8(raw).map_err(|e| (e.valid_up_to() + 1, raw[e.valid_up_to()]))?;
+    match text
+        .bytes()
+        .position(|b| b.is_ascii_control() && !matches!(b, b'\t' | b'\r' | b'\x0c'))
+    {
+        Some(i) => Err((i + 1, raw[i])),
+        None => Ok(text),
+    }
+}
+
 fn parse_number(
     file: &Path,
     line: usize,
@@ -389,7 +469,13 @@ fn parse_number(
 ) -> Result<f64, ObjError> {
     let short = || token.chars().take(40).collect::<String>();
     match token.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
+        Ok(x) if x.abs() <= MAX_COORDINATE => Ok(x),
+        Ok(x) if x.is_finite() => Err(ObjError::Magnitude {
+            file: file.to_path_buf(),
+            line,
+            keyword,
+            token: short(),
+        }),
         Ok(_) => Err(ObjError::NonFinite {
             file: file.to_path_buf(),
             line,
@@ -414,11 +500,14 @@ fn parse_corner(
     counts: [usize; 3],
 ) -> Result<(Corner, Option<(usize, i64)>), ObjError> {
     let short = || token.chars().take(40).collect::<String>();
-    let malformed = || ObjError::Corner {
+    let corner = |reason| ObjError::Corner {
         file: file.to_path_buf(),
         line,
         token: short(),
+        reason,
     };
+    let malformed =
+        || corner("is malformed; write `v`, `v/vt`, `v//vn` or `v/vt/vn` with integer indices");
     let mut parts = token.split('/');
     let v = parts.next().unwrap_or("");
     let vt = parts.next();
@@ -429,7 +518,17 @@ fn parse_corner(
     const KINDS: [&str; 3] = ["v", "vt", "vn"];
     // Resolves an index as written to a 0-based one; positive ones are checked against the file later.
     let resolve = |which: usize, text: &str| -> Result<(usize, i64), ObjError> {
-        let written: i64 = text.parse().map_err(|_| malformed())?;
+        let written: i64 = text.parse().map_err(|_| {
+            let digits = text.strip_prefix(['-', '+']).unwrap_or(text);
+            if !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()) {
+                corner(
+                    "has an index beyond the 64-bit range, so it names no vertex: \
+                     check the index (1-based, or negative counting back from -1)",
+                )
+            } else {
+                malformed()
+            }
+        })?;
         let kind = KINDS[which];
         match written {
             0 => Err(ObjError::ZeroIndex {
