@@ -155,6 +155,45 @@ pub struct StabilityArgs {
     /// The scene file (TOML) whose stiffness and time step are swept.
     pub scene: PathBuf,
 
+    /// Young's moduli (Pa) to sweep: set on every `[[energy]]` entry that has `young`
+    /// [default: 1e2,1e3,...,1e8 for a scene with `young`].
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "E,E,...",
+        conflicts_with = "spring_k"
+    )]
+    pub young: Option<Vec<f64>>,
+
+    /// Structural spring stiffnesses (N/m) to sweep on the `springs` entry; shear and bend are scaled by
+    /// the same factor [default: 1e2,1e3,...,1e8 for a springs-only scene].
+    #[arg(long = "spring-k", value_delimiter = ',', value_name = "K,K,...")]
+    pub spring_k: Option<Vec<f64>>,
+
+    /// Time steps (s) to sweep [default: 1e-5,1e-4,...,1e-1].
+    #[arg(long, value_delimiter = ',', value_name = "DT,...")]
+    pub dt: Option<Vec<f64>>,
+
+    /// Integrators to sweep: forward-euler, symplectic-euler, backward-euler, baraff-witkin, bdf2, and
+    /// baseline (drape-springs' own symplectic Euler, springs-only scenes) [default: all five, plus
+    /// baseline for a springs-only scene].
+    #[arg(long, value_delimiter = ',', value_name = "NAME,...")]
+    pub integrators: Option<Vec<String>>,
+
+    /// Steps per cell.
+    #[arg(long, default_value_t = 200, value_name = "N")]
+    pub steps: usize,
+
+    /// Also measure each explicit integrator's critical time step by bisection on log(dt), at every
+    /// stiffness, and compare it with the estimate 2 / omega_max.
+    #[arg(long)]
+    pub bisect: bool,
+
+    /// Amplitude of the seeded initial perturbation of the free vertices, relative to the mean rest
+    /// edge length.
+    #[arg(long, default_value_t = 1e-3, value_name = "A")]
+    pub perturbation: f64,
+
     /// Output directory [default: drape-out/<scene file stem>-stability].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
