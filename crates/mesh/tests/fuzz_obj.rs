@@ -90,9 +90,10 @@ fn check(bytes: &[u8]) -> Result<bool, TestCaseError> {
             );
             prop_assert!(msg.len() > "fuzz.obj: ".len() + 10, "empty message: {msg}");
             prop_assert!(!msg.contains('\u{fffd}'), "replacement character in: {msg}");
+            // Tokens are quoted with anything but printable ASCII escaped, and the file name is ASCII.
             prop_assert!(
-                !msg.chars().any(|c| c.is_control()),
-                "control character in: {msg:?}"
+                msg.chars().all(|c| c.is_ascii_graphic() || c == ' '),
+                "unescaped character in: {msg:?}"
             );
             if let Some(line) = error_line(&e) {
                 prop_assert!(
@@ -301,8 +302,11 @@ fn a_byte_order_mark_and_non_utf8_names_are_accepted_but_not_non_text_data() {
     let e = parse_obj(b"v 0 0 0\nv 1 0 0\nv 0 1\xb70\n", "t.obj").unwrap_err();
     match &e {
         ObjError::NotText {
-            line, column, byte, ..
-        } => assert_eq!((*line, *column, *byte), (3, 6, 0xb7)),
+            line, column, what, ..
+        } => assert_eq!(
+            (*line, *column, what.as_str()),
+            (3, 6, "byte 0xb7 (invalid UTF-8)")
+        ),
         other => panic!("{other:?}"),
     }
 }

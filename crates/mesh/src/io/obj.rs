@@ -118,10 +118,10 @@ pub enum ObjError {
         reason: &'static str,
     },
 
-    /// A byte that cannot be in an OBJ text line outside a comment: invalid UTF-8, NUL or another
-    /// control character. The file is binary, in another encoding, or damaged.
+    /// Something that cannot be in an OBJ text line outside a comment: invalid UTF-8, NUL or another
+    /// control character (C0, DEL or C1). The file is binary, in another encoding, or damaged.
     #[error(
-        "{}:{line}:{column}: byte {byte:#04x} is not text: an OBJ file is UTF-8 (or ASCII) text; \
+        "{}:{line}:{column}: {what} is not OBJ text: an OBJ file is UTF-8 (or ASCII) text; \
          this looks like a binary, damaged or differently encoded file (export it again as text OBJ, \
          or remove the stray byte)",
         file.display()
@@ -131,7 +131,8 @@ pub enum ObjError {
         line: usize,
         /// 1-based byte column.
         column: usize,
-        byte: u8,
+        /// `byte 0xff (invalid UTF-8)` or `control character U+0000`.
+        what: String,
     },
 
     /// Index 0, which OBJ does not have (indices start at 1; negative ones count back from the last).
@@ -279,11 +280,11 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
         if first.is_some_and(|k| IGNORED.iter().any(|i| i.as_bytes() == k)) {
             continue;
         }
-        let content = text_of(raw).map_err(|(column, byte)| ObjError::NotText {
+        let content = text_of(raw).map_err(|(column, what)| ObjError::NotText {
             file: file.to_path_buf(),
             line,
             column,
-            byte,
+            what,
         })?;
         let mut tokens = content.split_ascii_whitespace();
         let Some(keyword) = tokens.next() else {
@@ -352,7 +353,7 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
                 return Err(ObjError::Unsupported {
                     file: file.to_path_buf(),
                     line,
-                    keyword: other.chars().take(40).collect(),
+                    keyword: shown(other),
                 });
             }
         }
@@ -448,17 +449,37 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
     }
 }
 
-/// The line as text, or the 1-based column and value of the first byte that is not text: invalid
-/// UTF-8, or a control character other than tab, CR and form feed (the ASCII whitespace OBJ allows).
-fn text_of(raw: &[u8]) -> Result<&str, (usize, u8)> {
-    let text = std::str::from_utf8(raw).map_err(|e| (e.valid_up_to() + 1, raw[e.valid_up_to()]))?;
+/// The line as text, or the 1-based byte column and a description of the first thing that is not
+/// text: invalid UTF-8, or a control character (C0, DEL, C1) other than tab, CR and form feed (the
+/// ASCII whitespace OBJ allows besides the space).
+fn text_of(raw: &[u8]) -> Result<&str, (usize, String)> {
+    let text = std::str::from_utf8(raw).map_err(|e| {
+        let at = e.valid_up_to();
+        (at + 1, format!("byte {:#04x} (invalid UTF-8)", raw[at]))
+    })?;
     match text
-        .bytes()
-        .position(|b| b.is_ascii_control() && !matches!(b, b'\t' | b'\r' | b'\x0c'))
+        .char_indices()
+        .find(|&(_, c)| c.is_control() && !matches!(c, '\t' | '\r' | '\x0c'))
     {
-        Some(i) => Err((i + 1, raw[i])),
+        Some((i, c)) => Err((i + 1, format!("control character U+{:04X}", c as u32))),
         None => Ok(text),
     }
+}
+
+/// A token as shown in a message: at most 40 characters, anything but printable ASCII escaped
+/// (`\u{200b}`), so that an invisible or look-alike character cannot hide in the quoted token.
+fn shown(token: &str) -> String {
+    token
+        .chars()
+        .take(40)
+        .map(|c| {
+            if c.is_ascii_graphic() || c == ' ' {
+                c.to_string()
+            } else {
+                c.escape_unicode().to_string()
+            }
+        })
+        .collect()
 }
 
 fn parse_number(
@@ -467,7 +488,7 @@ fn parse_number(
     keyword: &'static str,
     token: &str,
 ) -> Result<f64, ObjError> {
-    let short = || token.chars().take(40).collect::<String>();
+    let short = || shown(token);
     match token.parse::<f64>() {
         Ok(x) if x.abs() <= MAX_COORDINATE => Ok(x),
         Ok(x) if x.is_finite() => Err(ObjError::Magnitude {
@@ -499,7 +520,7 @@ fn parse_corner(
     token: &str,
     counts: [usize; 3],
 ) -> Result<(Corner, Option<(usize, i64)>), ObjError> {
-    let short = || token.chars().take(40).collect::<String>();
+    let short = || shown(token);
     let corner = |reason| ObjError::Corner {
         file: file.to_path_buf(),
         line,

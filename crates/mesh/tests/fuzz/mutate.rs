@@ -20,8 +20,8 @@ use proptest::test_runner::{Config, FileFailurePersistence, RngAlgorithm, RngSee
 pub const SEED: u64 = 0x0d2a_9e5f_1a7e_2026;
 
 /// The proptest configuration of a fuzz target: `cases` unless `PROPTEST_CASES` says otherwise, the
-/// fixed seed unless `PROPTEST_RNG_SEED` says otherwise, ChaCha, failures persisted beside the sources
-/// (`proptest-regressions/`, replayed first on the next run), and a short shrink budget (a fuzz failure
+/// fixed seed unless `PROPTEST_RNG_SEED` says otherwise, ChaCha, failures persisted beside the test
+/// source (`tests/NAME.proptest-regressions`, replayed first on the next run), and a short shrink budget (a fuzz failure
 /// is minimised by hand into a corpus file anyway).
 pub fn config(cases: u32) -> Config {
     let env_u64 = |name: &str| std::env::var(name).ok().and_then(|v| v.parse::<u64>().ok());
@@ -29,7 +29,7 @@ pub fn config(cases: u32) -> Config {
         cases: env_u64("PROPTEST_CASES").map_or(cases, |n| n as u32),
         rng_algorithm: RngAlgorithm::ChaCha,
         rng_seed: RngSeed::Fixed(env_u64("PROPTEST_RNG_SEED").unwrap_or(SEED)),
-        failure_persistence: Some(Box::new(FileFailurePersistence::SourceParallel(
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(
             "proptest-regressions",
         ))),
         max_shrink_iters: 2048,
