@@ -1,0 +1,544 @@
+//! Extreme configurations (issue 5): each test runs a small scene of `docs/scenes/extreme/` (or the
+//! configuration it shows, built directly) and asserts the property the scene is there to show, with
+//! measured quantities and tolerances scaled by their magnitude. `validation/cases/extreme.py` runs the
+//! same scenes through the release `drape run` and docs/stability.md reports the figures.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use drape::energy::{
+    ElementEnergy, HingeBending, NeoHookeanMembrane, PlaneStress, RestFrame, StvkMembrane,
+    bending::dihedral::dihedral_angle,
+};
+use drape::forces::{Ad, CheckOptions, Checkable, CheckableTerm, Energy, Potential, ReducedAd};
+use drape::integrate::{
+    BackwardEuler, IntegrateError, Integrator, Model, NewtonParams, Pin, Pins, State, StepReport,
+    SymplecticEuler, critical_time_step,
+};
+use drape::mesh::TriMesh;
+use drape::nalgebra::Vector3;
+use drape::scene::Scene;
+
+// ---------------------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------------------
+
+fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/scenes/extreme")
+}
+
+/// The scene `docs/scenes/extreme/NAME.toml`.
+fn scene(name: &str) -> Scene {
+    let path = scenes_dir().join(format!("{name}.toml"));
+    Scene::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A scene file of `docs/scenes/extreme/` with some of its text replaced (a smaller or shorter version).
+fn scene_edited(name: &str, edits: &[(&str, &str)]) -> Scene {
+    let path = scenes_dir().join(format!("{name}.toml"));
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name}.toml has no `{from}`");
+        text = text.replace(from, to);
+    }
+    Scene::from_str(&text, &format!("{name}.toml (edited)"), &scenes_dir())
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Every state of a run (the initial one first) and every step report.
+struct Run {
+    states: Vec<State>,
+    reports: Vec<StepReport>,
+}
+
+/// Steps `steps` times with `integrator` from `state`; panics on an integrator error (a test that
+/// expects one steps by hand).
+fn run_with(
+    model: &mut Model,
+    integrator: &mut dyn Integrator,
+    mut state: State,
+    dt: f64,
+    steps: usize,
+) -> Run {
+    let mut run = Run {
+        states: vec![state.clone()],
+        reports: Vec::new(),
+    };
+    for k in 0..steps {
+        let r = integrator
+            .step(model, &mut state, dt)
+            .unwrap_or_else(|e| panic!("step {k}: {e}"));
+        run.reports.push(r);
+        run.states.push(state.clone());
+    }
+    run
+}
+
+/// A scene's own integrator, time step and step count.
+fn run_scene(scene: &mut Scene) -> Run {
+    let mut integrator = scene.integrator().expect("a dynamic scene");
+    let dt = scene.solve().dt.expect("dt");
+    let steps = scene.solve().steps;
+    let state = scene.initial_state();
+    run_with(scene.model_mut(), integrator.as_mut(), state, dt, steps)
+}
+
+/// Every state finite, every step converged or reported as not converged with a finite residual.
+fn assert_sane(run: &Run) {
+    for (k, s) in run.states.iter().enumerate() {
+        assert!(
+            s.x.iter()
+                .chain(&s.v)
+                .all(|p| p.iter().all(|c| c.is_finite())),
+            "state {k} is not finite"
+        );
+    }
+    for (k, r) in run.reports.iter().enumerate() {
+        assert!(r.residual.is_finite(), "step {k}: residual {}", r.residual);
+    }
+}
+
+/// The current area of every triangle over its rest area, `J`.
+fn area_ratios(mesh: &TriMesh, x: &[Vector3<f64>]) -> Vec<f64> {
+    mesh.triangles()
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            let [a, b, c] = tri.map(|v| x[v as usize]);
+            0.5 * (b - a).cross(&(c - a)).norm() / mesh.triangle_area(t)
+        })
+        .collect()
+}
+
+/// Root mean square of `|l / l_rest - 1|` over the mesh edges.
+fn rms_edge_strain(mesh: &TriMesh, x: &[Vector3<f64>]) -> f64 {
+    let rest = mesh.positions();
+    let edges = mesh.edges().vertices();
+    let sum: f64 = edges
+        .iter()
+        .map(|e| {
+            let (a, b) = (e[0] as usize, e[1] as usize);
+            ((x[a] - x[b]).norm() / (rest[a] - rest[b]).norm() - 1.0).powi(2)
+        })
+        .sum();
+    (sum / edges.len() as f64).sqrt()
+}
+
+fn linear_momentum(m: &[f64], v: &[Vector3<f64>]) -> Vector3<f64> {
+    v.iter().zip(m).map(|(v, m)| v * *m).sum()
+}
+
+fn angular_momentum(
+    m: &[f64],
+    x: &[Vector3<f64>],
+    v: &[Vector3<f64>],
+    about: Vector3<f64>,
+) -> Vector3<f64> {
+    x.iter()
+        .zip(v)
+        .zip(m)
+        .map(|((x, v), m)| (x - about).cross(v) * *m)
+        .sum()
+}
+
+/// `sum m |x - about| |v|`: the scale of the angular momentum (kg m^2/s).
+fn angular_scale(m: &[f64], x: &[Vector3<f64>], v: &[Vector3<f64>], about: Vector3<f64>) -> f64 {
+    x.iter()
+        .zip(v)
+        .zip(m)
+        .map(|((x, v), m)| (x - about).norm() * v.norm() * m)
+        .sum()
+}
+
+fn total_energy(model: &mut Model, s: &State) -> f64 {
+    model.energies(s).unwrap().total
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Pins that let go
+// ---------------------------------------------------------------------------------------------------
+
+/// A cloth pinned along one edge under gravity, the pins released at `T = 0.1 s`: before `T` the pinned
+/// vertices stay exactly where they are; from the first step starting at `T` the whole cloth is free and
+/// its centre of mass falls with exactly `g` (internal forces sum to zero, so backward Euler's momentum
+/// update is `P_{n+1} = P_n + h M g` to Newton's tolerance), and the free set (and the reduced system)
+/// grows to every vertex.
+#[test]
+fn a_released_cloth_falls_and_before_the_release_it_is_held() {
+    let text = r#"
+        [mesh]
+        grid = { size = [0.4, 0.4], cells = [4, 4], plane = "xz" }
+        [mass]
+        density = 0.2
+        [[energy]]
+        kind = "stvk"
+        young = 1.0e5
+        poisson = 0.3
+        thickness = 1.0e-3
+        [[pin]]
+        edges = ["z1"]
+        release_at = 0.1
+        [load]
+        gravity = [0.0, 0.0, -9.81]
+        [solve]
+        kind = "backward-euler"
+        dt = 0.01
+        steps = 30
+        tolerance = 1e-12
+    "#;
+    let mut s = Scene::from_str(text, "release.toml", Path::new(".")).unwrap();
+    let pinned: Vec<usize> = (0..s.mesh().num_vertices())
+        .filter(|&v| s.model().pins().is_pinned(v))
+        .collect();
+    assert_eq!(pinned.len(), 5);
+    let rest = s.mesh().positions().to_vec();
+    let (dim_before, _) = s.model_mut().linear_system_size();
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let (dim_after, _) = s.model_mut().linear_system_size();
+    assert_eq!(dim_before, 3 * 20);
+    assert_eq!(dim_after, 3 * 25, "after the release every vertex is free");
+    assert!(s.model().pins().is_empty());
+    let dt = 0.01;
+    // held on every step that starts before T = 0.1 (states 0..=10)
+    for (k, st) in run.states.iter().enumerate().take(11) {
+        for &v in &pinned {
+            assert_eq!(
+                st.x[v], rest[v],
+                "state {k}, vertex {v} moved before the release"
+            );
+        }
+    }
+    // free afterwards: the centre of mass accelerates with exactly g
+    let m = s.model().masses().to_vec();
+    let total: f64 = m.iter().sum();
+    for k in 11..run.reports.len() {
+        let p0 = linear_momentum(&m, &run.states[k].v);
+        let p1 = linear_momentum(&m, &run.states[k + 1].v);
+        let dp = (p1 - p0).z / (total * dt);
+        assert!(
+            (dp + 9.81).abs() <= 1e-6 * 9.81,
+            "step {k}: centre-of-mass acceleration {dp}, expected -9.81"
+        );
+    }
+    // the released edge falls: free fall from rest for 0.2 s would be 0.196 m; the cloth below pulls it
+    // (and swings), so ask for half of that
+    let fall = run.states.last().unwrap().x[pinned[0]].z - rest[pinned[0]].z;
+    assert!(
+        fall < -0.5 * 0.5 * 9.81 * 0.2 * 0.2,
+        "the released edge fell only {fall} m"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 1. Heavy compression, then release
+// ---------------------------------------------------------------------------------------------------
+
+/// The width of a cloth between its edges `x = 0` and `x = 1` at rest: the mean x of each edge's vertices.
+fn width(rest: &[Vector3<f64>], x: &[Vector3<f64>]) -> f64 {
+    let (lo, hi) = (0.0, 1.0);
+    let mean = |at: f64| {
+        let ids: Vec<usize> = (0..rest.len())
+            .filter(|&v| (rest[v].x - at).abs() < 1e-9)
+            .collect();
+        ids.iter().map(|&v| x[v].x).sum::<f64>() / ids.len() as f64
+    };
+    mean(hi) - mean(lo)
+}
+
+/// `docs/scenes/extreme/compression.toml`: squeezed to 10% of its width (area) by the two moving edges
+/// over 2 s, then released. No NaN, no triangle collapses (neo-Hookean's J stays > 0), every step
+/// converged, and after the release the width recovers toward the rest width.
+#[test]
+fn a_cloth_squeezed_to_a_tenth_buckles_and_recovers_when_released() {
+    let mut s = scene("compression");
+    let rest = s.mesh().positions().to_vec();
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let dt = s.solve().dt.unwrap();
+    let release = (2.0 / dt).round() as usize;
+    let squeezed = width(&rest, &run.states[release].x);
+    assert!(
+        (squeezed - 0.1).abs() < 1e-9,
+        "width at the release {squeezed}, expected 0.1"
+    );
+    let min_j = run
+        .states
+        .iter()
+        .flat_map(|st| area_ratios(s.mesh(), &st.x))
+        .fold(f64::INFINITY, f64::min);
+    let not_converged = run.reports.iter().filter(|r| !r.converged).count();
+    let max_iterations = run
+        .reports
+        .iter()
+        .map(|r| r.newton_iterations)
+        .max()
+        .unwrap();
+    let end = width(&rest, &run.states.last().unwrap().x);
+    let widths: Vec<f64> = run
+        .states
+        .iter()
+        .step_by(50)
+        .map(|st| width(&rest, &st.x))
+        .collect();
+    let buckle = run.states[release]
+        .x
+        .iter()
+        .map(|p| p.z.abs())
+        .fold(0.0, f64::max);
+    eprintln!(
+        "compression: min J {min_j:.3e}, not converged {not_converged}/{}, max Newton {max_iterations}, \
+         out-of-plane buckle {buckle:.3} m, width at release {squeezed:.3}, end {end:.3}; widths \
+         {widths:.3?}",
+        run.reports.len()
+    );
+    // it buckled out of its plane (a 1 m sheet at 0.1 m width folds by tens of centimetres) ...
+    assert!(
+        buckle > 0.1,
+        "out-of-plane deflection {buckle} m: the sheet did not buckle"
+    );
+    // ... without a collapsed triangle, every step converged ...
+    assert!(min_j > 0.1, "smallest area ratio {min_j}");
+    assert_eq!(not_converged, 0);
+    // ... and after the release the width came back to within 20% of the rest width
+    assert!(
+        end > 0.8,
+        "the width recovered only to {end} m (rest 1 m, squeezed 0.1 m)"
+    );
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 2. Crumpled random start
+// ---------------------------------------------------------------------------------------------------
+
+/// `docs/scenes/extreme/crumpled.toml`: every vertex starts at a random point of a 0.1 m cube (the cloth
+/// is 0.5 m wide). No NaN, every step converged, the elastic energy falls by orders of magnitude and the
+/// edges come back near their rest lengths.
+#[test]
+fn a_crumpled_random_start_recovers_without_nan() {
+    let mut s = scene("crumpled");
+    let x0 = s.initial_state().x;
+    let j0 = area_ratios(s.mesh(), &x0);
+    let flipped0 = flipped_triangles(s.mesh(), &x0);
+    let strain0 = rms_edge_strain(s.mesh(), &x0);
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let e0 = s.model_mut().energies(&run.states[0]).unwrap().elastic;
+    let last = run.states.last().unwrap();
+    let e1 = s.model_mut().energies(last).unwrap().elastic;
+    let strain1 = rms_edge_strain(s.mesh(), &last.x);
+    let not_converged = run.reports.iter().filter(|r| !r.converged).count();
+    let max_iterations = run
+        .reports
+        .iter()
+        .map(|r| r.newton_iterations)
+        .max()
+        .unwrap();
+    let bad: Vec<(usize, f64, usize)> = run
+        .reports
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| !r.converged)
+        .map(|(k, r)| (k, r.residual, r.line_search_backtracks))
+        .collect();
+    eprintln!("not converged (step, residual, backtracks): {bad:?}");
+    let (jmin, jmax) = j0
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &j| (a.min(j), b.max(j)));
+    eprintln!(
+        "crumpled: start J in [{jmin:.2e}, {jmax:.2e}], {flipped0} of {} flipped, rms edge strain \
+         {strain0:.3} -> {strain1:.2e}, elastic energy {e0:.3e} -> {e1:.3e} J, not converged \
+         {not_converged}, max Newton {max_iterations}",
+        j0.len()
+    );
+    assert!(
+        strain0 > 0.3,
+        "the start is not far from rest (rms edge strain {strain0})"
+    );
+    assert_eq!(not_converged, 0);
+    assert!(e1 < 1e-3 * e0, "elastic energy {e0} -> {e1}: not recovered");
+    assert!(strain1 < 0.02, "rms edge strain at the end {strain1}");
+}
+
+/// The triangles whose normal points to `-z` (the rest normal is `+z`).
+fn flipped_triangles(mesh: &TriMesh, x: &[Vector3<f64>]) -> usize {
+    mesh.triangles()
+        .iter()
+        .filter(|tri| {
+            let [a, b, c] = tri.map(|v| x[v as usize]);
+            (b - a).cross(&(c - a)).z < 0.0
+        })
+        .count()
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 3. Reflected and collapsed triangles for neo-Hookean
+// ---------------------------------------------------------------------------------------------------
+
+/// `docs/scenes/extreme/neo_hookean_reflected.toml`: a start with reflected (normal-flipped) triangles
+/// runs without NaN, no accepted state has a collapsed triangle, and the patch returns to rest with every
+/// normal back to `+z`.
+#[test]
+fn a_reflected_neo_hookean_start_runs_and_every_accepted_state_is_valid() {
+    let mut s = scene("neo_hookean_reflected");
+    let x0 = s.initial_state().x;
+    let flipped0 = flipped_triangles(s.mesh(), &x0);
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let e0 = s.model_mut().energies(&run.states[0]).unwrap().elastic;
+    let last = run.states.last().unwrap().clone();
+    let e1 = s.model_mut().energies(&last).unwrap().elastic;
+    let min_j = run
+        .states
+        .iter()
+        .flat_map(|st| area_ratios(s.mesh(), &st.x))
+        .fold(f64::INFINITY, f64::min);
+    let not_converged = run.reports.iter().filter(|r| !r.converged).count();
+    let backtracks: usize = run.reports.iter().map(|r| r.line_search_backtracks).sum();
+    let flipped1 = flipped_triangles(s.mesh(), &last.x);
+    let bad: Vec<(usize, f64)> = run
+        .reports
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| !r.converged)
+        .map(|(k, r)| (k, r.residual))
+        .collect();
+    eprintln!("reflected, not converged (step, residual): {bad:?}");
+    eprintln!(
+        "reflected: {flipped0} flipped at the start, {flipped1} at the end; smallest J over the run \
+         {min_j:.3e}; elastic {e0:.3e} -> {e1:.3e} J; not converged {not_converged}; {backtracks} \
+         line-search halvings"
+    );
+    assert!(
+        flipped0 >= 2,
+        "the start has {flipped0} reflected triangles"
+    );
+    assert!(min_j > drape::energy::NeoHookean::MIN_AREA_RATIO && min_j.is_finite());
+    // Steps that do not converge are reported, and only near rest: there Newton's force-balance
+    // tolerance (1e-8 of a tiny force scale) is below what the line search's energy comparisons can
+    // resolve (the elastic energy cancels terms 1e7 times larger), so Newton stops at max_iterations
+    // with a relative residual of 1e-7..1e-5 (measured). The first 100 steps, the recovery, all converge.
+    assert!(
+        not_converged < run.reports.len() / 10,
+        "{not_converged} steps not converged"
+    );
+    assert!(bad.iter().all(|&(k, r)| k > 100 && r < 1e-4), "{bad:?}");
+    assert_eq!(flipped1, 0, "reflected triangles remain at the end");
+    assert!(e1 < 1e-6 * e0, "elastic energy {e0} -> {e1}");
+}
+
+/// A start with a collapsed triangle (`J = 0`, three collinear vertices): built in code, the first
+/// backward-Euler step stops with `NonFinite` naming the neo-Hookean term and the triangle, and the state
+/// is left as it was; read from an OBJ file, the strict reader refuses it naming the triangle.
+#[test]
+fn a_collapsed_neo_hookean_start_stops_with_an_error_naming_the_triangle() {
+    let mut s = scene("neo_hookean_reflected");
+    let mesh = s.mesh().clone();
+    let mut x = mesh.positions().to_vec();
+    // the centre vertex (0.2, 0.2) onto the vertical line x = 0.3 between (0.3, 0.2) and (0.3, 0.3)
+    let centre = 12;
+    x[centre] = (x[13] + x[18]) / 2.0; // same x bit for bit: the cross product is exactly zero
+    let j = area_ratios(&mesh, &x);
+    let collapsed: Vec<usize> = (0..j.len()).filter(|&t| j[t] == 0.0).collect();
+    assert_eq!(collapsed.len(), 1, "J = {j:?}");
+    let mut state = State::new(x.clone());
+    let before = state.clone();
+    let mut be = BackwardEuler::default();
+    let err = be.step(s.model_mut(), &mut state, 0.005).unwrap_err();
+    let message = err.to_string();
+    eprintln!("collapsed start: {message}");
+    assert!(matches!(err, IntegrateError::NonFinite { .. }), "{err:?}");
+    assert!(message.contains("neo_hookean"), "{message}");
+    assert!(
+        message.contains(&format!("element {}", collapsed[0])),
+        "{message}"
+    );
+    assert_eq!(
+        state.x, before.x,
+        "a failed step must leave the state unchanged"
+    );
+
+    // the same start from a file
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("extreme_collapsed");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut obj = String::new();
+    for p in &x {
+        obj += &format!("v {:.17} {:.17} {:.17}\n", p.x, p.y, p.z);
+    }
+    for t in mesh.triangles() {
+        obj += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(dir.join("collapsed.obj"), obj).unwrap();
+    std::fs::copy(scenes_dir().join("grid4.obj"), dir.join("grid4.obj")).unwrap();
+    let text = std::fs::read_to_string(scenes_dir().join("neo_hookean_reflected.toml"))
+        .unwrap()
+        .replace("grid4_reflected.obj", "collapsed.obj");
+    let e = Scene::from_str(&text, "collapsed.toml", &dir).unwrap_err();
+    let message = e.to_string();
+    eprintln!("collapsed file: {message}");
+    assert!(message.contains("collapsed.obj"), "{message}");
+    assert!(
+        message.contains(&format!("triangle {}", collapsed[0])),
+        "{message}"
+    );
+}
+
+/// Newton's line search never accepts a trial state with an infinite or NaN energy. A violent start (the
+/// free vertices of the patch thrown at 100 m/s in random directions, a step that carries triangles
+/// through collapse) makes the first trial states invalid; every accepted state still has every `J` above
+/// neo-Hookean's collapse threshold and a finite energy, and the line search did cut steps.
+#[test]
+fn the_line_search_never_accepts_a_collapsed_triangle() {
+    let mut s = scene("neo_hookean_reflected");
+    let mesh = s.mesh().clone();
+    let mut state = State::new(mesh.positions().to_vec());
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut uniform = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for v in 0..mesh.num_vertices() {
+        if !s.model().pins().is_pinned(v) {
+            state.v[v] = Vector3::new(uniform(), uniform(), 0.2 * uniform()) * 100.0;
+        }
+    }
+    let mut be = BackwardEuler::default();
+    let mut min_j = f64::INFINITY;
+    let mut backtracks = 0;
+    let mut through_collapse = 0;
+    let dt = 0.005;
+    for k in 0..40 {
+        // would the explicit predictor x + h v collapse or reflect a triangle?
+        let pred: Vec<_> = state
+            .x
+            .iter()
+            .zip(&state.v)
+            .map(|(x, v)| x + v * dt)
+            .collect();
+        through_collapse += flipped_triangles(&mesh, &pred);
+        let r = be
+            .step(s.model_mut(), &mut state, dt)
+            .unwrap_or_else(|e| panic!("step {k}: {e}"));
+        backtracks += r.line_search_backtracks;
+        let e = s.model_mut().energies(&state).unwrap();
+        assert!(
+            e.elastic.is_finite(),
+            "step {k}: accepted energy {}",
+            e.elastic
+        );
+        min_j = area_ratios(&mesh, &state.x)
+            .into_iter()
+            .fold(min_j, f64::min);
+    }
+    eprintln!(
+        "line search: {through_collapse} predictor triangles flipped over 40 steps, {backtracks} halvings, \
+         smallest accepted J {min_j:.3e}"
+    );
+    assert!(
+        through_collapse > 0,
+        "the start is not violent enough to test anything"
+    );
+    assert!(min_j > drape::energy::NeoHookean::MIN_AREA_RATIO);
+}
