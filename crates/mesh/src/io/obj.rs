@@ -64,7 +64,11 @@ pub enum ObjError {
     },
 
     /// A token that should be a number is not one.
-    #[error("{}:{line}: `{token}` in a `{keyword}` statement is not a number", file.display())]
+    #[error(
+        "{}:{line}: `{token}` in a `{keyword}` statement is not a number: write a decimal number \
+         such as 1.5 or -2e-3",
+        file.display()
+    )]
     Number {
         file: PathBuf,
         line: usize,
@@ -453,15 +457,23 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
 /// text: invalid UTF-8, or a control character (C0, DEL, C1) other than tab, CR and form feed (the
 /// ASCII whitespace OBJ allows besides the space).
 fn text_of(raw: &[u8]) -> Result<&str, (usize, String)> {
-    let text = std::str::from_utf8(raw).map_err(|e| {
-        let at = e.valid_up_to();
-        (at + 1, format!("byte {:#04x} (invalid UTF-8)", raw[at]))
-    })?;
-    match text
+    let (text, invalid) = match std::str::from_utf8(raw) {
+        Ok(text) => (text, None),
+        Err(e) => {
+            let at = e.valid_up_to();
+            let valid = std::str::from_utf8(&raw[..at]).unwrap_or_default();
+            (valid, Some(at))
+        }
+    };
+    // The first fault on the line: a control character before the first invalid byte, or that byte.
+    if let Some((i, c)) = text
         .char_indices()
         .find(|&(_, c)| c.is_control() && !matches!(c, '\t' | '\r' | '\x0c'))
     {
-        Some((i, c)) => Err((i + 1, format!("control character U+{:04X}", c as u32))),
+        return Err((i + 1, format!("control character U+{:04X}", c as u32)));
+    }
+    match invalid {
+        Some(at) => Err((at + 1, format!("byte {:#04x} (invalid UTF-8)", raw[at]))),
         None => Ok(text),
     }
 }
