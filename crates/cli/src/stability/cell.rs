@@ -413,8 +413,12 @@ pub struct Bracket {
     pub runs: usize,
 }
 
+/// Where bracketing starts, as a fraction of the estimate: off the estimate, so that the estimate is not
+/// itself one of the points tried and the measurement cannot round to it.
+pub const BRACKET_START: f64 = 0.6;
+
 /// The critical time step of `scheme` at this stiffness by bisection on `log(dt)`: starting from
-/// `start` (the estimate), the step is doubled (or halved) until the status flips, then the bracket is
+/// `start` ([`BRACKET_START`] times the estimate), the step is doubled (or halved) until the status flips, then the bracket is
 /// halved in `log(dt)` until `unstable / stable <= 1 + BISECT_TOLERANCE`. A cell counts as stable only
 /// with status `stable`. Gives up bracketing after a factor 2^40 either way.
 pub fn bisect(

@@ -264,10 +264,11 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
                     axis.name(),
                     scheme.name()
                 ));
-                let start = match scheme {
-                    Scheme::ForwardEuler => drag_estimate.unwrap_or(horizon).max(horizon),
-                    _ => estimate,
-                };
+                let start = cell::BRACKET_START
+                    * match scheme {
+                        Scheme::ForwardEuler => drag_estimate.unwrap_or(horizon).max(horizon),
+                        _ => estimate,
+                    };
                 Some(cell::bisect(setup, k, scheme, args.steps, start))
             } else {
                 None

@@ -174,20 +174,30 @@ pub fn table(s: &StabilityFile) -> String {
     if !s.critical.is_empty() {
         let _ = writeln!(
             out,
-            "\n{:<18} {:>10} {:>12} {:>12} {:>12} {:>8}",
-            "critical dt", s.parameters.axis, "2/omega_max", "estimate", "measured", "ratio"
+            "\n{:<18} {:>10} {:>12} {:>12} {:>12} {:>8} {:>12} {:>8}",
+            "critical dt (s)",
+            s.parameters.axis,
+            "2/omega_max",
+            "estimate",
+            "measured",
+            "ratio",
+            "FE horizon",
+            "ratio"
         );
         for c in &s.critical {
             let f = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4e}"));
             let _ = writeln!(
                 out,
-                "{:<18} {:>10.1e} {:>12.4e} {:>12} {:>12} {:>8}",
+                "{:<18} {:>10.1e} {:>12.4e} {:>12} {:>12} {:>8} {:>12} {:>8}",
                 c.integrator.name(),
                 c.stiffness,
                 c.symplectic_estimate,
                 f(c.estimate),
                 f(c.measured_stable),
-                c.ratio.map_or("-".to_string(), |r| format!("{r:.4}"))
+                c.ratio.map_or("-".to_string(), |r| format!("{r:.4}")),
+                f(c.horizon_estimate),
+                c.horizon_ratio
+                    .map_or("-".to_string(), |r| format!("{r:.4}"))
             );
         }
     }
