@@ -58,6 +58,11 @@ impl BackwardEuler {
 /// Second order, A-stable, much less numerical damping than backward Euler. It needs the previous step:
 /// the first step (and any step whose `dt` differs from the previous one, or whose state is not the one
 /// the integrator left) is a backward-Euler step.
+///
+/// Its [`Integrator::history`] (for checkpoints) is empty before the first step, else
+/// `[t, dt, n, x_{n-1} (3n), v_{n-1} (3n), x_n (3n)]`: the time and step of the state it left, the
+/// vertex count, the previous positions and velocities and the positions it left, flattened `x, y, z`
+/// per vertex.
 #[derive(Default)]
 pub struct Bdf2 {
     /// Newton's parameters.
@@ -356,6 +361,53 @@ impl Integrator for Bdf2 {
         });
         model.end_step();
         Ok(r)
+    }
+
+    fn history(&self) -> Vec<f64> {
+        let Some(h) = &self.history else {
+            return Vec::new();
+        };
+        let n = h.x.len();
+        let mut out = Vec::with_capacity(3 + 9 * n);
+        out.extend([h.t, h.dt, n as f64]);
+        for block in [&h.x, &h.v, &h.x_now] {
+            out.extend(block.iter().flat_map(|p| [p.x, p.y, p.z]));
+        }
+        out
+    }
+
+    fn set_history(&mut self, history: &[f64]) -> Result<(), IntegrateError> {
+        if history.is_empty() {
+            self.history = None;
+            return Ok(());
+        }
+        let n = history
+            .get(2)
+            .filter(|n| n.fract() == 0.0 && **n >= 0.0 && **n < 1e15)
+            .map_or(usize::MAX, |&n| n as usize);
+        let expected = n.saturating_mul(9).saturating_add(3);
+        if history.len() < 3 || history.len() != expected {
+            return Err(IntegrateError::SizeMismatch {
+                what: "BDF2 history",
+                found: history.len(),
+                expected: if expected == usize::MAX { 3 } else { expected },
+                fix: "give the numbers Bdf2::history returned: [t, dt, n, 9n coordinates]",
+            });
+        }
+        let block = |k: usize| -> Vec<Vector3<f64>> {
+            history[3 + 3 * n * k..3 + 3 * n * (k + 1)]
+                .chunks_exact(3)
+                .map(|c| Vector3::new(c[0], c[1], c[2]))
+                .collect()
+        };
+        self.history = Some(History {
+            t: history[0],
+            dt: history[1],
+            x: block(0),
+            v: block(1),
+            x_now: block(2),
+        });
+        Ok(())
     }
 }
 

@@ -81,4 +81,31 @@ pub trait Integrator: Send {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, IntegrateError>;
+
+    /// What this integrator carries from one step to the next, as plain numbers, so that a run can be
+    /// checkpointed and continued bit for bit ([`Integrator::set_history`]). Empty for one-step schemes,
+    /// which read nothing but the state and the model (the default); [`crate::Bdf2`] documents its
+    /// layout. The numbers are opaque to the caller: store them exactly (as f64 bits) and give them back
+    /// to an integrator of the same name.
+    fn history(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Restores what [`Integrator::history`] returned; an empty slice clears the history.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] when the numbers are not a history of this integrator (the
+    /// default accepts only an empty slice); the integrator is then unchanged.
+    fn set_history(&mut self, history: &[f64]) -> Result<(), IntegrateError> {
+        if history.is_empty() {
+            Ok(())
+        } else {
+            Err(IntegrateError::SizeMismatch {
+                what: "integrator history",
+                found: history.len(),
+                expected: 0,
+                fix: "give a one-step integrator no history (this one keeps none between steps)",
+            })
+        }
+    }
 }
