@@ -145,6 +145,11 @@ pub struct ConvergeArgs {
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub merge: Vec<PathBuf>,
 
+    /// Overwrite an output directory that already holds another study (study.json, .csv, .svg);
+    /// without it, such a directory is refused and left untouched.
+    #[arg(long)]
+    pub force: bool,
+
     /// Print nothing on success (errors still go to stderr); no progress bar.
     #[arg(long, short)]
     pub quiet: bool,

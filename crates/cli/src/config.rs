@@ -1,7 +1,8 @@
 //! Raw arguments -> a validated configuration. Everything a command needs is loaded and checked here,
 //! before anything is written: the scene (read, validated and built by drape-scene), the options against
 //! the scene (`--steps` on a static scene, `--baseline` on a scene with other terms), the output
-//! directory. A command that receives a configuration can only fail for reasons of the run itself.
+//! directory (including that it holds no other run's outputs, unless `--force`). A command that receives
+//! a configuration can only fail for reasons of the run itself.
 
 use std::path::{Path, PathBuf};
 
@@ -11,7 +12,7 @@ use drape_springs::MassSpring;
 use crate::args::RunArgs;
 use crate::driver::PointField;
 use crate::error::CliError;
-use crate::outdir::{OutputDir, default_dir};
+use crate::outdir::{OutputDir, RUN_OUTPUTS, default_dir};
 
 /// The embedded default scene: `docs/scenes/default.toml`, compiled in.
 pub const DEFAULT_SCENE: &str = include_str!("../../../docs/scenes/default.toml");
@@ -154,6 +155,7 @@ impl RunConfig {
             .out
             .unwrap_or_else(|| default_dir(loaded.file.as_deref()));
         let out = OutputDir::validate(out_path)?;
+        out.refuse_reuse(args.force, RUN_OUTPUTS, true)?;
         Ok(RunConfig {
             loaded,
             pipeline,

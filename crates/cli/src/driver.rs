@@ -41,6 +41,11 @@ pub trait Stepper {
     /// The total force on each vertex (N) at the current state: minus the gradient of the potential,
     /// plus non-conservative forces (drag, wind) where the model has them.
     fn forces(&mut self) -> Result<Vec<Vector3<f64>>, String>;
+    /// What the integrator carries between steps, for a checkpoint
+    /// ([`drape_integrate::Integrator::history`]); empty for a one-step scheme.
+    fn history(&self) -> Vec<f64> {
+        Vec::new()
+    }
 }
 
 /// A point field a frame can carry.
@@ -174,25 +179,53 @@ pub enum FrameTarget<'a> {
     },
 }
 
-/// Runs `plan` on `stepper`, writing frames under `out` (which must exist with its `frames/`).
-/// Never returns early on a failed step or write: the outcome says what happened, and everything written
-/// before stays valid.
+/// Where the loop starts: the stepper is at step `step`, the frames and records before it are in
+/// `outcome` (its `newton` not yet finished) and listed in `index`.
+pub struct Start {
+    pub step: u64,
+    pub outcome: Outcome,
+    pub index: PvdIndex,
+}
+
+impl Start {
+    /// A run from step 0: nothing written yet (the loop writes frame 0).
+    pub fn fresh(out: &OutputDir) -> Start {
+        Start {
+            step: 0,
+            outcome: Outcome {
+                status: Status::Completed,
+                steps_completed: 0,
+                frames: Vec::new(),
+                energies: Vec::new(),
+                newton: NewtonStats::default(),
+                timing: Timing::default(),
+            },
+            index: PvdIndex::new(out.pvd()),
+        }
+    }
+}
+
+/// Called after every frame (the frame and the index are on disk) with the stepper, the frame's step and
+/// the outcome so far: writes the checkpoint.
+pub type Checkpointer<'a> = dyn FnMut(&dyn Stepper, u64, &Outcome) -> Result<(), String> + 'a;
+
+/// Runs `plan` on `stepper` from `start`, writing frames under `out` (which must exist with its `frames/`)
+/// and a checkpoint after each. Never returns early on a failed step or write: the outcome says what
+/// happened, and everything written before stays valid.
 pub fn run(
     mesh: &TriMesh,
     stepper: &mut dyn Stepper,
     plan: &Plan,
-    out: &OutputDir,
+    start: Start,
+    checkpoint: &mut Checkpointer<'_>,
     progress: &Progress,
 ) -> Outcome {
-    let mut index = PvdIndex::new(out.pvd());
-    let mut outcome = Outcome {
-        status: Status::Completed,
-        steps_completed: 0,
-        frames: Vec::new(),
-        energies: Vec::new(),
-        newton: NewtonStats::default(),
-        timing: Timing::default(),
-    };
+    let Start {
+        step: first,
+        mut outcome,
+        mut index,
+    } = start;
+    outcome.steps_completed = first;
     let every = plan.every.max(1);
     let mut output = |step: u64, stepper: &mut dyn Stepper, outcome: &mut Outcome| {
         let start = Instant::now();
@@ -214,17 +247,21 @@ pub fn run(
             outcome
                 .energies
                 .push(EnergyRecord::new(step, time, kinetic, &terms));
+            checkpoint(stepper, step, outcome).map_err(|e| format!("checkpoint: {e}"))?;
             Ok::<(), String>(())
         })();
         outcome.timing.output += start.elapsed().as_secs_f64();
         result
     };
 
-    if let Err(e) = output(0, stepper, &mut outcome) {
+    if first == 0
+        && let Err(e) = output(0, stepper, &mut outcome)
+    {
         outcome.status = Status::Failed(format!("writing the initial frame: {e}"));
         return outcome;
     }
-    for step in 1..=plan.steps {
+    progress.step(first, stepper.time(), "");
+    for step in first + 1..=plan.steps {
         if interrupt::requested() {
             outcome.status = Status::Interrupted(outcome.steps_completed);
             break;

@@ -32,6 +32,7 @@
 mod args;
 mod baseline;
 mod check;
+mod checkpoint;
 mod config;
 mod converge;
 mod driver;
@@ -41,6 +42,7 @@ mod interrupt;
 mod outdir;
 mod pipeline;
 mod progress;
+mod resume;
 mod run;
 mod stability;
 mod summary;

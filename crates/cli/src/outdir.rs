@@ -7,13 +7,15 @@
 //!   run.pvd                       ParaView index of the frames, rewritten atomically after each one
 //!   final.vtu                     the last state, with a `displacement` point field
 //!   summary.json                  what was run and how it went (schema in docs/cli.md)
+//!   checkpoint.bin                the state at the last frame, for `drape run --resume` (docs/cli.md)
 //! ```
 //!
 //! The directory is validated before the scene is run and created only once everything else has been
-//! validated, so a bad invocation leaves the file system as it was. A directory that already holds a
-//! previous run's outputs is reused: drape's own files (`frames/frame_*.vtu`, `run.pvd`, `final.vtu`,
-//! `summary.json`) are removed first, so no stale frame of a longer earlier run survives; nothing else in
-//! it is touched.
+//! validated, so a bad invocation leaves the file system as it was. A directory that already holds
+//! another run's outputs is refused ([`OutputDir::refuse_reuse`]) unless `--force` is given: results are
+//! never lost to a mistyped `--out`. With `--force`, drape's own files ([`RUN_OUTPUTS`]) are removed
+//! first, so no stale frame of a longer earlier run survives; nothing else in the directory is touched,
+//! and a directory holding only other files is used as it is.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -40,6 +42,13 @@ pub struct OutputDir {
 /// The name of the frames subdirectory, and the prefix of frame files.
 pub const FRAMES: &str = "frames";
 const FRAME_PREFIX: &str = "frame_";
+
+/// The files `drape run` writes at the top of its directory (besides `frames/frame_*.vtu`): what marks a
+/// directory as holding a run, and what `--force` removes.
+pub const RUN_OUTPUTS: &[&str] = &["summary.json", "run.pvd", "final.vtu", CHECKPOINT];
+
+/// The checkpoint's file name.
+pub const CHECKPOINT: &str = "checkpoint.bin";
 
 impl OutputDir {
     /// Checks that `root` can be an output directory: it is a directory or does not exist, and its
@@ -83,7 +92,7 @@ impl OutputDir {
                 }
             }
         }
-        for name in [FRAMES, "run.pvd", "final.vtu", "summary.json"] {
+        for name in [FRAMES, "run.pvd", "final.vtu", "summary.json", CHECKPOINT] {
             let p = root.join(name);
             let is_dir = p.is_dir();
             if (name == FRAMES && p.exists() && !is_dir) || (name != FRAMES && is_dir) {
@@ -96,8 +105,79 @@ impl OutputDir {
         Ok(OutputDir { root })
     }
 
+    /// The outputs of an earlier command already in the directory: those of `names` that exist and, when
+    /// `frames`, the `frames/frame_*.vtu` files (reported once, as a pattern). Relative to the directory.
+    pub fn previous_outputs(&self, names: &[&str], frames: bool) -> Vec<String> {
+        let mut found: Vec<String> = names
+            .iter()
+            .filter(|n| self.root.join(n).is_file())
+            .map(|n| n.to_string())
+            .collect();
+        if frames && !self.frame_steps().is_empty() {
+            found.push(format!("{FRAMES}/{FRAME_PREFIX}*.vtu"));
+        }
+        found
+    }
+
+    /// Refuses a directory that holds the outputs of another command (`names`, and frame files when
+    /// `frames`), unless `force`. Touches nothing either way: with `force`, [`OutputDir::create`] (or the
+    /// command's own writes) replaces them.
+    ///
+    /// # Errors
+    /// [`CliError::Input`] naming the directory, what is in it and the two fixes.
+    pub fn refuse_reuse(&self, force: bool, names: &[&str], frames: bool) -> Result<(), CliError> {
+        if force {
+            return Ok(());
+        }
+        let found = self.previous_outputs(names, frames);
+        if found.is_empty() {
+            return Ok(());
+        }
+        Err(CliError::Input(format!(
+            "output directory {} already holds the outputs of another run ({}): give --force to replace              them (only drape's own files are removed), or another --out",
+            self.root.display(),
+            found.join(", ")
+        )))
+    }
+
+    /// The steps of the `frames/frame_NNNNNN.vtu` files on disk, ascending (files whose name does not
+    /// parse are not drape's and are ignored).
+    pub fn frame_steps(&self) -> Vec<u64> {
+        let Ok(entries) = fs::read_dir(self.frames_dir()) else {
+            return Vec::new();
+        };
+        let mut steps: Vec<u64> = entries
+            .filter_map(|e| e.ok())
+            .filter_map(|e| Self::frame_step(&e.file_name().to_string_lossy()))
+            .collect();
+        steps.sort_unstable();
+        steps
+    }
+
+    /// The step of a frame file name `frame_NNNNNN.vtu`, `None` for any other name.
+    fn frame_step(name: &str) -> Option<u64> {
+        let digits = name.strip_prefix(FRAME_PREFIX)?.strip_suffix(".vtu")?;
+        if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+            return None;
+        }
+        digits.parse().ok()
+    }
+
+    /// Removes the frame files of steps after `step` (a resume drops what the checkpoint does not cover).
+    ///
+    /// # Errors
+    /// [`CliError::Failed`] naming the file the file system refused.
+    pub fn remove_frames_after(&self, step: u64) -> Result<(), CliError> {
+        for s in self.frame_steps().into_iter().filter(|&s| s > step) {
+            let p = self.root.join(Self::frame_file(s));
+            fs::remove_file(&p)
+                .map_err(|e| CliError::Failed(format!("cannot remove {}: {e}", p.display())))?;
+        }
+        Ok(())
+    }
+
     /// Creates the directory (and `frames/` when `with_frames`) and removes drape's files from an earlier
-    /// run.
+    /// run (allowed by `--force`, see [`OutputDir::refuse_reuse`]).
     ///
     /// # Errors
     /// [`CliError::Failed`] naming the path the file system refused.
@@ -106,7 +186,7 @@ impl OutputDir {
             CliError::Failed(format!("cannot prepare {}: {e}", p.display()))
         };
         fs::create_dir_all(&self.root).map_err(|e| io(&self.root, e))?;
-        for name in ["run.pvd", "final.vtu", "summary.json"] {
+        for name in RUN_OUTPUTS {
             let p = self.root.join(name);
             if p.is_file() {
                 fs::remove_file(&p).map_err(|e| io(&p, e))?;
@@ -118,7 +198,7 @@ impl OutputDir {
                 let entry = entry.map_err(|e| io(&frames, e))?;
                 let name = entry.file_name();
                 let name = name.to_string_lossy();
-                if name.starts_with(FRAME_PREFIX) && name.ends_with(".vtu") {
+                if Self::frame_step(&name).is_some() {
                     fs::remove_file(entry.path()).map_err(|e| io(&entry.path(), e))?;
                 }
             }
@@ -152,6 +232,11 @@ impl OutputDir {
     /// `DIR/summary.json`.
     pub fn summary(&self) -> PathBuf {
         self.root.join("summary.json")
+    }
+
+    /// `DIR/checkpoint.bin`.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.root.join(CHECKPOINT)
     }
 
     /// The frame file of `step`, relative to `DIR` (as the PVD index lists it).
@@ -195,5 +280,23 @@ mod tests {
     fn frame_files_sort_by_step() {
         assert_eq!(OutputDir::frame_file(7), "frames/frame_000007.vtu");
         assert!(OutputDir::frame_file(99) < OutputDir::frame_file(100));
+    }
+
+    #[test]
+    fn frame_file_names_parse_back_to_their_step_and_nothing_else_does() {
+        for step in [0, 7, 999_999, 1_234_567] {
+            let file = OutputDir::frame_file(step);
+            let name = file.strip_prefix("frames/").unwrap();
+            assert_eq!(OutputDir::frame_step(name), Some(step));
+        }
+        for other in [
+            "frame_.vtu",
+            "frame_12.vtk",
+            "frame_1a.vtu",
+            "notes.vtu",
+            "frame_-1.vtu",
+        ] {
+            assert_eq!(OutputDir::frame_step(other), None, "{other}");
+        }
     }
 }

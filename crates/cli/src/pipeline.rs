@@ -81,6 +81,12 @@ impl Stepper for EnergyStepper<'_> {
     fn forces(&mut self) -> Result<Vec<Vector3<f64>>, String> {
         model_forces(self.model, &self.state)
     }
+
+    fn history(&self) -> Vec<f64> {
+        self.integrator
+            .as_ref()
+            .map_or_else(Vec::new, |i| i.history())
+    }
 }
 
 /// The total force on every vertex (N): `-grad E(x) + m g - a v + fields(x, v, t)`.

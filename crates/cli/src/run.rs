@@ -1,6 +1,8 @@
 //! `drape run`: validate, create the output directory, step (or solve), write the final state and the
-//! summary, and choose the exit code.
+//! summary, and choose the exit code. `--resume DIR` goes to [`crate::resume`], which shares the time loop
+//! and the ending with a fresh run ([`run_dynamic`], [`finish`]).
 
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -10,17 +12,19 @@ use drape_springs::{MassSpring, SymplecticEuler, SymplecticEulerParams};
 
 use crate::args::RunArgs;
 use crate::baseline::SpringsStepper;
+use crate::checkpoint::{self, Checkpoint, Exact, FORMAT_VERSION, Header, Record, SceneId};
 use crate::config::{LoadedScene, Pipeline, RunConfig};
-use crate::driver::{self, FrameTarget, Outcome, Plan, PointField, Status, Stepper};
+use crate::driver::{self, FrameTarget, Outcome, Plan, PointField, Start, Status, Stepper};
 use crate::error::{CliError, exit};
 use crate::interrupt;
 use crate::outdir::OutputDir;
 use crate::pipeline::EnergyStepper;
 use crate::progress::Progress;
+use crate::resume;
 use crate::summary::{self, EnergyRecord, NewtonStats, SceneRecord, Summary, Timing};
 
 /// What a pipeline produced, before the summary is assembled.
-struct Ran {
+pub struct Ran {
     pipeline: &'static str,
     integrator: Option<String>,
     dt: Option<f64>,
@@ -37,6 +41,9 @@ struct Ran {
 /// summary cannot be written. A failed or interrupted run is not an `Err`: it writes its summary, says
 /// what happened on stderr and returns exit code 1 or 130.
 pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
+    if let Some(dir) = args.resume {
+        return resume::resume(&dir, args.steps, args.quiet);
+    }
     let start = Instant::now();
     let RunConfig {
         mut loaded,
@@ -70,36 +77,67 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
                 CliError::Failed("the scene's dynamic solve has no integrator".into())
             })?;
             let name = integrator.name().to_string();
+            let ident = scene_id(&loaded.file, scene.echo(), scene.mesh());
             let mut stepper = EnergyStepper::new(scene.model_mut(), Some(integrator), state, dt);
+            let ckpt = CheckpointPlan::new("energy", name, dt, steps, ident, start);
             run_dynamic(
                 &mesh,
                 &mut stepper,
                 &plan,
                 &out,
+                Start::fresh(&out),
+                &ckpt,
                 &progress,
-                "energy",
-                name,
-                dt,
             )
         }
         Pipeline::Baseline { system, dt } => {
+            let ident = scene_id(&loaded.file, loaded.scene.echo(), loaded.scene.mesh());
             let mut stepper = baseline_stepper(*system, &loaded, dt)?;
+            let ckpt = CheckpointPlan::new("baseline", BASELINE.into(), dt, steps, ident, start);
             run_dynamic(
                 &mesh,
                 &mut stepper,
                 &plan,
                 &out,
+                Start::fresh(&out),
+                &ckpt,
                 &progress,
-                "baseline",
-                "drape-springs symplectic-euler".into(),
-                dt,
             )
         }
     };
     progress.finish();
+    finish(
+        &loaded,
+        ran,
+        steps,
+        (!is_static).then_some(every),
+        &out,
+        start,
+        None,
+        quiet,
+    )
+}
+
+/// The integrator name the baseline pipeline reports.
+pub const BASELINE: &str = "drape-springs symplectic-euler";
+
+/// Assembles and writes the summary of a run (fresh or resumed), says what happened and picks the exit
+/// code.
+#[allow(clippy::too_many_arguments)]
+pub fn finish(
+    loaded: &LoadedScene,
+    ran: Ran,
+    steps: u64,
+    output_every: Option<u64>,
+    out: &OutputDir,
+    start: Instant,
+    resumed_from_step: Option<u64>,
+    quiet: bool,
+) -> Result<ExitCode, CliError> {
+    let is_static = output_every.is_none();
 
     let mut timing = ran.outcome.timing.clone();
-    timing.total = start.elapsed().as_secs_f64();
+    timing.total += start.elapsed().as_secs_f64();
     let status = ran.outcome.status.clone();
     let record = Summary {
         drape_version: env!("CARGO_PKG_VERSION"),
@@ -116,13 +154,14 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
         steps_planned: steps,
         steps_completed: ran.outcome.steps_completed,
         time: ran.time,
-        output_every: (!is_static).then_some(every),
+        output_every,
         frames: ran.outcome.frames,
         energies: ran.outcome.energies,
         newton: ran.outcome.newton,
         timing,
         static_report: ran.static_report,
         final_state: ran.final_written.then(|| "final.vtu".to_string()),
+        resumed_from_step,
     };
     summary::write(&out.summary(), &record)?;
 
@@ -134,6 +173,13 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
                     println!(
                         "drape: solved {} statically; wrote {dir}",
                         record.scene.name
+                    );
+                } else if let Some(k) = resumed_from_step {
+                    println!(
+                        "drape: resumed {} from step {k} and ran it to step {} ({} frames in all); wrote {dir}",
+                        record.scene.name,
+                        record.steps_completed,
+                        record.frames.len()
                     );
                 } else {
                     println!(
@@ -149,7 +195,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
         Status::Interrupted(n) => {
             eprintln!(
                 "drape: interrupted at step {n} of {steps}; {} complete frames, final.vtu and summary.json \
-                 are in {dir}",
+                 are in {dir}; continue it with drape run --resume {dir}",
                 record.frames.len()
             );
             ExitCode::from(exit::INTERRUPTED)
@@ -164,7 +210,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
 }
 
 /// The baseline's stepper: the scene's cloth as drape-springs builds it, from the scene's initial state.
-fn baseline_stepper(
+pub fn baseline_stepper(
     system: MassSpring,
     loaded: &LoadedScene,
     dt: f64,
@@ -186,18 +232,93 @@ fn final_fields(fields: &[PointField]) -> Vec<PointField> {
     all
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_dynamic(
+/// What every checkpoint of a run repeats: which run it is.
+pub struct CheckpointPlan {
+    pipeline: &'static str,
+    integrator: String,
+    dt: f64,
+    steps_planned: u64,
+    scene: SceneId,
+    /// When this process started (the wall time of earlier parts is in the outcome's `timing.total`).
+    start: Instant,
+}
+
+impl CheckpointPlan {
+    pub fn new(
+        pipeline: &'static str,
+        integrator: String,
+        dt: f64,
+        steps_planned: u64,
+        scene: SceneId,
+        start: Instant,
+    ) -> CheckpointPlan {
+        CheckpointPlan {
+            pipeline,
+            integrator,
+            dt,
+            steps_planned,
+            scene,
+            start,
+        }
+    }
+
+    /// The checkpoint of `stepper` at `step`, with the record `outcome` so far.
+    fn checkpoint(&self, stepper: &dyn Stepper, step: u64, outcome: &Outcome) -> Checkpoint {
+        let history = stepper.history();
+        let mut timing = outcome.timing.clone();
+        timing.total += self.start.elapsed().as_secs_f64();
+        Checkpoint {
+            header: Header {
+                format_version: FORMAT_VERSION,
+                drape_version: env!("CARGO_PKG_VERSION").into(),
+                pipeline: self.pipeline.into(),
+                integrator: self.integrator.clone(),
+                step,
+                time: Exact(stepper.time()),
+                dt: Exact(self.dt),
+                steps_planned: self.steps_planned,
+                vertices: stepper.positions().len(),
+                scene: self.scene.clone(),
+                history_len: history.len(),
+                record: Record::new(&outcome.frames, &outcome.energies, &outcome.newton, &timing),
+            },
+            x: stepper.positions().to_vec(),
+            v: stepper.velocities().to_vec(),
+            history,
+        }
+    }
+}
+
+/// The identity of the scene a run is of: its file (as given and absolute), and the hashes of its text
+/// and its mesh.
+pub fn scene_id(file: &Option<std::path::PathBuf>, text: &str, mesh: &TriMesh) -> SceneId {
+    let absolute = |p: &Path| {
+        std::fs::canonicalize(p)
+            .or_else(|_| std::env::current_dir().map(|d| d.join(p)))
+            .unwrap_or_else(|_| p.to_path_buf())
+    };
+    SceneId {
+        file: file.as_ref().map(|f| f.display().to_string()),
+        path: file.as_ref().map(|f| absolute(f).display().to_string()),
+        text_hash: checkpoint::text_hash(text),
+        mesh_hash: checkpoint::mesh_hash(mesh),
+    }
+}
+
+/// The time loop from `start`, with a checkpoint after each frame, then final.vtu.
+pub fn run_dynamic(
     mesh: &TriMesh,
     stepper: &mut dyn Stepper,
     plan: &Plan,
     out: &OutputDir,
+    start: Start,
+    ckpt: &CheckpointPlan,
     progress: &Progress,
-    pipeline: &'static str,
-    integrator: String,
-    dt: f64,
 ) -> Ran {
-    let mut outcome = driver::run(mesh, stepper, plan, out, progress);
+    let path = out.checkpoint();
+    let mut write_checkpoint =
+        |s: &dyn Stepper, step: u64, o: &Outcome| ckpt.checkpoint(s, step, o).write(&path);
+    let mut outcome = driver::run(mesh, stepper, plan, start, &mut write_checkpoint, progress);
     let mut final_written = false;
     if !matches!(outcome.status, Status::Failed(_)) {
         let start = Instant::now();
@@ -213,9 +334,9 @@ fn run_dynamic(
         outcome.timing.output += start.elapsed().as_secs_f64();
     }
     Ran {
-        pipeline,
-        integrator: Some(integrator),
-        dt: Some(dt),
+        pipeline: ckpt.pipeline,
+        integrator: Some(ckpt.integrator.clone()),
+        dt: Some(ckpt.dt),
         time: stepper.time(),
         outcome,
         static_report: None,

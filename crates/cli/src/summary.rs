@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::CliError;
 
@@ -49,6 +49,10 @@ pub struct Summary {
     pub static_report: Option<serde_json::Value>,
     /// `final.vtu` relative to the output directory, `null` if it was not written (a failed run).
     pub final_state: Option<String>,
+    /// The step of the checkpoint this run was resumed from (`drape run --resume`), `null` for a run
+    /// started from the scene's initial state. Frames, energies, Newton statistics and timing cover the
+    /// whole run, both parts.
+    pub resumed_from_step: Option<u64>,
 }
 
 /// The scene that was run.
@@ -144,7 +148,7 @@ impl NewtonStats {
 }
 
 /// Wall-clock seconds.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Timing {
     /// Energy, gradient and Hessian evaluation inside the steps.
     pub assembly: f64,

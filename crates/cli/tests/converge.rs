@@ -118,6 +118,53 @@ fn membrane_mesh_refinement_against_the_finest_run() {
     assert!(svg.contains("error against mesh or step size"));
 }
 
+/// A directory that holds another study is refused (exit 2, untouched) unless --force, which replaces the
+/// study and keeps the other files.
+#[test]
+fn a_directory_holding_another_study_needs_force() {
+    let out = temp_dir("converge-reuse").join("study");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("study.json"), b"{\"earlier\": true}").unwrap();
+    std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+    let study_args = [
+        "converge",
+        "-q",
+        "--dt",
+        "0.1,0.05",
+        "--reference",
+        "analytic",
+    ];
+    let o = run(drape()
+        .args(study_args)
+        .arg("--out")
+        .arg(&out)
+        .arg(converge_scene("converge_free_fall.toml")));
+    assert_exit(&o, 2);
+    let e = stderr(&o);
+    assert!(
+        e.contains(&out.display().to_string()) && e.contains("--force"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read(out.join("study.json")).unwrap(),
+        b"{\"earlier\": true}"
+    );
+    assert!(!out.join("study.csv").exists());
+    let o = run(drape()
+        .args(study_args)
+        .args(["--force", "--out"])
+        .arg(&out)
+        .arg(converge_scene("converge_free_fall.toml")));
+    assert_exit(&o, 0);
+    assert!(
+        study(&out)["points"]
+            .as_array()
+            .is_some_and(|p| p.len() >= 2)
+    );
+    assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
 /// Free fall: both integrators end at g T (T + dt) / 2, an error of |g| T dt / 2, exactly first order.
 #[test]
 fn free_fall_time_step_refinement_against_the_analytic_answer() {

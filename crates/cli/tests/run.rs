@@ -88,8 +88,94 @@ fn run_without_a_scene_runs_the_embedded_default_and_reports_where_it_wrote() {
     std::fs::remove_dir_all(&cwd).unwrap();
 }
 
+/// Every file under `dir` with its bytes, sorted by path.
+fn snapshot(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                files.push((p.clone(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
 #[test]
-fn a_second_run_into_the_same_directory_leaves_no_stale_frames() {
+fn a_directory_holding_another_run_is_refused_without_force_and_left_as_it_was() {
+    let out = temp_dir("refuse").join("out");
+    let scene = scene("default.toml");
+    let first = run(drape()
+        .args(["run", "--quiet", "--steps", "3", "--out"])
+        .arg(&out)
+        .arg(&scene));
+    assert_exit(&first, 0);
+    let before = snapshot(&out);
+    // Each of drape's outputs alone marks the directory as another run's.
+    for keep in [
+        "summary.json",
+        "run.pvd",
+        "final.vtu",
+        "frames",
+        "checkpoint.bin",
+    ] {
+        let dir = out.parent().unwrap().join(format!("only-{keep}"));
+        std::fs::create_dir_all(dir.join("frames")).unwrap();
+        let (from, to) = if keep == "frames" {
+            ("frames/frame_000000.vtu", "frames/frame_000000.vtu")
+        } else {
+            (keep, keep)
+        };
+        std::fs::copy(out.join(from), dir.join(to)).unwrap();
+        let held = snapshot(&dir);
+        let o = run(drape()
+            .args(["run", "--quiet", "--steps", "2", "--out"])
+            .arg(&dir)
+            .arg(&scene));
+        assert_exit(&o, 2);
+        let e = stderr(&o);
+        assert!(
+            e.contains(&dir.display().to_string()) && e.contains("--force") && e.contains("--out"),
+            "{keep}: the message names the directory and both fixes: {e}"
+        );
+        assert_eq!(snapshot(&dir), held, "{keep}: nothing was touched");
+    }
+    let o = run(drape()
+        .args(["run", "--quiet", "--steps", "2", "--out"])
+        .arg(&out)
+        .arg(&scene));
+    assert_exit(&o, 2);
+    assert_eq!(snapshot(&out), before, "the earlier run is intact");
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn a_directory_with_only_other_files_is_used_and_they_are_kept() {
+    let out = temp_dir("foreign").join("out");
+    std::fs::create_dir_all(out.join("frames")).unwrap();
+    std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+    std::fs::write(out.join("frames/sketch.vtu"), b"also mine").unwrap();
+    let o = run(drape()
+        .args(["run", "--quiet", "--steps", "2", "--out"])
+        .arg(&out)
+        .arg(scene("default.toml")));
+    assert_exit(&o, 0);
+    assert_eq!(std::fs::read(out.join("notes.txt")).unwrap(), b"mine");
+    assert_eq!(
+        std::fs::read(out.join("frames/sketch.vtu")).unwrap(),
+        b"also mine"
+    );
+    assert_eq!(summary(&out)["status"], "completed");
+    std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
+}
+
+#[test]
+fn force_replaces_another_run_leaving_no_stale_frames_and_keeping_other_files() {
     let out = temp_dir("rerun").join("out");
     let scene = scene("default.toml");
     let first = run(drape()
@@ -97,11 +183,13 @@ fn a_second_run_into_the_same_directory_leaves_no_stale_frames() {
         .arg(&out)
         .arg(&scene));
     assert_exit(&first, 0);
+    std::fs::write(out.join("notes.txt"), b"mine").unwrap();
     let second = run(drape()
-        .args(["run", "--quiet", "--steps", "2", "--out"])
+        .args(["run", "--quiet", "--force", "--steps", "2", "--out"])
         .arg(&out)
         .arg(&scene));
     assert_exit(&second, 0);
+    std::fs::remove_file(out.join("notes.txt")).unwrap();
     check_dynamic_outputs(&out, 2);
     std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
 }

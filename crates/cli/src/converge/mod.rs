@@ -280,6 +280,7 @@ pub fn converge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
     // Every point, validated and built once.
     let out_dir = args.out.clone().unwrap_or_else(|| default_out(&scene_path));
     let out = OutputDir::validate(out_dir)?;
+    out.refuse_reuse(args.force, STUDY_OUTPUTS, false)?;
     let mut jobs = Vec::new();
     let stem = scene_path.display().to_string();
     for (variant, overrides) in &variants {
@@ -516,6 +517,7 @@ fn merge(args: ConvergeArgs) -> Result<ExitCode, CliError> {
         .clone()
         .ok_or_else(|| CliError::Input("--merge needs --out DIR for the combined study".into()))?;
     let out = OutputDir::validate(out)?;
+    out.refuse_reuse(args.force, STUDY_OUTPUTS, false)?;
     finish(
         StudyFile {
             header,
@@ -751,6 +753,9 @@ fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
     }
     Ok((k, n))
 }
+
+/// What a study writes: a directory holding any of them holds another study, refused without `--force`.
+const STUDY_OUTPUTS: &[&str] = &["study.json", "study.csv", "study.svg"];
 
 /// `drape-out/<scene stem>-converge`.
 fn default_out(scene: &Path) -> PathBuf {

@@ -1,0 +1,480 @@
+//! `checkpoint.bin`: the exact state of a dynamic run at its last frame, so that `drape run --resume DIR`
+//! continues it bit for bit (docs/cli.md, "Resuming a run").
+//!
+//! A checkpoint is written atomically after every frame, once the frame and the PVD index are on disk,
+//! so the checkpoint on disk is always the state of a complete, listed frame. It holds what a step
+//! reads and nothing derived: the positions and velocities (f64 bits), the time, and the integrator's
+//! history ([`drape_integrate::Integrator::history`]: BDF2's previous step), plus the run's record so
+//! far (frames, energies, Newton statistics) for the summary of the whole run. What the model derives from
+//! the run's first state (the pins' anchors, the explicit energy monitor) is rebuilt on resume by
+//! re-taking the first step from the scene's initial state (see [`crate::resume`]).
+//!
+//! # Layout (little-endian)
+//!
+//! ```text
+//! 8 bytes   magic "DRAPECKP"
+//! u32       format version (FORMAT_VERSION)
+//! u64       H, the header's length in bytes
+//! H bytes   header: UTF-8 JSON (Header), every float as a string of Rust's shortest round-trip form
+//! u64       P, the number of f64 that follow
+//! P x f64   x (3n), v (3n), integrator history (Header::history_len)
+//! u64       FNV-1a 64 of every byte before it (a truncated or damaged file is refused)
+//! ```
+//!
+//! Floats in the header are strings because JSON parsers, serde_json's default one included, may
+//! round the last bit of a decimal; `f64::from_str` does not.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+use crate::error::CliError;
+use crate::summary::{EnergyRecord, FrameRecord, NewtonStats, Timing};
+
+/// The version of the layout above; a reader refuses any other.
+pub const FORMAT_VERSION: u32 = 1;
+
+const MAGIC: &[u8; 8] = b"DRAPECKP";
+
+/// An f64 that survives JSON exactly: written as Rust's shortest round-trip decimal string.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exact(pub f64);
+
+impl Serialize for Exact {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("{:?}", self.0))
+    }
+}
+
+impl<'de> Deserialize<'de> for Exact {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Exact, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse::<f64>()
+            .map(Exact)
+            .map_err(|_| serde::de::Error::custom(format!("{s:?} is not a number")))
+    }
+}
+
+/// What the checkpoint says about the run (the JSON header).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Header {
+    pub format_version: u32,
+    /// The drape that wrote it; a resume needs the same (the physics may differ between versions).
+    pub drape_version: String,
+    /// `"energy"` or `"baseline"`.
+    pub pipeline: String,
+    /// The integrator's name.
+    pub integrator: String,
+    /// Steps taken at the checkpoint.
+    pub step: u64,
+    /// The time of the state (s).
+    pub time: Exact,
+    /// The time step (s).
+    pub dt: Exact,
+    /// Steps the run was planned to take.
+    pub steps_planned: u64,
+    /// Vertex count of the mesh.
+    pub vertices: usize,
+    pub scene: SceneId,
+    /// Number of f64 of integrator history after `x` and `v`.
+    pub history_len: usize,
+    /// The run so far, for the summary of the whole run.
+    pub record: Record,
+}
+
+/// Which scene the run is of.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SceneId {
+    /// The scene file as given on the command line (`null` for the embedded default).
+    pub file: Option<String>,
+    /// The same file, absolute, as it is read back on resume.
+    pub path: Option<String>,
+    /// FNV-1a 64 of the scene text, hex.
+    pub text_hash: String,
+    /// FNV-1a 64 of the mesh's rest positions (f64 bits) and triangles, hex.
+    pub mesh_hash: String,
+}
+
+/// The run's record up to the checkpoint: what summary.json reports, with exact floats.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Record {
+    pub frames: Vec<RecordFrame>,
+    pub energies: Vec<RecordEnergy>,
+    pub newton: RecordNewton,
+    /// Wall-clock seconds so far (not exact: timings are not part of the result).
+    pub timing: Timing,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RecordFrame {
+    pub step: u64,
+    pub time: Exact,
+    pub file: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RecordEnergy {
+    pub step: u64,
+    pub time: Exact,
+    pub kinetic: Exact,
+    pub potential: BTreeMap<String, Exact>,
+    pub total: Exact,
+}
+
+/// [`NewtonStats`] without the mean (recomputed over the whole run).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct RecordNewton {
+    pub iterations_total: u64,
+    pub iterations_max: u64,
+    pub line_search_backtracks: u64,
+    pub unconverged_steps: u64,
+    pub residual_max: Exact,
+}
+
+impl Default for Exact {
+    fn default() -> Exact {
+        Exact(0.0)
+    }
+}
+
+impl Record {
+    /// The record of a run's frames, energies, Newton statistics and timing.
+    pub fn new(
+        frames: &[FrameRecord],
+        energies: &[EnergyRecord],
+        newton: &NewtonStats,
+        timing: &Timing,
+    ) -> Record {
+        Record {
+            frames: frames
+                .iter()
+                .map(|f| RecordFrame {
+                    step: f.step,
+                    time: Exact(f.time),
+                    file: f.file.clone(),
+                })
+                .collect(),
+            energies: energies
+                .iter()
+                .map(|e| RecordEnergy {
+                    step: e.step,
+                    time: Exact(e.time),
+                    kinetic: Exact(e.kinetic),
+                    potential: e
+                        .potential
+                        .iter()
+                        .map(|(k, v)| (k.clone(), Exact(*v)))
+                        .collect(),
+                    total: Exact(e.total),
+                })
+                .collect(),
+            newton: RecordNewton {
+                iterations_total: newton.iterations_total,
+                iterations_max: newton.iterations_max,
+                line_search_backtracks: newton.line_search_backtracks,
+                unconverged_steps: newton.unconverged_steps,
+                residual_max: Exact(newton.residual_max),
+            },
+            timing: timing.clone(),
+        }
+    }
+
+    /// Back to the summary's types (the Newton mean is left at 0 until the run is finished).
+    pub fn unpack(&self) -> (Vec<FrameRecord>, Vec<EnergyRecord>, NewtonStats, Timing) {
+        let frames = self
+            .frames
+            .iter()
+            .map(|f| FrameRecord {
+                step: f.step,
+                time: f.time.0,
+                file: f.file.clone(),
+            })
+            .collect();
+        let energies = self
+            .energies
+            .iter()
+            .map(|e| EnergyRecord {
+                step: e.step,
+                time: e.time.0,
+                kinetic: e.kinetic.0,
+                potential: e.potential.iter().map(|(k, v)| (k.clone(), v.0)).collect(),
+                total: e.total.0,
+            })
+            .collect();
+        let n = &self.newton;
+        let newton = NewtonStats {
+            iterations_total: n.iterations_total,
+            iterations_max: n.iterations_max,
+            iterations_mean: 0.0,
+            line_search_backtracks: n.line_search_backtracks,
+            unconverged_steps: n.unconverged_steps,
+            residual_max: n.residual_max.0,
+        };
+        (frames, energies, newton, self.timing.clone())
+    }
+}
+
+/// A checkpoint: the header and the state it describes.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    pub header: Header,
+    pub x: Vec<Vector3<f64>>,
+    pub v: Vec<Vector3<f64>>,
+    pub history: Vec<f64>,
+}
+
+impl Checkpoint {
+    /// Encodes the checkpoint in the layout of the module documentation.
+    pub fn encode(&self) -> Result<Vec<u8>, String> {
+        let header = serde_json::to_vec(&self.header).map_err(|e| e.to_string())?;
+        let count = 3 * self.x.len() + 3 * self.v.len() + self.history.len();
+        let mut bytes = Vec::with_capacity(36 + header.len() + 8 * count);
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        bytes.extend_from_slice(&(header.len() as u64).to_le_bytes());
+        bytes.extend_from_slice(&header);
+        bytes.extend_from_slice(&(count as u64).to_le_bytes());
+        for p in self.x.iter().chain(&self.v) {
+            for c in p.iter() {
+                bytes.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        for h in &self.history {
+            bytes.extend_from_slice(&h.to_le_bytes());
+        }
+        let sum = fnv1a64(&bytes);
+        bytes.extend_from_slice(&sum.to_le_bytes());
+        Ok(bytes)
+    }
+
+    /// Writes the checkpoint to `path` atomically.
+    pub fn write(&self, path: &Path) -> Result<(), String> {
+        let bytes = self.encode()?;
+        drape_mesh::io::atomic_write(path, |w: &mut dyn Write| w.write_all(&bytes))
+            .map_err(|e| e.to_string())
+    }
+
+    /// Decodes a checkpoint, checking its magic, version, checksum and sizes.
+    ///
+    /// # Errors
+    /// A message saying what is wrong with the file (the caller names it).
+    pub fn decode(bytes: &[u8]) -> Result<Checkpoint, String> {
+        if bytes.len() < 8 || &bytes[..8] != MAGIC {
+            return Err("not a drape checkpoint (wrong magic bytes)".into());
+        }
+        let damaged = || "truncated or damaged (its checksum does not match)".to_string();
+        if bytes.len() < 8 + 4 + 8 + 8 + 8 {
+            return Err(damaged());
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        if fnv1a64(body) != u64::from_le_bytes(sum.try_into().expect("8 bytes")) {
+            return Err(damaged());
+        }
+        let version = u32::from_le_bytes(body[8..12].try_into().expect("4 bytes"));
+        if version != FORMAT_VERSION {
+            return Err(format!(
+                "checkpoint format version {version}, and this drape reads version {FORMAT_VERSION}"
+            ));
+        }
+        let mut at = 12;
+        let u64_at = |at: &mut usize| -> Result<u64, String> {
+            let b = body.get(*at..*at + 8).ok_or_else(damaged)?;
+            *at += 8;
+            Ok(u64::from_le_bytes(b.try_into().expect("8 bytes")))
+        };
+        let h = u64_at(&mut at)? as usize;
+        let header_bytes = body
+            .get(at..at.checked_add(h).ok_or_else(damaged)?)
+            .ok_or_else(damaged)?;
+        at += h;
+        let header: Header = serde_json::from_slice(header_bytes)
+            .map_err(|e| format!("its header cannot be read: {e}"))?;
+        let count = u64_at(&mut at)? as usize;
+        let n = header.vertices;
+        let expected = n
+            .checked_mul(6)
+            .and_then(|k| k.checked_add(header.history_len));
+        if expected != Some(count) || body.len() - at != count.saturating_mul(8) {
+            return Err(format!(
+                "its state has {count} numbers, and {n} vertices with {} history numbers need {}",
+                header.history_len,
+                expected.map_or("more".to_string(), |e| e.to_string())
+            ));
+        }
+        let values: Vec<f64> = body[at..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        let vectors = |k: usize| -> Vec<Vector3<f64>> {
+            values[3 * n * k..3 * n * (k + 1)]
+                .chunks_exact(3)
+                .map(|c| Vector3::new(c[0], c[1], c[2]))
+                .collect()
+        };
+        Ok(Checkpoint {
+            x: vectors(0),
+            v: vectors(1),
+            history: values[6 * n..].to_vec(),
+            header,
+        })
+    }
+
+    /// Reads and decodes the checkpoint at `path`.
+    ///
+    /// # Errors
+    /// [`CliError::Input`] naming the file, what is wrong and the fix.
+    pub fn read(path: &Path) -> Result<Checkpoint, CliError> {
+        let bytes = std::fs::read(path).map_err(|e| {
+            CliError::Input(format!(
+                "cannot read the checkpoint {}: {e}",
+                path.display()
+            ))
+        })?;
+        Checkpoint::decode(&bytes).map_err(|m| {
+            CliError::Input(format!(
+                "{}: {m}; the run cannot be resumed from it: start it again with drape run SCENE --out DIR \
+                 --force",
+                path.display()
+            ))
+        })
+    }
+}
+
+/// FNV-1a, 64 bits: a small, dependency-free hash to recognise a file or a mesh again (not a
+/// cryptographic one: it detects edits and damage, not tampering).
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The hash of a scene text, as the checkpoint records it.
+pub fn text_hash(text: &str) -> String {
+    format!("fnv1a64:{:016x}", fnv1a64(text.as_bytes()))
+}
+
+/// The hash of a mesh's rest positions (f64 bits) and triangles, as the checkpoint records it.
+pub fn mesh_hash(mesh: &drape_mesh::TriMesh) -> String {
+    let mut bytes = Vec::with_capacity(24 * mesh.num_vertices() + 12 * mesh.triangles().len());
+    for p in mesh.positions() {
+        for c in p.iter() {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for t in mesh.triangles() {
+        for v in t {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    format!("fnv1a64:{:016x}", fnv1a64(&bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Checkpoint {
+        let x = vec![
+            Vector3::new(0.1, -2.5e-300, 1.0 / 3.0),
+            Vector3::new(7.0, 8.0, 9.0),
+        ];
+        let v = vec![
+            Vector3::new(f64::MIN_POSITIVE, -0.0, 1e300),
+            Vector3::zeros(),
+        ];
+        let energies = vec![EnergyRecord::new(
+            4,
+            0.1 + 0.2,
+            1.0 / 7.0,
+            &[("stvk".into(), 2.0f64.sqrt())],
+        )];
+        let frames = vec![FrameRecord {
+            step: 4,
+            time: 0.1 + 0.2,
+            file: "frames/frame_000004.vtu".into(),
+        }];
+        let mut newton = NewtonStats::default();
+        newton.add(3, 1, 1.0 / 3.0 * 1e-9, true);
+        Checkpoint {
+            header: Header {
+                format_version: FORMAT_VERSION,
+                drape_version: "0.1.0".into(),
+                pipeline: "energy".into(),
+                integrator: "bdf2".into(),
+                step: 4,
+                time: Exact(0.1 + 0.2),
+                dt: Exact(1.0 / 30.0),
+                steps_planned: 10,
+                vertices: 2,
+                scene: SceneId {
+                    file: None,
+                    path: None,
+                    text_hash: text_hash("a"),
+                    mesh_hash: "m".into(),
+                },
+                history_len: 3,
+                record: Record::new(&frames, &energies, &newton, &Timing::default()),
+            },
+            x,
+            v,
+            history: vec![std::f64::consts::PI, -1e-17, 2.0],
+        }
+    }
+
+    fn bits(v: &[Vector3<f64>]) -> Vec<u64> {
+        v.iter()
+            .flat_map(|p| p.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+            .collect()
+    }
+
+    #[test]
+    fn a_checkpoint_round_trips_bit_for_bit() {
+        let c = sample();
+        let d = Checkpoint::decode(&c.encode().unwrap()).unwrap();
+        assert_eq!(bits(&d.x), bits(&c.x));
+        assert_eq!(bits(&d.v), bits(&c.v));
+        assert_eq!(
+            d.history.iter().map(|h| h.to_bits()).collect::<Vec<_>>(),
+            c.history.iter().map(|h| h.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(d.header.time.0.to_bits(), (0.1f64 + 0.2).to_bits());
+        assert_eq!(d.header.dt.0.to_bits(), (1.0f64 / 30.0).to_bits());
+        let (_, e, n, _) = d.header.record.unpack();
+        assert_eq!(e[0].kinetic.to_bits(), (1.0f64 / 7.0).to_bits());
+        assert_eq!(e[0].potential["stvk"].to_bits(), 2.0f64.sqrt().to_bits());
+        assert_eq!(n.residual_max.to_bits(), (1.0f64 / 3.0 * 1e-9).to_bits());
+    }
+
+    #[test]
+    fn a_truncated_or_altered_checkpoint_is_refused() {
+        let bytes = sample().encode().unwrap();
+        for cut in [0, 7, 20, bytes.len() / 2, bytes.len() - 1] {
+            assert!(Checkpoint::decode(&bytes[..cut]).is_err(), "cut at {cut}");
+        }
+        let mut flipped = bytes.clone();
+        let k = flipped.len() - 20;
+        flipped[k] ^= 1;
+        assert!(
+            Checkpoint::decode(&flipped)
+                .unwrap_err()
+                .contains("damaged")
+        );
+        let mut other = bytes;
+        other[8] = 9; // another format version (and so another checksum)
+        assert!(Checkpoint::decode(&other).is_err());
+    }
+
+    #[test]
+    fn the_text_hash_tells_one_character_apart() {
+        assert_ne!(text_hash("dt = 0.01"), text_hash("dt = 0.02"));
+        assert_eq!(text_hash("dt = 0.01"), text_hash("dt = 0.01"));
+        // The FNV-1a 64 test vector of "a".
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+    }
+}
