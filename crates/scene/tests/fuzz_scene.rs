@@ -7,10 +7,9 @@
 //! names that file; an accepted scene has finite positive masses and a finite initial state.
 //!
 //! Inputs: (a) arbitrary bytes (as text, lossily), (b) structured mutations (drape-mesh's
-//! `tests/fuzz/mutate.rs`, included by path) of the valid scenes in `docs/scenes/`, of a scene close to
-//! the one in `tests/errors.rs`, and of scenes that read an OBJ file, whose OBJ is mutated too. Cases
-//! are counted so that each target takes a few seconds in the test profile; `PROPTEST_CASES=N` runs
-//! longer (docs/robustness.md).
+//! `tests/fuzz/mutate.rs`, included by path) of the valid scenes in `docs/scenes/`, of four scenes that use nearly every key ([`RICH`]), and of scenes that
+//! read an OBJ file, whose OBJ is mutated too. Cases (1000, 2000, 2000) are counted so that the file
+//! runs in about a second in the test profile; `PROPTEST_CASES=N` runs longer (docs/robustness.md).
 
 #[path = "../../mesh/tests/fuzz/mutate.rs"]
 mod mutate;
@@ -66,6 +65,128 @@ dt = 0.01
 steps = 2
 "#;
 
+/// Scenes that use, between them, nearly every key of docs/scene-format.md (the docs/scenes examples
+/// use few of them): explicit constants, `rest = "uv"`, moving and released pins, clamps, every wind,
+/// random and file initial positions, Newton options, output, `[reference]` and `[[variant]]`.
+const RICH: &[&str] = &[
+    r#"description = "rich grid"
+forces = "ad"
+[mesh]
+grid = { size = [1.0, 0.5], cells = [4, 2], diagonal = "alternating", plane = "xz", origin = [0.0, 1.0, 0.0] }
+[mass]
+per_vertex = 0.001
+[[energy]]
+kind = "neo-hookean"
+lambda = 10.0
+mu = 5.0
+rest = "uv"
+[[energy]]
+kind = "hinge"
+stiffness = 1e-4
+[[pin]]
+corners = ["x0z0"]
+velocity = [0.1, 0.0, 0.0]
+release_at = 0.05
+[[pin]]
+where = "x >= 1.0 and z < 0.1"
+rotate = { axis = [0.0, 1.0, 0.0], centre = [0.5, 1.0, 0.25], angular_velocity = 0.5 }
+[[clamp]]
+edges = ["z1"]
+[load]
+gravity = [0.0, -9.81, 0.0]
+drag = 0.01
+wind = { kind = "aerodynamic", air_velocity = [1.0, 0.0, 0.5], density = 1.2, drag_coefficient = 1.0, lift_coefficient = 0.3 }
+[initial]
+random = { kind = "perturb", amplitude = 0.001, seed = 3 }
+[solve]
+kind = "bdf2"
+dt = 0.01
+steps = 3
+max_iterations = 20
+tolerance = 1e-6
+step_tolerance = 1e-7
+projection = "clamp"
+solver = "cg"
+[output]
+every = 1
+fields = ["displacement", "velocity", "force"]
+[reference]
+value = [0.0, -0.1, 0.0]
+probe = "vertex:1,0.5,0"
+[[variant]]
+name = "be"
+solve = { kind = "backward-euler" }
+"#,
+    r#"[mesh]
+grid = { size = [1.0, 1.0], cells = [3, 3], diagonal = "ij", plane = "xy" }
+[mass]
+density = 0.1
+[[energy]]
+kind = "springs"
+structural = { stiffness = 100.0 }
+shear = { stiffness = 10.0, damping = 0.0 }
+bend = { stiffness = 1.0 }
+[[pin]]
+vertices = [12, 15]
+[load]
+gravity = [0.0, 0.0, -9.81]
+wind = { kind = "classic", scale = 0.1 }
+[solve]
+kind = "symplectic-euler"
+dt = 0.001
+duration = 0.01
+"#,
+    r#"[mesh]
+sphere = { radius = 0.5, subdivisions = 1, centre = [0.0, 0.0, 1.0] }
+[mass]
+density = 0.2
+[[energy]]
+kind = "ds-membrane"
+young = 1000.0
+poisson = 0.4
+thickness = 0.001
+[[energy]]
+kind = "hinge"
+young = 1000.0
+poisson = 0.4
+thickness = 0.001
+[[pin]]
+where = "z <= 0.5"
+[load]
+wind = { kind = "constant", force_per_area = [0.0, 1.0, 0.0] }
+[initial]
+velocity = [0.0, 0.0, -1.0]
+[solve]
+kind = "static"
+load_steps = 2
+projection = "abs"
+"#,
+    r#"[mesh]
+obj = "m.obj"
+[mass]
+density = 0.1
+[[energy]]
+kind = "baraff-witkin"
+k_u = 100.0
+k_v = 80.0
+k_s = 10.0
+b_u = 1.0
+b_v = 0.9
+rest = "uv"
+[[energy]]
+kind = "quadratic-bending"
+stiffness = 0.001
+[[pin]]
+vertices = [0, 1]
+[initial]
+positions = "m.obj"
+[solve]
+kind = "baraff-witkin"
+dt = 0.01
+steps = 1
+"#,
+];
+
 /// The scenes of docs/scenes/, with their grids made small (the mutations, not the mesh size, are
 /// what is fuzzed; a 24 x 24 grid costs 30x more per case for no new code path).
 fn toml_seeds() -> Vec<String> {
@@ -84,6 +205,7 @@ fn toml_seeds() -> Vec<String> {
         })
         .collect();
     out.push(OBJ_SCENE.to_string());
+    out.extend(RICH.iter().map(|s| s.to_string()));
     out
 }
 
@@ -111,14 +233,14 @@ fn shrink_grid(text: &str) -> String {
     out
 }
 
-/// The OBJ seeds of drape-mesh's corpus.
+/// The OBJ seeds of drape-mesh's corpus, the grid with UV first (the one the TOML seeds read as m.obj).
 fn obj_seeds() -> Vec<Vec<u8>> {
     let dir = workspace().join("crates/mesh/tests/corpus/obj/seeds");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
-    files.sort();
+    files.sort_by_key(|p| (!p.ends_with("square_uv.obj"), p.clone()));
     files.iter().map(|p| std::fs::read(p).unwrap()).collect()
 }
 
@@ -202,7 +324,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(config(1000))]
+    #![proptest_config(config(2000))]
 
     #[test]
     fn mutations_of_valid_scenes_never_panic(which in any::<usize>(), ms in mutate::mutations()) {
@@ -221,9 +343,11 @@ proptest! {
     ) {
         let s = seeds();
         let obj = mutated(&s.obj[which % s.obj.len()], &obj_ms);
+        // The OBJ as the mesh, or as both the mesh and the initial positions.
+        let scene = if which % 3 == 0 { RICH[3] } else { OBJ_SCENE };
         let text = match toml_ms {
-            None => OBJ_SCENE.to_string(),
-            Some(ms) => String::from_utf8_lossy(&mutated(OBJ_SCENE.as_bytes(), &ms)).into_owned(),
+            None => scene.to_string(),
+            Some(ms) => String::from_utf8_lossy(&mutated(scene.as_bytes(), &ms)).into_owned(),
         };
         let dir = scratch("obj");
         check_with_obj(&text, &obj, &dir)?;
@@ -233,7 +357,7 @@ proptest! {
 #[test]
 fn every_seed_builds() {
     let s = seeds();
-    assert!(s.toml.len() >= 7 && s.obj.len() >= 4);
+    assert!(s.toml.len() >= 11 && s.obj.len() >= 4);
     let dir = scratch("seeds");
     for obj in &s.obj {
         assert!(check_with_obj(OBJ_SCENE, obj, &dir).unwrap());

@@ -15,6 +15,16 @@
 //! `mtllib` (ignored: every group goes into one mesh over the one global vertex list). Anything else
 //! (`l`, `p`, curves, line continuations) is an error naming the line, not silently skipped.
 //!
+//! **Text.** A UTF-8 byte order mark at the start is skipped. Comments and the names of ignored
+//! statements may hold any bytes (old exporters write Latin-1 group names); anywhere else, invalid UTF-8
+//! or a control character (C0 but tab, CR and form feed; DEL; C1) is [`ObjError::NotText`] with its line
+//! and byte column, which is how a binary or UTF-16 file is reported. Tokens quoted in messages show
+//! anything but printable ASCII escaped (`\u{200b}`), so an invisible character cannot hide in them.
+//!
+//! **Numbers** are Rust's `f64` syntax; NaN and infinities (also from overflow, `1e400`) are refused,
+//! and so are magnitudes above `1e150`, whose squared lengths and cross products would overflow during
+//! validation (a NaN area would otherwise be reported as a degenerate triangle).
+//!
 //! **Indices.** Positive indices are 1-based into the whole file's list (a face may name a vertex defined
 //! further down); negative indices are relative, `-1` being the last one defined *before* that line.
 //!
