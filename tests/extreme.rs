@@ -542,3 +542,441 @@ fn the_line_search_never_accepts_a_collapsed_triangle() {
     );
     assert!(min_j > drape::energy::NeoHookean::MIN_AREA_RATIO);
 }
+
+// ---------------------------------------------------------------------------------------------------
+// 4. A hinge folded to within 1e-3 rad of pi
+// ---------------------------------------------------------------------------------------------------
+
+/// The largest `|theta|` over the hinges of `mesh` at `x`.
+fn max_dihedral(mesh: &TriMesh, x: &[Vector3<f64>]) -> f64 {
+    mesh.hinges()
+        .as_slice()
+        .iter()
+        .map(|h| dihedral_angle(&h.vertices.map(|v| x[v as usize])).abs())
+        .fold(0.0, f64::max)
+}
+
+/// `docs/scenes/extreme/hinge_folded.toml`: a strip folded to `pi - 1e-3` unfolds to flat. At the folded
+/// start the hinge term's AD gradient and Hessian agree with one-ring finite differences (the check's own
+/// criteria); along the run the energy is finite and never increases (backward Euler, no external work),
+/// and the fold opens to within 0.1 rad of flat.
+#[test]
+fn a_strip_folded_to_pi_unfolds_with_finite_consistent_forces() {
+    let mut s = scene("hinge_folded");
+    let x0 = s.initial_state().x;
+    let theta0 = max_dihedral(s.mesh(), &x0);
+    assert!(
+        (std::f64::consts::PI - theta0 - 1e-3).abs() < 1e-9,
+        "start angle {theta0}"
+    );
+    // the hinge term (the membrane's gradient vanishes at the isometric fold: no relative error to take)
+    for term in s
+        .checkable_terms()
+        .unwrap()
+        .iter()
+        .filter(|t| t.name() == "hinge")
+    {
+        let report = term.check(&x0, &CheckOptions::default()).unwrap();
+        eprintln!("{report}");
+        assert!(report.passed(), "{report}");
+    }
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let energies: Vec<f64> = run
+        .states
+        .iter()
+        .map(|st| total_energy(s.model_mut(), st))
+        .collect();
+    let e0 = energies[0];
+    let worst_rise = energies
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let theta_end = max_dihedral(s.mesh(), &run.states.last().unwrap().x);
+    let not_converged = run.reports.iter().filter(|r| !r.converged).count();
+    eprintln!(
+        "folded hinge: start {theta0:.6} rad, end {theta_end:.3e} rad; energy {e0:.4e} -> {:.4e} J, \
+         largest rise per step {worst_rise:.2e} J; not converged {not_converged}",
+        energies.last().unwrap()
+    );
+    assert!(energies.iter().all(|e| e.is_finite()));
+    assert!(
+        worst_rise <= 1e-9 * e0,
+        "the energy rose by {worst_rise} J in a step"
+    );
+    assert!(
+        theta_end < 0.1,
+        "the fold is still {theta_end} rad at the end"
+    );
+    assert_eq!(not_converged, 0);
+}
+
+/// What happens at `theta = pi` exactly, on one hinge (two unit triangles, flat at rest) folded by
+/// `pi -+ d`: the energy is continuous there (both sides give `k w (pi - d)^2`) but the gradient flips
+/// sign (a cusp at the energy's maximum): folding through pi turns the restoring force around. Just short
+/// of pi, AD agrees with finite differences taken with steps smaller than the distance to pi.
+#[test]
+fn the_hinge_energy_is_continuous_at_pi_and_its_force_flips() {
+    let fold = |phi: f64| {
+        vec![
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.5, 1.0, 0.0),
+            Vector3::new(0.5, -phi.cos(), -phi.sin()),
+        ]
+    };
+    let mesh = TriMesh::new(fold(0.0), vec![[0, 1, 2], [1, 0, 3]]).unwrap();
+    let k = 2.0;
+    let hinge = Arc::new(HingeBending::with_stiffness(&mesh, k).unwrap());
+    let w = hinge.rest()[0].weight;
+    let order = mesh.hinges().as_slice()[0].vertices;
+    let mut potential = Potential::new(
+        4,
+        vec![Box::new(Ad::<_, 4>::new(Arc::clone(&hinge))) as Box<dyn Energy>],
+    )
+    .unwrap();
+    let pi = std::f64::consts::PI;
+    let mut rows = Vec::new();
+    for d in [1e-3, 1e-6, 1e-9] {
+        let mut side = Vec::new();
+        for phi in [pi - d, pi + d] {
+            let x = fold(phi);
+            let theta = dihedral_angle(&order.map(|v| x[v as usize]));
+            let (e, g) = potential.gradient(&x).unwrap();
+            side.push((theta, e, Vector3::new(g[9], g[10], g[11])));
+        }
+        let (before, after) = (side[0], side[1]);
+        let expected = k * w * (pi - d).powi(2);
+        rows.push((d, before, after));
+        // continuous: both sides give k w (pi - d)^2
+        for (theta, e, _) in [before, after] {
+            assert!(theta.is_finite() && e.is_finite());
+            assert!(
+                (e - expected).abs() <= 1e-12 * expected,
+                "d = {d}: E = {e}, expected {expected}"
+            );
+        }
+        // the force on the folded wing turns around
+        let (g0, g1) = (before.2, after.2);
+        assert!(
+            (g0 + g1).norm() <= 1e-6 * g0.norm() + 10.0 * d * g0.norm(),
+            "d = {d}: gradients {g0:?} and {g1:?} are not opposite"
+        );
+    }
+    for (d, b, a) in &rows {
+        eprintln!(
+            "pi -+ {d:.0e}: theta {:.12} / {:.12}, E {:.12e} / {:.12e} J, |grad x3| {:.6e} / {:.6e}, \
+             cos(angle between) {:.6}",
+            b.0,
+            a.0,
+            b.1,
+            a.1,
+            b.2.norm(),
+            a.2.norm(),
+            b.2.dot(&a.2) / (b.2.norm() * a.2.norm())
+        );
+    }
+    // AD vs FD at pi - 1e-3 with steps below the distance to pi
+    let x = fold(pi - 1e-3);
+    let options = CheckOptions {
+        steps: (4..=8).map(|k| 10f64.powi(-k)).collect(),
+        ..CheckOptions::default()
+    };
+    let check = Checkable::new(hinge, mesh.positions())
+        .unwrap()
+        .with_reduced::<1>()
+        .with_hand();
+    let report = check.check(&x, &options).unwrap();
+    eprintln!("{report}");
+    assert!(report.passed(), "{report}");
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 5. Needle and cap rest triangles
+// ---------------------------------------------------------------------------------------------------
+
+/// The unit square `[0, 1]^2` split into triangles, one of which has aspect ratio `a`
+/// (longest edge / its height):
+/// * `cap`: a fifth vertex at `(0.5, 1/a)`, just above the midpoint of the bottom edge, joined to the four
+///   corners: the bottom triangle is a cap (an angle near 180 degrees), the vertex is interior.
+/// * `needle`: a fifth vertex at `(1, 1/a)` on the right edge: the triangle `(0, 1, 4)` has one edge of
+///   length `1/a` (an angle near 0), the vertex is on the boundary.
+///
+/// Returns the rest positions, the triangles, and for every vertex `s_a = sum (|e|/2) n_e` over the
+/// boundary edges `e` at it (`n_e` the outward unit normal), so that under a uniform deformation gradient
+/// `F` the exact nodal gradient is `P(F) s_a` (the patch test: `sum_t A_t grad N_a = oint N_a n ds`).
+fn square_with_sliver(a: f64, cap: bool) -> (Vec<Vector3<f64>>, Vec<[u32; 3]>, Vec<[f64; 2]>) {
+    let h = 1.0 / a;
+    let mut x = vec![
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(1.0, 1.0, 0.0),
+        Vector3::new(0.0, 1.0, 0.0),
+    ];
+    let (tris, boundary): (Vec<[u32; 3]>, Vec<[u32; 2]>) = if cap {
+        x.push(Vector3::new(0.5, h, 0.0));
+        (
+            vec![[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
+            vec![[0, 1], [1, 2], [2, 3], [3, 0]],
+        )
+    } else {
+        x.push(Vector3::new(1.0, h, 0.0));
+        (
+            vec![[0, 1, 4], [0, 4, 2], [0, 2, 3]],
+            vec![[0, 1], [1, 4], [4, 2], [2, 3], [3, 0]],
+        )
+    };
+    let mut s = vec![[0.0; 2]; x.len()];
+    for [i, j] in boundary {
+        let e = x[j as usize] - x[i as usize];
+        // counter-clockwise boundary: the outward normal is the edge turned clockwise; |e| n = (e_y, -e_x)
+        for v in [i, j] {
+            s[v as usize][0] += 0.5 * e.y;
+            s[v as usize][1] -= 0.5 * e.x;
+        }
+    }
+    (x, tris, s)
+}
+
+/// What the needle sweep measures for one aspect ratio.
+#[derive(Debug)]
+struct SliverErrors {
+    /// `|E - E_exact| / E_exact` under a uniform stretch.
+    energy: f64,
+    /// `max_a |g_a - P s_a| / |P|`: nodal gradient error over the force per unit length.
+    gradient: f64,
+    /// Best one-ring FD vs AD gradient error (relative) at a perturbed state, and whether the check passed.
+    fd: f64,
+    fd_passed: bool,
+    /// Whether drape-mesh accepts the rest mesh.
+    accepted: bool,
+}
+
+fn sliver_errors(a: f64, cap: bool) -> SliverErrors {
+    let (rest, tris, s) = square_with_sliver(a, cap);
+    let accepted = TriMesh::new(rest.clone(), tris.clone()).is_ok();
+    // the membrane from explicit rest data (drape-mesh would refuse the largest aspect ratios)
+    let rest_data = tris
+        .iter()
+        .map(|t| {
+            let dm = drape::energy::flattened_edge_matrix(&t.map(|v| rest[v as usize]));
+            drape::energy::TriangleRest::from_edge_matrix(&dm).expect("invertible")
+        })
+        .collect();
+    let (lambda_h, mu_h) = (60.0, 40.0);
+    let law = drape::energy::Stvk::from_lame(lambda_h, mu_h).unwrap();
+    let membrane =
+        Arc::new(drape::energy::Membrane::from_parts(tris.clone(), rest_data, law).unwrap());
+    let n = rest.len();
+    let mut potential = Potential::new(
+        n,
+        vec![Box::new(ReducedAd::<_, 3, 6>::new(Arc::clone(&membrane))) as Box<dyn Energy>],
+    )
+    .unwrap();
+    // uniform F (3x2): stretch, shear and a lift out of the plane, then a rotation
+    let f = drape::nalgebra::Matrix3x2::new(1.10, 0.07, -0.03, 0.95, 0.05, 0.02);
+    let r = drape::nalgebra::Rotation3::from_euler_angles(0.3, -0.2, 0.5);
+    let map = |p: &Vector3<f64>| r * (f * drape::nalgebra::Vector2::new(p.x, p.y));
+    let x: Vec<Vector3<f64>> = rest.iter().map(map).collect();
+    // exact: psi(F) over the unit area, and the stress P(F) from StVK in closed form
+    let c = f.transpose() * f;
+    let green = (c - drape::nalgebra::Matrix2::identity()) * 0.5;
+    let psi = mu_h * (green * green).trace() + 0.5 * lambda_h * green.trace().powi(2);
+    let p = r.matrix()
+        * f
+        * (green * (2.0 * mu_h)
+            + drape::nalgebra::Matrix2::identity() * (lambda_h * green.trace()));
+    let (e, g) = potential.gradient(&x).unwrap();
+    let energy = (e - psi).abs() / psi;
+    let gradient = (0..n)
+        .map(|v| {
+            let exact = p * drape::nalgebra::Vector2::new(s[v][0], s[v][1]);
+            (Vector3::new(g[3 * v], g[3 * v + 1], g[3 * v + 2]) - exact).norm()
+        })
+        .fold(0.0, f64::max)
+        / p.norm();
+    // AD vs one-ring FD at a perturbed state (the perturbation scaled to the sliver's height)
+    let check = Checkable::new(membrane, &rest).unwrap().with_reduced::<6>();
+    let mut xp = x.clone();
+    xp[4] += Vector3::new(0.3, -0.2, 0.4) * (0.1 / a);
+    // steps down to 1e-14 of the vertex scale: the sliver's height is 1/a of it
+    let options = CheckOptions {
+        steps: (2..=14).map(|k| 10f64.powi(-k)).collect(),
+        ..CheckOptions::default()
+    };
+    let report = check.check(&xp, &options).unwrap();
+    SliverErrors {
+        energy,
+        gradient,
+        fd: report.best_gradient().map_or(f64::NAN, |b| b.1),
+        fd_passed: report.passed(),
+        accepted,
+    }
+}
+
+/// The accuracy of the membrane on needle and cap rest triangles, aspect ratio `a` from 1e2 to 1e12:
+/// under a uniform deformation gradient the energy must be exact and the nodal forces those of the
+/// patch test, and AD must agree with finite differences. The error grows like `eps a` (the rest edge
+/// matrix inverse holds `a / l`, so round-off in the current edge vectors is amplified by `a`); the
+/// table printed is the evidence for drape-mesh's threshold: `AREA_TOLERANCE = 1e-10` rejects rest
+/// triangles with `area <= 1e-10 l_max^2`, i.e. aspect ratio above `5e9`, where the force error would
+/// pass `1e-6`.
+#[test]
+fn needle_and_cap_rest_triangles_pass_the_patch_test_up_to_the_mesh_threshold() {
+    eprintln!("  aspect   kind    accepted   energy err   force err   FD-vs-AD (best)");
+    for cap in [true, false] {
+        for k in [2, 3, 4, 6, 8, 9, 10, 12] {
+            let a = 10f64.powi(k);
+            let e = sliver_errors(a, cap);
+            eprintln!(
+                "  1e{k:<4}  {:<6}  {:<9}  {:>10.2e}  {:>10.2e}  {:>10.2e} {}",
+                if cap { "cap" } else { "needle" },
+                e.accepted,
+                e.energy,
+                e.gradient,
+                e.fd,
+                if e.fd_passed { "pass" } else { "FAIL" }
+            );
+            // drape-mesh accepts exactly the aspect ratios below 1 / (2 AREA_TOLERANCE) = 5e9
+            assert_eq!(
+                e.accepted,
+                a < 0.5 / drape::mesh::AREA_TOLERANCE,
+                "aspect {a:e}"
+            );
+            // the energy is exact at every aspect (the sliver's error is weighted by its tiny area)
+            assert!(e.energy <= 1e-13, "aspect {a:e}: energy error {}", e.energy);
+            // the force error is round-off amplified by a: measured 1.5e-16 a to 7e-16 a
+            let bound = 64.0 * f64::EPSILON * a;
+            assert!(
+                e.gradient <= bound.max(1e-13),
+                "aspect {a:e}: force error {} > {bound:e}",
+                e.gradient
+            );
+            if e.accepted {
+                // everything accepted is simulated with forces right to 1e-6 of the stress ...
+                assert!(
+                    e.gradient <= 1e-6,
+                    "aspect {a:e}: force error {}",
+                    e.gradient
+                );
+            } else {
+                // ... and what is rejected would not be
+                assert!(
+                    e.gradient > 1e-6,
+                    "aspect {a:e}: force error only {}",
+                    e.gradient
+                );
+            }
+            // one-ring FD confirms AD while it can resolve the sliver: its own floor is about (eps a)^(2/3)
+            if a <= 1e6 {
+                assert!(e.fd_passed, "aspect {a:e}: FD vs AD {}", e.fd);
+            }
+        }
+    }
+}
+
+/// `docs/scenes/extreme/needle.toml`: a cloth with an aspect-1000 cap triangle hangs under gravity;
+/// every step converges, nothing is NaN, the cap never collapses, and the needle's cost shows only in the
+/// explicit critical time step.
+#[test]
+fn a_cloth_with_an_aspect_1000_needle_runs() {
+    let mut s = scene("needle");
+    let mesh = s.mesh().clone();
+    let aspect = {
+        let [a, b, c] = mesh.triangle_positions(0);
+        let l = [(b - a).norm(), (c - b).norm(), (a - c).norm()]
+            .into_iter()
+            .fold(0.0, f64::max);
+        l * l / (2.0 * mesh.triangle_area(0))
+    };
+    assert!((aspect - 1000.0).abs() < 1e-6 * 1000.0, "aspect {aspect}");
+    let rest = mesh.positions().to_vec();
+    let critical = critical_time_step(s.model_mut(), &rest).unwrap();
+    // the same cloth without the needle (the 2 x 2 grid)
+    let plain_text = std::fs::read_to_string(scenes_dir().join("needle.toml"))
+        .unwrap()
+        .replace(
+            "obj = \"needle.obj\"",
+            "grid = { size = [0.5, 0.5], cells = [2, 2] }",
+        );
+    let mut plain = Scene::from_str(&plain_text, "plain.toml", &scenes_dir()).unwrap();
+    let plain_rest = plain.mesh().positions().to_vec();
+    let critical_plain = critical_time_step(plain.model_mut(), &plain_rest).unwrap();
+    eprintln!(
+        "needle: critical dt {critical:.3e} s with the needle, {critical_plain:.3e} s without"
+    );
+    assert!(critical < critical_plain);
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let not_converged = run.reports.iter().filter(|r| !r.converged).count();
+    let min_j = run
+        .states
+        .iter()
+        .flat_map(|st| area_ratios(&mesh, &st.x))
+        .fold(f64::INFINITY, f64::min);
+    let sag = run
+        .states
+        .last()
+        .unwrap()
+        .x
+        .iter()
+        .map(|p| p.z)
+        .fold(0.0, f64::min);
+    eprintln!(
+        "needle: aspect {aspect:.1}, explicit critical dt {critical:.3e} s, not converged {not_converged}, \
+         smallest J {min_j:.3}, lowest point {sag:.3} m"
+    );
+    assert_eq!(not_converged, 0);
+    assert!(min_j > 0.1);
+    // it did hang: the free corner falls by a good part of the cloth's 0.5 m
+    assert!(sag < -0.2, "lowest point {sag}");
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 6. Huge initial velocity and huge stiffness, backward Euler at 1/30 s
+// ---------------------------------------------------------------------------------------------------
+
+/// `docs/scenes/extreme/huge_velocity_stiff.toml`: E = 1e9 Pa, every free vertex at 1000 m/s, a pinned
+/// corner, dt = 1/30 s. No NaN; with no external work the total energy never grows (backward Euler
+/// dissipates: it falls by orders of magnitude in the first steps); every step converged or is reported
+/// with its residual.
+#[test]
+fn backward_euler_survives_1000_m_per_s_on_a_1e9_pa_cloth() {
+    let mut s = scene("huge_velocity_stiff");
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let energies: Vec<f64> = run
+        .states
+        .iter()
+        .map(|st| total_energy(s.model_mut(), st))
+        .collect();
+    let e0 = energies[0];
+    let worst_rise = energies
+        .windows(2)
+        .map(|w| (w[1] - w[0]) / w[0].abs())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let not_converged: Vec<(usize, f64)> = run
+        .reports
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| !r.converged)
+        .map(|(k, r)| (k, r.residual))
+        .collect();
+    let iterations: Vec<usize> = run.reports.iter().map(|r| r.newton_iterations).collect();
+    eprintln!(
+        "huge velocity: energy {e0:.3e} -> {:.3e} J (after step 1: {:.3e}), largest relative rise per step \
+         {worst_rise:.2e}; Newton iterations {iterations:?}; not converged {not_converged:?}",
+        energies.last().unwrap(),
+        energies[1]
+    );
+    assert!(energies.iter().all(|e| e.is_finite()));
+    assert!(
+        worst_rise <= 1e-9,
+        "the energy grew by {worst_rise} (relative) in a step"
+    );
+    assert!(*energies.last().unwrap() < 1e-3 * e0);
+    for (k, r) in &not_converged {
+        // reported, and (with the scene's clamped projection) only at the round-off floor
+        assert!(r.is_finite() && *r < 1e-5, "step {k}: residual {r}");
+    }
+}
