@@ -6,13 +6,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use drape::energy::{
-    ElementEnergy, HingeBending, NeoHookeanMembrane, PlaneStress, RestFrame, StvkMembrane,
-    bending::dihedral::dihedral_angle,
-};
+use drape::energy::{HingeBending, bending::dihedral::dihedral_angle};
 use drape::forces::{Ad, CheckOptions, Checkable, CheckableTerm, Energy, Potential, ReducedAd};
 use drape::integrate::{
-    BackwardEuler, IntegrateError, Integrator, Model, NewtonParams, Pin, Pins, State, StepReport,
+    BackwardEuler, IntegrateError, Integrator, Model, NewtonParams, State, StepReport,
     SymplecticEuler, critical_time_step,
 };
 use drape::mesh::TriMesh;
@@ -31,18 +28,6 @@ fn scenes_dir() -> PathBuf {
 fn scene(name: &str) -> Scene {
     let path = scenes_dir().join(format!("{name}.toml"));
     Scene::from_file(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// A scene file of `docs/scenes/extreme/` with some of its text replaced (a smaller or shorter version).
-fn scene_edited(name: &str, edits: &[(&str, &str)]) -> Scene {
-    let path = scenes_dir().join(format!("{name}.toml"));
-    let mut text = std::fs::read_to_string(&path).unwrap();
-    for (from, to) in edits {
-        assert!(text.contains(from), "{name}.toml has no `{from}`");
-        text = text.replace(from, to);
-    }
-    Scene::from_str(&text, &format!("{name}.toml (edited)"), &scenes_dir())
-        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Every state of a run (the initial one first) and every step report.
@@ -705,7 +690,10 @@ fn the_hinge_energy_is_continuous_at_pi_and_its_force_flips() {
 /// Returns the rest positions, the triangles, and for every vertex `s_a = sum (|e|/2) n_e` over the
 /// boundary edges `e` at it (`n_e` the outward unit normal), so that under a uniform deformation gradient
 /// `F` the exact nodal gradient is `P(F) s_a` (the patch test: `sum_t A_t grad N_a = oint N_a n ds`).
-fn square_with_sliver(a: f64, cap: bool) -> (Vec<Vector3<f64>>, Vec<[u32; 3]>, Vec<[f64; 2]>) {
+/// A rest mesh: positions, triangles, and per vertex the boundary sum `s_a`.
+type Sliver = (Vec<Vector3<f64>>, Vec<[u32; 3]>, Vec<[f64; 2]>);
+
+fn square_with_sliver(a: f64, cap: bool) -> Sliver {
     let h = 1.0 / a;
     let mut x = vec![
         Vector3::new(0.0, 0.0, 0.0),
@@ -979,4 +967,194 @@ fn backward_euler_survives_1000_m_per_s_on_a_1e9_pa_cloth() {
         // reported, and (with the scene's clamped projection) only at the round-off floor
         assert!(r.is_finite() && *r < 1e-5, "step {k}: residual {r}");
     }
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 7. No pins, zero gravity: momentum
+// ---------------------------------------------------------------------------------------------------
+
+/// `free_momentum.toml`'s start with a spin added: `v_i = u + w x (x_i - c)` plus the scene's `u`.
+fn spinning_start(s: &Scene) -> State {
+    let mut state = s.initial_state();
+    let m = s.model().masses();
+    let total: f64 = m.iter().sum();
+    let c: Vector3<f64> = state
+        .x
+        .iter()
+        .zip(m)
+        .map(|(x, m)| x * *m)
+        .sum::<Vector3<f64>>()
+        / total;
+    let w = Vector3::new(1.5, -2.0, 4.0);
+    for (x, v) in state.x.iter().zip(state.v.iter_mut()) {
+        *v += w.cross(&(x - c));
+    }
+    state
+}
+
+/// Symplectic Euler on a free cloth: `P` and `L` conserved to round-off over the whole run (the scene's
+/// 2500 steps), with a tumbling start.
+#[test]
+fn symplectic_euler_conserves_linear_and_angular_momentum_to_round_off() {
+    let mut s = scene("free_momentum");
+    let dt = s.solve().dt.unwrap();
+    let steps = s.solve().steps;
+    let state = spinning_start(&s);
+    let critical = critical_time_step(s.model_mut(), &state.x).unwrap();
+    assert!(
+        dt < 0.5 * critical,
+        "dt {dt} against the critical {critical}"
+    );
+    let m = s.model().masses().to_vec();
+    let run = run_with(s.model_mut(), &mut SymplecticEuler, state, dt, steps);
+    assert_sane(&run);
+    let origin = Vector3::zeros();
+    let (p0, l0) = (
+        linear_momentum(&m, &run.states[0].v),
+        angular_momentum(&m, &run.states[0].x, &run.states[0].v, origin),
+    );
+    let (mut dp, mut dl, mut p_scale, mut l_scale) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for st in &run.states {
+        dp = dp.max((linear_momentum(&m, &st.v) - p0).norm());
+        dl = dl.max((angular_momentum(&m, &st.x, &st.v, origin) - l0).norm());
+        p_scale = p_scale.max(st.v.iter().zip(&m).map(|(v, m)| m * v.norm()).sum());
+        l_scale = l_scale.max(angular_scale(&m, &st.x, &st.v, origin));
+    }
+    let energy_drift = {
+        let e: Vec<f64> = run
+            .states
+            .iter()
+            .map(|st| total_energy(s.model_mut(), st))
+            .collect();
+        e.iter().map(|x| (x - e[0]).abs()).fold(0.0, f64::max) / e[0]
+    };
+    eprintln!(
+        "free, symplectic: {steps} steps at dt {dt:.1e} (critical {critical:.2e}); |dP| {dp:.2e} of \
+         {p_scale:.2e}, |dL| {dl:.2e} of {l_scale:.2e}; relative energy wobble {energy_drift:.2e}"
+    );
+    // round-off: a few eps per step, accumulated like a random walk over the run
+    let tol = 16.0 * f64::EPSILON * (steps as f64).sqrt();
+    assert!(dp <= tol * p_scale, "linear momentum drifted by {dp}");
+    assert!(dl <= tol * l_scale, "angular momentum drifted by {dl}");
+    assert!(
+        l0.norm() > 0.1 * l_scale,
+        "the start has no angular momentum to conserve"
+    );
+}
+
+/// Backward Euler on the same free cloth: `P` conserved to Newton's tolerance, and the change of `L`
+/// per step equal to the scheme's defect. With `x_{n+1} = x_n + h v_{n+1}` and
+/// `M (v_{n+1} - v_n) = h f(x_{n+1})`:
+///
+/// ```text
+/// L_{n+1} - L_n = sum m (x_n + h v_{n+1}) x v_{n+1} - sum m x_n x v_n = sum m x_n x (v_{n+1} - v_n)
+///               = h sum x_n x f_{n+1} = h sum (x_{n+1} - h v_{n+1}) x f_{n+1}
+///               = h tau(x_{n+1}) - h^2 sum v_{n+1} x f_{n+1}      (tau = 0: rotation invariance)
+///               = -h sum m v_{n+1} x (v_{n+1} - v_n) = h sum m v_{n+1} x v_n.
+/// ```
+#[test]
+fn backward_euler_conserves_momentum_and_changes_angular_momentum_by_its_defect() {
+    let mut s = scene("free_momentum");
+    let state = spinning_start(&s);
+    let m = s.model().masses().to_vec();
+    let dt = 0.01;
+    let params = NewtonParams {
+        gradient_tolerance: 1e-12,
+        step_tolerance: 1e-12,
+        ..NewtonParams::default()
+    };
+    let run = run_with(
+        s.model_mut(),
+        &mut BackwardEuler::new(params),
+        state,
+        dt,
+        50,
+    );
+    assert_sane(&run);
+    let origin = Vector3::zeros();
+    let mut worst_p = 0.0f64;
+    let mut worst_l = 0.0f64;
+    let mut total_defect = Vector3::zeros();
+    for (k, w) in run.states.windows(2).enumerate() {
+        let (a, b) = (&w[0], &w[1]);
+        let dp = linear_momentum(&m, &b.v) - linear_momentum(&m, &a.v);
+        let dl =
+            angular_momentum(&m, &b.x, &b.v, origin) - angular_momentum(&m, &a.x, &a.v, origin);
+        let predicted: Vector3<f64> =
+            b.v.iter()
+                .zip(&a.v)
+                .zip(&m)
+                .map(|((v1, v0), m)| v1.cross(v0) * (dt * m))
+                .sum();
+        let p_scale: f64 = a.v.iter().zip(&m).map(|(v, m)| m * v.norm()).sum();
+        let l_scale = angular_scale(&m, &b.x, &b.v, origin);
+        worst_p = worst_p.max(dp.norm() / p_scale);
+        worst_l = worst_l.max((dl - predicted).norm() / l_scale);
+        assert!(run.reports[k].converged, "step {k} did not converge");
+        total_defect += predicted;
+    }
+    let l0 = angular_momentum(&m, &run.states[0].x, &run.states[0].v, origin);
+    let l1 = angular_momentum(&m, &run.states[50].x, &run.states[50].v, origin);
+    eprintln!(
+        "free, backward Euler: |dP|/P <= {worst_p:.2e}; |dL - h sum m v1 x v0| / L-scale <= {worst_l:.2e}; \
+         |L| {:.4e} -> {:.4e}, |sum of predicted defects| {:.4e}",
+        l0.norm(),
+        l1.norm(),
+        total_defect.norm()
+    );
+    assert!(
+        worst_p <= 1e-9,
+        "linear momentum changed by {worst_p} (relative) in a step"
+    );
+    assert!(
+        worst_l <= 1e-9,
+        "the change of L differs from the defect by {worst_l} (relative)"
+    );
+    // the defect is real: L changes by much more than the residual
+    assert!(
+        (l1 - l0).norm()
+            > 1e3 * worst_l * angular_scale(&m, &run.states[0].x, &run.states[0].v, origin)
+    );
+}
+
+// ---------------------------------------------------------------------------------------------------
+// 8. One pinned vertex: no spurious angular momentum
+// ---------------------------------------------------------------------------------------------------
+
+/// `docs/scenes/extreme/one_pin_bending.toml`: pinned at one corner, bent start at rest, zero gravity,
+/// membrane + hinge bending, symplectic Euler: the angular momentum about the pin stays zero to
+/// round-off while the cloth oscillates.
+#[test]
+fn one_pinned_vertex_gives_no_spurious_angular_momentum() {
+    let mut s = scene("one_pin_bending");
+    let dt = s.solve().dt.unwrap();
+    let steps = s.solve().steps;
+    let x0 = s.initial_state().x;
+    let critical = critical_time_step(s.model_mut(), &x0).unwrap();
+    assert!(
+        dt < 0.5 * critical,
+        "dt {dt} against the critical {critical}"
+    );
+    let pin = s.model().pins().pins()[0].vertex as usize;
+    let p = x0[pin];
+    let m = s.model().masses().to_vec();
+    let start = s.initial_state();
+    let e = s.model_mut().energies(&start).unwrap();
+    let bending = e.terms.iter().find(|t| t.name == "hinge").unwrap().energy;
+    let run = run_scene(&mut s);
+    assert_sane(&run);
+    let (mut l, mut scale) = (0.0f64, 0.0f64);
+    for st in &run.states {
+        l = l.max(angular_momentum(&m, &st.x, &st.v, p).norm());
+        scale = scale.max(angular_scale(&m, &st.x, &st.v, p));
+    }
+    eprintln!(
+        "one pin: {steps} steps at dt {dt:.1e} (critical {critical:.2e}); bending energy at the start \
+         {bending:.3e} J; max |L_p| {l:.2e} against sum m |x - p| |v| up to {scale:.2e}"
+    );
+    assert!(scale > 0.0 && bending > 0.0);
+    assert!(
+        l <= 16.0 * f64::EPSILON * (steps as f64).sqrt() * scale,
+        "|L_p| reached {l} (scale {scale})"
+    );
 }
