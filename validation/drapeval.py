@@ -94,10 +94,11 @@ def read_vtu(path: Path):
         raise DrapeError(f"meshio could not read {path} (SystemExit {e.code})") from None
 
 
-def run_scene(scene: str | Path, out: Path | None = None, extra_args=()) -> Result:
-    """Runs `drape run SCENE --out OUT -q`. `scene` is a path to a scene file or the TOML text itself
-    (written to `OUT/scene.toml`). `out` defaults to a fresh temporary folder. Raises DrapeError when drape
-    exits non-zero or the run did not complete."""
+def run_scene(scene: str | Path, out: Path | None = None, extra_args=(), force: bool = False) -> Result:
+    """Runs `drape run SCENE --out OUT/run -q`. `scene` is a path to a scene file or the TOML text itself
+    (written to `OUT/scene.toml`). `out` defaults to a fresh temporary folder. drape refuses an `OUT/run`
+    that already holds another run (a DrapeError) unless `force` (drape's `--force`: its own files are
+    replaced). Raises DrapeError when drape exits non-zero or the run did not complete."""
     if out is None:
         out = Path(tempfile.mkdtemp(prefix="drapeval_"))
     out = Path(out)
@@ -108,6 +109,8 @@ def run_scene(scene: str | Path, out: Path | None = None, extra_args=()) -> Resu
         path = out / "scene.toml"
         path.write_text(scene)
     cmd = [str(drape_binary()), "run", str(path), "--out", str(out / "run"), "-q", *map(str, extra_args)]
+    if force:
+        cmd.append("--force")
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         raise DrapeError(f"{' '.join(cmd)} exited {done.returncode}:\n{done.stderr}")

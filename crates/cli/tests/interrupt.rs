@@ -1,5 +1,5 @@
 //! Ctrl-C: SIGINT during a run keeps every complete frame, writes a summary saying where the run
-//! stopped, and exits with 130.
+//! stopped and a checkpoint to resume it from (tests/resume.rs resumes one), and exits with 130.
 
 mod common;
 
@@ -42,6 +42,9 @@ fn sigint_after_the_first_frames_keeps_them_and_says_where_the_run_stopped() {
     assert!(kill.success());
     let o = child.wait_with_output().unwrap();
     assert_exit(&o, 130);
+    // The run can be continued: a checkpoint is there and the message says how.
+    assert!(out.join("checkpoint.bin").is_file());
+    assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
 
     let s = summary(&out);
     let status = s["status"].as_str().unwrap();

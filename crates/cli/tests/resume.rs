@@ -289,6 +289,54 @@ fn a_run_stopped_by_sigint_resumes_to_the_uninterrupted_state() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// SIGKILL leaves no summary and perhaps a frame not yet listed: the checkpoint alone is enough, and the
+/// unlisted frame is dropped.
+#[test]
+fn a_killed_run_without_a_summary_resumes_from_its_checkpoint() {
+    let dir = temp_dir("resume-sigkill");
+    let scene = write_scene(&dir, "backward-euler");
+    let parts = dir.join("parts");
+    let mut child = drape()
+        .args(["run", "--quiet", "--steps", "1000000", "--out"])
+        .arg(&parts)
+        .arg(&scene)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let pvd = parts.join("run.pvd");
+    let start = Instant::now();
+    while !(pvd.is_file() && pvd_frames(&pvd).len() >= 3) {
+        assert!(child.try_wait().unwrap().is_none(), "drape ended early");
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no frames after two minutes"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!parts.join("summary.json").exists());
+    let last_listed = pvd_frames(&pvd).len() as u64 - 1;
+    // frames every 4 steps: the checkpoint is at the last listed frame or the one before
+    let n = 4 * last_listed + 7;
+    assert_exit(&drape_resume(&parts, Some(n)), 0);
+    let whole = dir.join("whole");
+    assert_exit(&drape_run(&scene, &whole, n), 0);
+    assert_same_final_state(&whole, &parts);
+    let s = summary(&parts);
+    assert_eq!(
+        (s["status"].as_str(), s["steps_completed"].as_u64()),
+        (Some("completed"), Some(n))
+    );
+    let listed = pvd_frames(&pvd);
+    assert_eq!(listed.len(), s["frames"].as_array().unwrap().len());
+    for (_, f) in &listed {
+        assert!(!Vtu::read(&parts.join(f)).points.is_empty());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Exit 2, a message containing `needle`, and `dir` exactly as it was.
 fn assert_refused(out: &Path, steps: Option<u64>, needle: &str) {
     let before = out.is_dir().then(|| snapshot(out));
