@@ -18,6 +18,7 @@ import shutil
 import sys
 import tempfile
 import time
+import tomllib
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -33,6 +34,29 @@ MAX_FIGURE_BYTES = 200_000
 
 def fmt(v, spec="{:.3g}"):
     return "-" if v is None else spec.format(v)
+
+
+def scene_facts(s: dict) -> dict:
+    """Grid cells, drag and gravity of a study's scene, read from its echo."""
+    t = tomllib.loads(s["scene_echo"])
+    cells = t["mesh"]["grid"]["cells"]
+    load = t.get("load", {})
+    return {
+        "grid": f"{cells[0]}x{cells[1]}",
+        "drag": load.get("drag", 0.0),
+        "gravity": "no gravity" if not any(load.get("gravity", [0.0])) else f"gravity {load['gravity']}",
+        "energy": t["energy"],
+    }
+
+
+def jury_ratio(row: dict) -> float:
+    """Symplectic Euler with drag is stable for h^2 omega^2 + 2 h gamma < 4 (Jury), i.e. below
+    2/omega (sqrt(1 + (gamma/omega)^2) - gamma/omega); this is that factor, gamma from the drag estimate
+    gamma/omega^2."""
+    omega = 2.0 / row["estimate"]
+    gamma = (row["drag_estimate"] or 0.0) * omega**2
+    q = gamma / omega
+    return (1 + q * q) ** 0.5 - q
 
 
 def claims(studies: dict) -> str:
@@ -167,6 +191,9 @@ def main() -> int:
     m, sp = studies["membrane"], studies["springs"]
     p = m["parameters"]
     sc = studies["springs-clamp"]
+    fm, fs = scene_facts(m), scene_facts(sp)
+    springs = {k: fs["energy"][0][k]["stiffness"] for k in ("structural", "shear", "bend")}
+    softest = min((r for r in case7.critical_rows(sp) if r["integrator"] == "symplectic-euler"), key=lambda r: r["stiffness"])
     scene_m, scene_s, scene_c = (f"validation/scenes/{case7.STUDIES[n][0]}" for n in ("membrane", "springs", "springs-clamp"))
     parts = [
         f"""# Stability: stiff and extreme cases
@@ -197,14 +224,15 @@ time. With `--bisect` each explicit integrator's largest stable dt is bracketed 
 `critical_time_step` = 2/omega_max, omega_max^2 the top eigenvalue of M^-1 K at the rest state (power
 iteration).
 
-Two scenes, {len(p['stiffness'])} stiffnesses ({min(p['stiffness']):.0e} .. {max(p['stiffness']):.0e}, one per
+Three scenes, {len(p['stiffness'])} stiffnesses ({min(p['stiffness']):.0e} .. {max(p['stiffness']):.0e}, one per
 decade, density fixed) x {len(p['dt'])} time steps ({min(p['dt']):.0e} .. {max(p['dt']):.0e} s):
 
-* `{scene_m}`: 6x6 StVK + hinge cloth pinned at two corners, no gravity, no drag, no wind; Young's modulus
-  swept on both terms; the five integrators.
-* `{scene_s}`: 6x6 springs-only cloth (structural, shear = 1/4, bend = 1/40 of structural), drag
-  0.01 N s/m per vertex, no gravity; structural k swept (the ratios kept); the five integrators and the
-  drape-springs baseline's own symplectic Euler.
+* `{scene_m}`: {fm['grid']} StVK + hinge cloth pinned at two corners, {fm['gravity']}, drag {fm['drag']:g}, no
+  wind; Young's modulus swept on both terms; the five integrators.
+* `{scene_s}`: {fs['grid']} springs-only cloth (structural, shear = {springs['shear'] / springs['structural']:g},
+  bend = {springs['bend'] / springs['structural']:g} of structural), drag {fs['drag']:g} N s/m per vertex,
+  {fs['gravity']}; structural k swept (the ratios kept); the five integrators and the drape-springs
+  baseline's own symplectic Euler.
 * `{scene_c}`: the same springs cloth, implicit integrators only, with the elastic Hessian clamped to PSD per
   element (`projection = "clamp"`; without it, the default, the Hessian is used as it is).
 
@@ -257,7 +285,10 @@ nothing else is in the scale without gravity); a drift of -1 means the integrato
 to 2/omega_max and unstable just above, at every stiffness: the estimate is the limit, not only a bound.
 The measured value can sit a fraction of a percent above it: the power iteration's Rayleigh quotient
 approaches omega_max^2 from below, and a mode that starts with little energy needs more steps than a cell
-has to cross the bound when dt is barely above the limit. The baseline's own Gershgorin bound
+has to cross the bound when dt is barely above the limit. With drag it can sit below: the limit is then
+h^2 omega^2 + 2 h gamma < 4 (Jury), 2/omega_max times {jury_ratio(softest):.4f} at the softest springs
+(k = {softest['stiffness']:.0e}, measured ratio {softest['ratio']:.4f}, within the bisection's
+{p['bisect_tolerance']:.1%}). The baseline's own Gershgorin bound
 (`MassSpring::stable_step`) is sufficient but pessimistic.
 
 **Forward Euler** has no 2/omega_max limit. Undamped, its amplification per step is

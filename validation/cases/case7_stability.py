@@ -233,7 +233,7 @@ def critical_table(s: dict) -> str:
             r["ratio"],
             r["horizon"],
             r["horizon_ratio"],
-            r["drag_estimate"],
+            r["drag_estimate"] if r["integrator"] == "forward-euler" else None,
             r["baseline_bound"],
         ]
         for r in critical_rows(s)
