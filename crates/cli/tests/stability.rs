@@ -398,3 +398,43 @@ fn an_earlier_study_is_kept_unless_force() {
     let s = study(&out);
     assert_eq!(f(&s["cells"][0], "stiffness"), 1e6);
 }
+
+/// A Newton iteration capped at one iteration cannot converge on a stiff cloth at large steps: every such
+/// cell must come out `failed`, with the count of non-converged steps and their largest residual, never
+/// `stable`.
+#[test]
+fn non_converged_newton_steps_make_a_failed_cell_with_its_residual() {
+    let dir = temp_dir("stability-newton");
+    let capped = MEMBRANE.replace("steps = 1\n", "steps = 1\nmax_iterations = 1\n");
+    assert!(capped.contains("max_iterations = 1"));
+    let scene = write_scene(&dir, "capped.toml", &capped);
+    let out = dir.join("out");
+    let o = run(drape()
+        .arg("stability")
+        .arg(&scene)
+        .args([
+            "--young",
+            "1e6",
+            "--dt",
+            "1e-2,1e-1",
+            "--integrators",
+            "backward-euler,bdf2",
+        ])
+        .args(["--steps", "20", "-q", "--out"])
+        .arg(&out));
+    assert_exit(&o, 0);
+    let s = study(&out);
+    let all = s["cells"].as_array().unwrap();
+    assert_eq!(all.len(), 4);
+    for c in all {
+        assert_eq!(c["status"], "failed", "{c}");
+        assert!(c["nonconverged_steps"].as_u64().unwrap() > 0, "{c}");
+        let residual = f(c, "max_residual");
+        assert!(residual > 1e-8 && residual.is_finite(), "{c}");
+        assert!(
+            c["reason"].as_str().unwrap().contains("did not converge"),
+            "{c}"
+        );
+        assert!(c["newton_max"].as_u64().unwrap() <= 1, "{c}");
+    }
+}
