@@ -288,6 +288,14 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         Pipeline::Static => unreachable!("refused above"),
     };
     progress.finish();
+    let mut ran = ran;
+    if let Status::Failed(m) = &mut ran.outcome.status
+        && k > 0
+    {
+        m.push_str(&format!(
+            " [resumed from step {k}: a step number inside the integrator's message counts from the resume]"
+        ));
+    }
     loaded.file = h.scene.file.as_ref().map(PathBuf::from);
     run::finish(
         &loaded,

@@ -29,7 +29,7 @@ pub struct Ran {
     integrator: Option<String>,
     dt: Option<f64>,
     time: f64,
-    outcome: Outcome,
+    pub outcome: Outcome,
     static_report: Option<serde_json::Value>,
     final_written: bool,
 }

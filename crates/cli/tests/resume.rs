@@ -289,6 +289,39 @@ fn a_run_stopped_by_sigint_resumes_to_the_uninterrupted_state() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// An explicit run that blows up: resumed before the blow-up, it fails on the same step with the same
+/// energies, measured against the run's first state (the energy monitor's reference is rebuilt, not
+/// taken from the checkpoint's state).
+#[test]
+fn an_unstable_explicit_run_resumed_fails_where_the_uninterrupted_one_does() {
+    let dir = temp_dir("resume-unstable");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, scene_text("symplectic-euler", 1e-3, 5e6)).unwrap();
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    assert_exit(&drape_run(&scene, &whole, 2000), 1);
+    assert_exit(&drape_run(&scene, &parts, 5), 0);
+    assert_exit(&drape_resume(&parts, Some(2000)), 1);
+    let (sw, sp) = (summary(&whole), summary(&parts));
+    assert!(sw["steps_completed"].as_u64().unwrap() > 5, "{sw:#}");
+    assert_eq!(sp["steps_completed"], sw["steps_completed"]);
+    // "the total energy grew from A J to B J": the same A and B.
+    let energies = |s: &serde_json::Value| -> String {
+        let m = s["status"].as_str().unwrap();
+        let a = m.find("grew from").unwrap_or_else(|| panic!("{m}"));
+        m[a..a + m[a..].find(" with dt").unwrap()].to_string()
+    };
+    assert_eq!(energies(&sp), energies(&sw));
+    assert!(
+        sp["status"]
+            .as_str()
+            .unwrap()
+            .contains("resumed from step 5")
+    );
+    assert_eq!(sp["final_state"], serde_json::Value::Null);
+    assert!(!parts.join("final.vtu").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// SIGKILL leaves no summary and perhaps a frame not yet listed: the checkpoint alone is enough, and the
 /// unlisted frame is dropped.
 #[test]
