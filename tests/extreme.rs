@@ -1158,3 +1158,213 @@ fn one_pinned_vertex_gives_no_spurious_angular_momentum() {
         "|L_p| reached {l} (scale {scale})"
     );
 }
+
+// ---------------------------------------------------------------------------------------------------
+// The scene keys the cases use: `[initial] positions / random`, `[[pin]] release_at`
+// ---------------------------------------------------------------------------------------------------
+
+const SMALL: &str = r#"
+[mesh]
+grid = { size = [0.4, 0.4], cells = [4, 4] }
+[mass]
+density = 0.2
+[[energy]]
+kind = "stvk"
+young = 1.0e5
+poisson = 0.3
+thickness = 1.0e-3
+[solve]
+kind = "backward-euler"
+dt = 0.01
+steps = 2
+"#;
+
+fn load(extra: &str) -> Result<Scene, drape::scene::SceneError> {
+    Scene::from_str(&format!("{SMALL}{extra}"), "keys.toml", &scenes_dir())
+}
+
+/// The error of a scene that must fail, with its position checked to be in the text.
+fn error_of(extra: &str) -> String {
+    let e = load(extra)
+        .err()
+        .unwrap_or_else(|| panic!("accepted:\n{extra}"));
+    assert!(e.line().is_some(), "no position in `{e}`");
+    e.to_string()
+}
+
+#[test]
+fn random_starts_are_seeded_bounded_and_leave_pins_at_rest() {
+    let pin = "[[pin]]\ncorners = [\"x0y0\"]\n";
+    let perturb = |seed: u64| {
+        load(&format!(
+            "{pin}[initial]\nrandom = {{ kind = \"perturb\", amplitude = 0.01, seed = {seed} }}\n"
+        ))
+        .unwrap()
+    };
+    let a = perturb(3);
+    let rest = a.mesh().positions().to_vec();
+    let x = a.initial_state().x;
+    assert_eq!(
+        x,
+        perturb(3).initial_state().x,
+        "the same seed gives the same start"
+    );
+    assert_ne!(x, perturb(4).initial_state().x);
+    assert_eq!(x[0], rest[0], "the pinned corner stays at rest");
+    let largest = x
+        .iter()
+        .zip(&rest)
+        .map(|(p, r)| (p - r).amax())
+        .fold(0.0, f64::max);
+    assert!(
+        largest <= 0.01 && largest > 0.008,
+        "largest offset {largest}"
+    );
+    let b = load(&format!(
+        "{pin}[initial]\nrandom = {{ kind = \"box\", amplitude = 0.1, seed = 1 }}\n"
+    ))
+    .unwrap();
+    let centroid = rest.iter().sum::<Vector3<f64>>() / rest.len() as f64;
+    let y = b.initial_state().x;
+    for (v, p) in y.iter().enumerate().skip(1) {
+        assert!(
+            (p - centroid).amax() <= 0.05,
+            "vertex {v} at {p:?} is outside the cube"
+        );
+    }
+    assert_eq!(y[0], rest[0]);
+    // a start away from rest is not something the baseline can run
+    let springs = r#"
+[mesh]
+grid = { size = [0.4, 0.4], cells = [4, 4] }
+[mass]
+density = 0.2
+[[energy]]
+kind = "springs"
+structural = { stiffness = 100.0 }
+[[pin]]
+corners = ["x0y0"]
+release_at = 0.5
+[solve]
+kind = "symplectic-euler"
+dt = 0.001
+steps = 2
+"#;
+    let s = Scene::from_str(springs, "springs.toml", Path::new(".")).unwrap();
+    let e = s.baseline().unwrap().unwrap_err().to_string();
+    assert!(e.contains("release_at"), "{e}");
+}
+
+#[test]
+fn initial_positions_from_a_file_must_match_the_mesh() {
+    // the scene's own files: accepted
+    let text = std::fs::read_to_string(scenes_dir().join("neo_hookean_reflected.toml")).unwrap();
+    let s = Scene::from_str(&text, "reflected.toml", &scenes_dir()).unwrap();
+    assert_ne!(s.initial_state().x, s.mesh().positions());
+    // another mesh's file: the vertex count named
+    let wrong = text.replace("grid4_reflected.obj", "strip.obj");
+    let e = Scene::from_str(&wrong, "wrong.toml", &scenes_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("strip.obj") && e.contains("27 vertices") && e.contains("25"),
+        "{e}"
+    );
+    assert!(e.starts_with("wrong.toml:"), "{e}");
+    let missing = text.replace("grid4_reflected.obj", "nowhere.obj");
+    let e = Scene::from_str(&missing, "missing.toml", &scenes_dir())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("nowhere.obj") && e.contains("initial.positions"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_new_keys_are_validated_with_a_place_and_a_fix() {
+    let cases = [
+        (
+            "[initial]\npositions = \"a.obj\"\nrandom = { kind = \"box\", amplitude = 1.0, seed = 1 }\n",
+            "conflicts",
+        ),
+        (
+            "[initial]\nrandom = { kind = \"boxx\", amplitude = 1.0, seed = 1 }\n",
+            "did you mean `box`",
+        ),
+        (
+            "[initial]\nrandom = { kind = \"box\", amplitude = 0.0, seed = 1 }\n",
+            "out of range",
+        ),
+        (
+            "[initial]\nrandom = { kind = \"box\", amplitude = 1.0 }\n",
+            "missing required key `seed`",
+        ),
+        (
+            "[initial]\nrandom = { kind = \"box\", amplitude = 1.0, seed = -1 }\n",
+            "out of range",
+        ),
+        (
+            "[initial]\nposition = \"a.obj\"\n",
+            "did you mean `positions`",
+        ),
+        (
+            "[[pin]]\ncorners = [\"x0y0\"]\nrelease_at = -1.0\n",
+            "out of range",
+        ),
+        (
+            "[[pin]]\ncorners = [\"x0y0\"]\nrelease_at = \"soon\"\n",
+            "must be a number",
+        ),
+        (
+            "[[pin]]\ncorners = [\"x0y0\"]\nrelease_at = 1.0\n[[pin]]\ncorners = [\"x0y0\"]\n",
+            "release times",
+        ),
+    ];
+    for (extra, expected) in cases {
+        let e = error_of(extra);
+        assert!(
+            e.contains(expected),
+            "`{extra}` gave `{e}`, expected `{expected}`"
+        );
+    }
+}
+
+/// Every integrator honours a release: the vertex is held (exactly at its anchor) on the steps that start
+/// before `T` and free afterwards (it moves).
+#[test]
+fn every_integrator_releases_a_pin_on_the_time_grid() {
+    for kind in [
+        "symplectic-euler",
+        "forward-euler",
+        "backward-euler",
+        "bdf2",
+        "baraff-witkin",
+    ] {
+        let text = format!(
+            "{}\n[[pin]]\ncorners = [\"x0y0\"]\nrelease_at = 0.004\n[load]\ngravity = [0.0, 0.0, -9.81]\n",
+            SMALL
+                .replace("kind = \"backward-euler\"", &format!("kind = \"{kind}\""))
+                .replace("dt = 0.01\nsteps = 2", "dt = 0.001\nsteps = 8")
+        );
+        let mut s = Scene::from_str(&text, "release.toml", Path::new(".")).unwrap();
+        let rest = s.mesh().positions()[0];
+        let run = run_scene(&mut s);
+        assert_sane(&run);
+        for (k, st) in run.states.iter().enumerate() {
+            // steps 0..=3 start before T = 0.004 and end by it: the corner is held through state 4
+            if k <= 4 {
+                assert_eq!(st.x[0], rest, "{kind}: state {k}");
+            } else if k == 5 && kind == "forward-euler" {
+                // x_5 = x_4 + h v_4 with v_4 = 0: forward Euler moves the vertex one step later
+                assert_eq!(st.x[0], rest, "{kind}: state {k}");
+            } else {
+                assert!(
+                    st.x[0].z < rest.z,
+                    "{kind}: state {k}: the released corner did not fall"
+                );
+            }
+        }
+        assert!(s.model().pins().is_empty(), "{kind}");
+    }
+}

@@ -413,3 +413,76 @@ impl Pins {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn four_pins() -> Pins {
+        Pins::fixed(6, &[0, 2, 4, 5])
+            .unwrap()
+            .with_release_times(vec![Some(0.5), None, Some(0.25), Some(0.5)])
+            .unwrap()
+    }
+
+    #[test]
+    fn release_times_are_validated_per_pin() {
+        let p = Pins::fixed(3, &[0, 1]).unwrap();
+        assert!(matches!(
+            p.clone().with_release_times(vec![None]),
+            Err(IntegrateError::SizeMismatch { .. })
+        ));
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let e = p
+                .clone()
+                .with_release_times(vec![None, Some(bad)])
+                .unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    IntegrateError::InvalidPin {
+                        index: 1,
+                        vertex: 1,
+                        ..
+                    }
+                ),
+                "{e:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_due_release_frees_the_vertex_and_keeps_the_other_anchors() {
+        let mut p = four_pins();
+        let x: Vec<Vector3<f64>> = (0..6).map(|i| Vector3::new(i as f64, 0.0, 0.0)).collect();
+        p.set_anchors(&x, 0.0).unwrap();
+        let dt = 0.1;
+        // a step starting at 0.2 ends after 0.25 but the release waits for the grid
+        assert!(!p.release_due(0.2, dt));
+        // 0.25 minus round-off of a summed time still counts as 0.25
+        assert!(p.release_due(0.25 - 1e-13, dt));
+        assert_eq!(p.free_vertices(), &[1, 3, 4]);
+        assert_eq!(p.free_index(4), Some(2));
+        assert!(!p.is_pinned(4) && p.is_pinned(5));
+        let kept: Vec<u32> = p.pins().iter().map(|q| q.vertex).collect();
+        assert_eq!(kept, [0, 2, 5]);
+        assert_eq!(
+            p.anchors().unwrap(),
+            &[x[0], x[2], x[5]],
+            "the anchors follow their pins"
+        );
+        assert_eq!(p.release_time(2), Some(0.5));
+        assert!(!p.release_due(0.3, dt), "nothing more is due");
+        assert!(p.release_due(0.5, dt));
+        assert_eq!(p.free_vertices(), &[0, 1, 3, 4, 5]);
+        assert_eq!(p.pins()[0].vertex, 2);
+        assert_eq!(p.len(), 1);
+        // a new run holds every pin again
+        let r = p.restarted();
+        assert_eq!(r, {
+            let mut q = four_pins();
+            q.anchors = None;
+            q
+        });
+    }
+}

@@ -30,6 +30,11 @@
 //! and, when the scene has `hinge` bending, adds [`drape_energy::ClampedEdges`]: a ghost hinge per clamped
 //! boundary edge that holds its rotation at the rest state, with the hinge term's stiffness.
 //!
+//! **Starts away from rest, pins that let go.** `[initial]` can give the positions at `t = 0` from an
+//! OBJ file of the same mesh or as a seeded random start (SplitMix64, so the same start on every
+//! platform), while the rest mesh stays the reference of every term; `[[pin]] release_at` hands a pin's
+//! release time to drape-integrate's [`Pins`], which frees the vertex on the time grid.
+//!
 //! **The baseline runs the same cloth.** A springs-only scene also builds drape-springs' own
 //! [`MassSpring`](drape_springs::MassSpring) ([`Scene::baseline`]), with the same springs, masses,
 //! gravity, drag and pins, so the two pipelines can be compared on one file.
@@ -357,7 +362,7 @@ impl Scene {
     ///
     /// # Errors (inside the `Some`)
     /// [`SceneErrorKind::Unsupported`] for what the baseline cannot represent: pins with a prescribed
-    /// motion, a wind other than `classic`, clamps.
+    /// motion or a release time, a start away from the rest mesh, a wind other than `classic`, clamps.
     pub fn baseline(&self) -> Option<Result<drape_springs::MassSpring, SceneError>> {
         let [EnergySpec::Springs { params }] = self.spec.energies.as_slice() else {
             return None;
@@ -392,6 +397,19 @@ impl Scene {
             return Err(unsupported(
                 "clamp",
                 "the mass-spring baseline has no bending to clamp; use [[pin]]",
+            ));
+        }
+        if self.spec.pins.iter().any(|p| p.release_at.is_some()) {
+            return Err(unsupported(
+                "pin",
+                "the mass-spring baseline holds its pins for the whole run; remove `release_at`",
+            ));
+        }
+        if self.spec.initial_positions != spec::InitialPositions::Rest {
+            return Err(unsupported(
+                "initial",
+                "the mass-spring baseline starts at the rest mesh; remove `initial.positions` / \
+                 `initial.random`",
             ));
         }
         let mut pinned = Vec::new();
