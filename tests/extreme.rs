@@ -1368,3 +1368,87 @@ fn every_integrator_releases_a_pin_on_the_time_grid() {
         assert!(s.model().pins().is_empty(), "{kind}");
     }
 }
+
+/// A term with no valid energy beyond a wall: `E = k/2 |x - t|^2` for `y >= 0`, `+inf` for `y < 0`, with
+/// the target `t` beyond the wall, so Newton's full step always lands where the energy is infinite.
+struct Wall {
+    k: f64,
+    target: Vector3<f64>,
+}
+
+impl drape::energy::ElementEnergy<1> for Wall {
+    fn name(&self) -> &'static str {
+        "wall"
+    }
+    fn num_elements(&self) -> usize {
+        1
+    }
+    fn element_vertices(&self, _e: usize) -> [u32; 1] {
+        [0]
+    }
+    fn element_energy<T: drape::energy::Scalar>(&self, _e: usize, x: &[Vector3<T>; 1]) -> T {
+        if drape::energy::scalar::re(x[0].y) < 0.0 {
+            return drape::energy::scalar::constant(f64::INFINITY);
+        }
+        let d = x[0] - self.target.map(drape::energy::scalar::constant::<T>);
+        d.dot(&d) * (0.5 * self.k)
+    }
+    fn is_internal(&self) -> bool {
+        false
+    }
+}
+
+/// The line-search rule itself, deterministic: every full Newton step lands where the energy is `+inf`
+/// (beyond the wall). The first iteration halves the step once and accepts the finite point just short
+/// of the wall; the next finds no finite decrease in any halving and the step fails with a message,
+/// leaving the state as it was. No accepted state ever has an infinite energy.
+#[test]
+fn the_line_search_rejects_every_trial_with_an_infinite_energy() {
+    let wall = Arc::new(Wall {
+        k: 1.0,
+        target: Vector3::new(0.0, -1.0, 0.0),
+    });
+    let model = || {
+        let potential = Potential::new(
+            1,
+            vec![Box::new(Ad::<_, 1>::new(Arc::clone(&wall))) as Box<dyn Energy>],
+        )
+        .unwrap();
+        Model::new(vec![1e-6], potential).unwrap()
+    };
+    let start = State::new(vec![Vector3::new(0.0, 1.0, 0.0)]);
+    // one Newton iteration: the full step (to y ~ -1) is infinite, the half step (y ~ 0+) is accepted
+    let mut m = model();
+    let mut state = start.clone();
+    let one = NewtonParams {
+        max_iterations: 1,
+        ..NewtonParams::default()
+    };
+    let r = BackwardEuler::new(one)
+        .step(&mut m, &mut state, 1.0)
+        .unwrap();
+    let y = state.x[0].y;
+    eprintln!(
+        "wall: after one iteration y = {y:e}, {} halvings, converged {}",
+        r.line_search_backtracks, r.converged
+    );
+    assert_eq!(r.line_search_backtracks, 1);
+    assert!(!r.converged);
+    assert!(y >= 0.0 && y < 1e-5, "accepted y = {y}");
+    assert!(m.energies(&state).unwrap().elastic.is_finite());
+    // to convergence: no finite decrease exists past y = 0+, the step fails and the state is untouched
+    let mut m = model();
+    let mut state = start.clone();
+    let e = BackwardEuler::default()
+        .step(&mut m, &mut state, 1.0)
+        .unwrap_err();
+    eprintln!("wall: {e}");
+    assert!(
+        matches!(
+            e,
+            IntegrateError::Solver { .. } | IntegrateError::NonFinite { .. }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(state.x, start.x);
+}
