@@ -1434,7 +1434,7 @@ fn the_line_search_rejects_every_trial_with_an_infinite_energy() {
     );
     assert_eq!(r.line_search_backtracks, 1);
     assert!(!r.converged);
-    assert!(y >= 0.0 && y < 1e-5, "accepted y = {y}");
+    assert!((0.0..1e-5).contains(&y), "accepted y = {y}");
     assert!(m.energies(&state).unwrap().elastic.is_finite());
     // to convergence: no finite decrease exists past y = 0+, the step fails and the state is untouched
     let mut m = model();
