@@ -59,6 +59,12 @@ def jury_ratio(row: dict) -> float:
     return (1 + q * q) ** 0.5 - q
 
 
+def spread(s: dict) -> float:
+    """max - min of symplectic Euler's measured / estimate over the stiffnesses of a study."""
+    r = [row["ratio"] for row in case7.critical_rows(s) if row["integrator"] == "symplectic-euler"]
+    return max(r) - min(r)
+
+
 def claims(studies: dict) -> str:
     """The three claims, each with the measured figure that decides it."""
     lines = []
@@ -283,6 +289,10 @@ nothing else is in the scale without gravity); a drift of -1 means the integrato
 
 **Symplectic Euler** (drape's and the baseline's, which step the same springs identically) is stable up
 to 2/omega_max and unstable just above, at every stiffness: the estimate is the limit, not only a bound.
+On the membrane the ratio is the same at every stiffness (spread {spread(m):.1e}), as it must be: with no
+gravity and no drag the elastic force is proportional to E, so the discrete problem at (E, dt) is the
+problem at (a E, dt / sqrt(a)) and the whole study is one study rescaled; drag breaks that scaling, and the
+springs' ratios move at the soft end.
 The measured value can sit a fraction of a percent above it: the power iteration's Rayleigh quotient
 approaches omega_max^2 from below, and a mode that starts with little energy needs more steps than a cell
 has to cross the bound when dt is barely above the limit. With drag it can sit below: the limit is then
