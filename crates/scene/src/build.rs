@@ -492,8 +492,13 @@ pub(crate) fn initial_positions(
                     path.display()
                 )));
             }
-            let obj = drape_mesh::io::read_obj(path)
-                .map_err(|e| doc.error(span, SceneErrorKind::Obj(e)))?;
+            // drape-mesh's message speaks of a rest mesh; here the file is a deformed state
+            let obj = drape_mesh::io::read_obj(path).map_err(|e| {
+                bad(format!(
+                    "{e} [the initial positions must themselves form a valid mesh: no collapsed or \
+                     repeated triangle]"
+                ))
+            })?;
             let m = &obj.mesh;
             if m.num_vertices() != mesh.num_vertices() {
                 return Err(bad(format!(
