@@ -332,7 +332,9 @@ proptest! {
         let seed = &s.toml[which % s.toml.len()];
         let text = String::from_utf8_lossy(&mutated(seed.as_bytes(), &ms)).into_owned();
         let dir = scratch("toml");
-        check_with_obj(&text, &s.obj[0], &dir)?;
+        let result = check_with_obj(&text, &s.obj[0], &dir);
+        std::fs::remove_dir_all(&dir).ok();
+        result?;
     }
 
     #[test]
@@ -350,7 +352,9 @@ proptest! {
             Some(ms) => String::from_utf8_lossy(&mutated(scene.as_bytes(), &ms)).into_owned(),
         };
         let dir = scratch("obj");
-        check_with_obj(&text, &obj, &dir)?;
+        let result = check_with_obj(&text, &obj, &dir);
+        std::fs::remove_dir_all(&dir).ok();
+        result?;
     }
 }
 
