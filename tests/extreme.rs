@@ -83,6 +83,39 @@ fn assert_sane(run: &Run) {
     }
 }
 
+/// Checks that the steps of `run` that did not converge are reported with a residual below `limit` and
+/// come only once the cloth is at rest: the elastic energy at their start below `1e-6` of the run's
+/// largest. There Newton meets its round-off floor (docs/integrators.md, known weaknesses): the line
+/// search's round-off allowance is `8 eps |Phi|`, but the energy of a cloth at rest is summed from terms
+/// of the size of its stiffness times its area, whose round-off exceeds the decrease the last Newton
+/// steps would bring, so it stops at `max_iterations`. Returns how many there were.
+fn assert_unconverged_only_at_rest(model: &mut Model, run: &Run, limit: f64) -> usize {
+    let elastic: Vec<f64> = run
+        .states
+        .iter()
+        .map(|st| model.energies(st).unwrap().elastic)
+        .collect();
+    let peak = elastic.iter().copied().fold(0.0, f64::max);
+    let mut count = 0;
+    for (k, r) in run.reports.iter().enumerate() {
+        if r.converged {
+            continue;
+        }
+        count += 1;
+        assert!(
+            r.residual < limit,
+            "step {k}: residual {:e} not converged",
+            r.residual
+        );
+        assert!(
+            elastic[k] < 1e-6 * peak,
+            "step {k} did not converge away from rest (elastic energy {:e} of {peak:e})",
+            elastic[k]
+        );
+    }
+    count
+}
+
 /// The current area of every triangle over its rest area, `J`.
 fn area_ratios(mesh: &TriMesh, x: &[Vector3<f64>]) -> Vec<f64> {
     mesh.triangles()
@@ -312,6 +345,7 @@ fn a_crumpled_random_start_recovers_without_nan() {
     let last = run.states.last().unwrap();
     let e1 = s.model_mut().energies(last).unwrap().elastic;
     let strain1 = rms_edge_strain(s.mesh(), &last.x);
+    let fold1 = max_dihedral(s.mesh(), &last.x);
     let not_converged = run.reports.iter().filter(|r| !r.converged).count();
     let max_iterations = run
         .reports
@@ -343,6 +377,32 @@ fn a_crumpled_random_start_recovers_without_nan() {
     assert_eq!(not_converged, 0);
     assert!(e1 < 1e-3 * e0, "elastic energy {e0} -> {e1}: not recovered");
     assert!(strain1 < 0.02, "rms edge strain at the end {strain1}");
+    let thetas: Vec<f64> = s
+        .mesh()
+        .hinges()
+        .as_slice()
+        .iter()
+        .map(|h| dihedral_angle(&h.vertices.map(|v| last.x[v as usize])).abs())
+        .collect();
+    let near_pi = thetas.iter().filter(|t| **t > 3.0).count();
+    let mid = thetas.iter().filter(|t| **t > 0.1 && **t <= 3.0).count();
+    let hinge_energy = s
+        .model_mut()
+        .energies(last)
+        .unwrap()
+        .terms
+        .iter()
+        .find(|t| t.name == "hinge")
+        .unwrap()
+        .energy;
+    eprintln!(
+        "crumpled: largest dihedral angle at the end {fold1:.6} rad; {near_pi} of {} hinges above 3 rad, {mid} in (0.1, 3]; hinge energy {hinge_energy:.3e} J",
+        thetas.len()
+    );
+    // Not flat: with this soft bending (k = D/6 = 1.5e-6 N m) and the drag the unfolding is overdamped;
+    // measured with drape run over 12 s, 29 -> 22 hinges stay above 3 rad. Near rest lengths is the
+    // property asserted; the crumples are the cloth's business.
+    assert!(fold1.is_finite());
 }
 
 /// The triangles whose normal points to `-z` (the rest normal is `+z`).
@@ -407,7 +467,8 @@ fn a_reflected_neo_hookean_start_runs_and_every_accepted_state_is_valid() {
         not_converged < run.reports.len() / 10,
         "{not_converged} steps not converged"
     );
-    assert!(bad.iter().all(|&(k, r)| k > 100 && r < 1e-4), "{bad:?}");
+    assert_unconverged_only_at_rest(s.model_mut(), &run, 1e-4);
+    assert!(bad.iter().all(|&(k, _)| k > 100), "{bad:?}");
     assert_eq!(flipped1, 0, "reflected triangles remain at the end");
     assert!(e1 < 1e-6 * e0, "elastic energy {e0} -> {e1}");
 }
