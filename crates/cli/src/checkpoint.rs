@@ -4,8 +4,11 @@
 //! A checkpoint is written atomically after every frame, once the frame and the PVD index are on disk,
 //! so the checkpoint on disk is always the state of a complete, listed frame. It holds what a step
 //! reads and nothing derived: the positions and velocities (f64 bits), the time, and the integrator's
-//! history ([`drape_integrate::Integrator::history`]: BDF2's previous step), plus the run's record so
-//! far (frames, energies, Newton statistics) for the summary of the whole run. What the model derives from
+//! history ([`drape_integrate::Integrator::history`]: BDF2's previous step), plus the run's totals so
+//! far (Newton statistics, timing) for the summary of the whole run. The frames' energy records go to an
+//! append-only log, `record.bin` ([`RecordLog`]), one fixed-size record per frame, so that a checkpoint
+//! costs the same at the 10 000th frame as at the first; the checkpoint says how many records it covers
+//! and their running hash, and a resume truncates whatever a crash appended after. What the model derives from
 //! the run's first state (the pins' anchors, the explicit energy monitor) is rebuilt on resume by
 //! re-taking the first step from the scene's initial state (see [`crate::resume`]).
 //!
@@ -23,10 +26,14 @@
 //!
 //! Floats in the header are strings because JSON parsers, serde_json's default one included, may
 //! round the last bit of a decimal; `f64::from_str` does not.
+//!
+//! `record.bin` is a sequence of records, one per frame, little-endian, no header:
+//! `u64 step, f64 time, f64 kinetic, f64 total, T x f64 potential` with the `T` term names (in this order)
+//! in the checkpoint's `record.terms`.
 
-use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
@@ -98,30 +105,18 @@ pub struct SceneId {
     pub mesh_hash: String,
 }
 
-/// The run's record up to the checkpoint: what summary.json reports, with exact floats.
+/// The run's totals up to the checkpoint, and which records of `record.bin` it covers.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Record {
-    pub frames: Vec<RecordFrame>,
-    pub energies: Vec<RecordEnergy>,
+    /// Frames (and records of `record.bin`) up to and including the checkpoint's.
+    pub frames: u64,
+    /// The potential terms of every record, in record order.
+    pub terms: Vec<String>,
+    /// FNV-1a 64 of the first `frames` records, hex.
+    pub log_hash: String,
     pub newton: RecordNewton,
     /// Wall-clock seconds so far (not exact: timings are not part of the result).
     pub timing: Timing,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct RecordFrame {
-    pub step: u64,
-    pub time: Exact,
-    pub file: String,
-}
-
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct RecordEnergy {
-    pub step: u64,
-    pub time: Exact,
-    pub kinetic: Exact,
-    pub potential: BTreeMap<String, Exact>,
-    pub total: Exact,
 }
 
 /// [`NewtonStats`] without the mean (recomputed over the whole run).
@@ -140,80 +135,170 @@ impl Default for Exact {
     }
 }
 
-impl Record {
-    /// The record of a run's frames, energies, Newton statistics and timing.
-    pub fn new(
-        frames: &[FrameRecord],
-        energies: &[EnergyRecord],
-        newton: &NewtonStats,
-        timing: &Timing,
-    ) -> Record {
+impl RecordNewton {
+    pub fn new(n: &NewtonStats) -> RecordNewton {
+        RecordNewton {
+            iterations_total: n.iterations_total,
+            iterations_max: n.iterations_max,
+            line_search_backtracks: n.line_search_backtracks,
+            unconverged_steps: n.unconverged_steps,
+            residual_max: Exact(n.residual_max),
+        }
+    }
+
+    /// Back to [`NewtonStats`] (the mean is left at 0 until the run is finished).
+    pub fn unpack(&self) -> NewtonStats {
+        NewtonStats {
+            iterations_total: self.iterations_total,
+            iterations_max: self.iterations_max,
+            iterations_mean: 0.0,
+            line_search_backtracks: self.line_search_backtracks,
+            unconverged_steps: self.unconverged_steps,
+            residual_max: self.residual_max.0,
+        }
+    }
+}
+
+/// `record.bin`, the append-only log of the frames' energy records (layout in the module documentation).
+pub struct RecordLog {
+    path: PathBuf,
+    file: File,
+    /// Records written, their running FNV-1a 64 and their term names (set by the first record).
+    count: u64,
+    hash: u64,
+    terms: Option<Vec<String>>,
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+impl RecordLog {
+    /// A new, empty log at `path` (an existing file is truncated).
+    pub fn fresh(path: PathBuf) -> Result<RecordLog, String> {
+        let file =
+            File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+        Ok(RecordLog {
+            path,
+            file,
+            count: 0,
+            hash: FNV_OFFSET,
+            terms: None,
+        })
+    }
+
+    /// Appends the record of a frame and syncs it to disk.
+    pub fn append(&mut self, e: &EnergyRecord) -> Result<(), String> {
+        let names: Vec<String> = e.potential.keys().cloned().collect();
+        match &self.terms {
+            None => self.terms = Some(names),
+            Some(t) if *t == names => {}
+            Some(t) => {
+                return Err(format!(
+                    "the energy terms changed during the run ({t:?}, then {names:?})"
+                ));
+            }
+        }
+        let mut bytes = Vec::with_capacity(8 * (4 + e.potential.len()));
+        bytes.extend_from_slice(&e.step.to_le_bytes());
+        for v in [e.time, e.kinetic, e.total]
+            .into_iter()
+            .chain(e.potential.values().copied())
+        {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let io = |err: std::io::Error| format!("{}: {err}", self.path.display());
+        self.file.write_all(&bytes).map_err(io)?;
+        self.file.sync_data().map_err(io)?;
+        self.hash = fnv1a64_from(self.hash, &bytes);
+        self.count += 1;
+        Ok(())
+    }
+
+    /// The checkpoint's view of the log: how many records, their terms and hash, with `newton` and
+    /// `timing`.
+    pub fn record(&self, newton: &NewtonStats, timing: &Timing) -> Record {
         Record {
-            frames: frames
-                .iter()
-                .map(|f| RecordFrame {
-                    step: f.step,
-                    time: Exact(f.time),
-                    file: f.file.clone(),
-                })
-                .collect(),
-            energies: energies
-                .iter()
-                .map(|e| RecordEnergy {
-                    step: e.step,
-                    time: Exact(e.time),
-                    kinetic: Exact(e.kinetic),
-                    potential: e
-                        .potential
-                        .iter()
-                        .map(|(k, v)| (k.clone(), Exact(*v)))
-                        .collect(),
-                    total: Exact(e.total),
-                })
-                .collect(),
-            newton: RecordNewton {
-                iterations_total: newton.iterations_total,
-                iterations_max: newton.iterations_max,
-                line_search_backtracks: newton.line_search_backtracks,
-                unconverged_steps: newton.unconverged_steps,
-                residual_max: Exact(newton.residual_max),
-            },
+            frames: self.count,
+            terms: self.terms.clone().unwrap_or_default(),
+            log_hash: format!("fnv1a64:{:016x}", self.hash),
+            newton: RecordNewton::new(newton),
             timing: timing.clone(),
         }
     }
 
-    /// Back to the summary's types (the Newton mean is left at 0 until the run is finished).
-    pub fn unpack(&self) -> (Vec<FrameRecord>, Vec<EnergyRecord>, NewtonStats, Timing) {
-        let frames = self
-            .frames
-            .iter()
-            .map(|f| FrameRecord {
-                step: f.step,
-                time: f.time.0,
-                file: f.file.clone(),
-            })
-            .collect();
-        let energies = self
-            .energies
-            .iter()
-            .map(|e| EnergyRecord {
-                step: e.step,
-                time: e.time.0,
-                kinetic: e.kinetic.0,
-                potential: e.potential.iter().map(|(k, v)| (k.clone(), v.0)).collect(),
-                total: e.total.0,
-            })
-            .collect();
-        let n = &self.newton;
-        let newton = NewtonStats {
-            iterations_total: n.iterations_total,
-            iterations_max: n.iterations_max,
-            iterations_mean: 0.0,
-            line_search_backtracks: n.line_search_backtracks,
-            unconverged_steps: n.unconverged_steps,
-            residual_max: n.residual_max.0,
+    /// Reads the first `record.frames` records of the log at `path` and checks their hash; the frames
+    /// and energies they describe. Touches nothing.
+    ///
+    /// # Errors
+    /// A message saying what does not match (the caller names the directory and the fix).
+    pub fn read(
+        path: &Path,
+        record: &Record,
+    ) -> Result<(Vec<FrameRecord>, Vec<EnergyRecord>), String> {
+        let bytes =
+            std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let size = 8 * (4 + record.terms.len());
+        let n = record.frames as usize;
+        let Some(covered) = n.checked_mul(size).filter(|&c| c <= bytes.len()) else {
+            return Err(format!(
+                "{} holds {} bytes, fewer than the {n} records its checkpoint lists",
+                path.display(),
+                bytes.len()
+            ));
         };
-        (frames, energies, newton, self.timing.clone())
+        let hash = format!("fnv1a64:{:016x}", fnv1a64(&bytes[..covered]));
+        if hash != record.log_hash {
+            return Err(format!(
+                "{} does not match its checkpoint (hash)",
+                path.display()
+            ));
+        }
+        let mut frames = Vec::with_capacity(n);
+        let mut energies = Vec::with_capacity(n);
+        for r in bytes[..covered].chunks_exact(size) {
+            let word = |k: usize| -> [u8; 8] { r[8 * k..8 * k + 8].try_into().expect("8 bytes") };
+            let f = |k: usize| f64::from_le_bytes(word(k));
+            let step = u64::from_le_bytes(word(0));
+            let (time, kinetic, total) = (f(1), f(2), f(3));
+            let potential = record
+                .terms
+                .iter()
+                .enumerate()
+                .map(|(k, name)| (name.clone(), f(4 + k)))
+                .collect();
+            frames.push(FrameRecord {
+                step,
+                time,
+                file: crate::outdir::OutputDir::frame_file(step),
+            });
+            energies.push(EnergyRecord {
+                step,
+                time,
+                kinetic,
+                potential,
+                total,
+            });
+        }
+        Ok((frames, energies))
+    }
+
+    /// Reopens the log at `path` for appending after the records `record` covers, dropping any record
+    /// written after them (a crash between a record and its checkpoint). Call after [`RecordLog::read`].
+    pub fn reopen(path: PathBuf, record: &Record) -> Result<RecordLog, String> {
+        let io = |e: std::io::Error| format!("{}: {e}", path.display());
+        let size = 8 * (4 + record.terms.len()) as u64;
+        let file = OpenOptions::new().write(true).open(&path).map_err(io)?;
+        file.set_len(record.frames * size).map_err(io)?;
+        let mut file = OpenOptions::new().append(true).open(&path).map_err(io)?;
+        file.flush().map_err(io)?;
+        let hash = u64::from_str_radix(record.log_hash.trim_start_matches("fnv1a64:"), 16)
+            .map_err(|_| format!("{}: bad hash in its checkpoint", path.display()))?;
+        Ok(RecordLog {
+            path,
+            file,
+            count: record.frames,
+            hash,
+            terms: (record.frames > 0).then(|| record.terms.clone()),
+        })
     }
 }
 
@@ -346,7 +431,11 @@ impl Checkpoint {
 /// FNV-1a, 64 bits: a small, dependency-free hash to recognise a file or a mesh again (not a
 /// cryptographic one: it detects edits and damage, not tampering).
 pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a64_from(FNV_OFFSET, bytes)
+}
+
+/// FNV-1a 64 continued from the state `h` (the hash of the bytes before `bytes`).
+fn fnv1a64_from(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
@@ -388,17 +477,6 @@ mod tests {
             Vector3::new(f64::MIN_POSITIVE, -0.0, 1e300),
             Vector3::zeros(),
         ];
-        let energies = vec![EnergyRecord::new(
-            4,
-            0.1 + 0.2,
-            1.0 / 7.0,
-            &[("stvk".into(), 2.0f64.sqrt())],
-        )];
-        let frames = vec![FrameRecord {
-            step: 4,
-            time: 0.1 + 0.2,
-            file: "frames/frame_000004.vtu".into(),
-        }];
         let mut newton = NewtonStats::default();
         newton.add(3, 1, 1.0 / 3.0 * 1e-9, true);
         Checkpoint {
@@ -419,7 +497,13 @@ mod tests {
                     mesh_hash: "m".into(),
                 },
                 history_len: 3,
-                record: Record::new(&frames, &energies, &newton, &Timing::default()),
+                record: Record {
+                    frames: 2,
+                    terms: vec!["stvk".into()],
+                    log_hash: "fnv1a64:0123456789abcdef".into(),
+                    newton: RecordNewton::new(&newton),
+                    timing: Timing::default(),
+                },
             },
             x,
             v,
@@ -445,10 +529,64 @@ mod tests {
         );
         assert_eq!(d.header.time.0.to_bits(), (0.1f64 + 0.2).to_bits());
         assert_eq!(d.header.dt.0.to_bits(), (1.0f64 / 30.0).to_bits());
-        let (_, e, n, _) = d.header.record.unpack();
-        assert_eq!(e[0].kinetic.to_bits(), (1.0f64 / 7.0).to_bits());
-        assert_eq!(e[0].potential["stvk"].to_bits(), 2.0f64.sqrt().to_bits());
+        let n = d.header.record.newton.unpack();
         assert_eq!(n.residual_max.to_bits(), (1.0f64 / 3.0 * 1e-9).to_bits());
+        assert_eq!(d.header.record.log_hash, "fnv1a64:0123456789abcdef");
+    }
+
+    fn temp(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("drape-cli-ckpt-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join("record.bin")
+    }
+
+    fn energy(step: u64, kinetic: f64) -> EnergyRecord {
+        EnergyRecord::new(
+            step,
+            step as f64 * 0.1,
+            kinetic,
+            &[("stvk".into(), 1.0 / 3.0), ("gravity".into(), -0.7)],
+        )
+    }
+
+    #[test]
+    fn the_record_log_reads_back_exactly_what_its_checkpoint_covers() {
+        let path = temp("log");
+        let mut log = RecordLog::fresh(path.clone()).unwrap();
+        log.append(&energy(0, 0.0)).unwrap();
+        log.append(&energy(4, 1.0 / 7.0)).unwrap();
+        let covered = log.record(&NewtonStats::default(), &Timing::default());
+        // a record appended after the checkpoint (a crash before the next one) is not read ...
+        log.append(&energy(8, 2.0)).unwrap();
+        let (frames, energies) = RecordLog::read(&path, &covered).unwrap();
+        assert_eq!(frames.iter().map(|f| f.step).collect::<Vec<_>>(), [0, 4]);
+        assert_eq!(frames[1].file, "frames/frame_000004.vtu");
+        assert_eq!(energies[1].kinetic.to_bits(), (1.0f64 / 7.0).to_bits());
+        assert_eq!(
+            energies[1].potential["stvk"].to_bits(),
+            (1.0f64 / 3.0).to_bits()
+        );
+        assert_eq!(
+            energies[1].total.to_bits(),
+            energy(4, 1.0 / 7.0).total.to_bits()
+        );
+        // ... and reopening drops it, then appends after the covered records with a continued hash.
+        let mut again = RecordLog::reopen(path.clone(), &covered).unwrap();
+        again.append(&energy(8, 3.0)).unwrap();
+        let now = again.record(&NewtonStats::default(), &Timing::default());
+        let (_, e) = RecordLog::read(&path, &now).unwrap();
+        assert_eq!(
+            e.iter().map(|r| r.kinetic).collect::<Vec<_>>(),
+            [0.0, 1.0 / 7.0, 3.0]
+        );
+        assert_eq!(std::fs::metadata(&path).unwrap().len(), 3 * 8 * 6);
+        // An altered record is caught by the hash.
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes[60] ^= 1;
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(RecordLog::read(&path, &now).is_err());
+        std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //!   final.vtu                     the last state, with a `displacement` point field
 //!   summary.json                  what was run and how it went (schema in docs/cli.md)
 //!   checkpoint.bin                the state at the last frame, for `drape run --resume` (docs/cli.md)
+//!   record.bin                    the frames' energy records, appended one per frame (for the resume)
 //! ```
 //!
 //! The directory is validated before the scene is run and created only once everything else has been
@@ -45,10 +46,19 @@ const FRAME_PREFIX: &str = "frame_";
 
 /// The files `drape run` writes at the top of its directory (besides `frames/frame_*.vtu`): what marks a
 /// directory as holding a run, and what `--force` removes.
-pub const RUN_OUTPUTS: &[&str] = &["summary.json", "run.pvd", "final.vtu", CHECKPOINT];
+pub const RUN_OUTPUTS: &[&str] = &[
+    "summary.json",
+    "run.pvd",
+    "final.vtu",
+    CHECKPOINT,
+    RECORD_LOG,
+];
 
 /// The checkpoint's file name.
 pub const CHECKPOINT: &str = "checkpoint.bin";
+
+/// The append-only log of the frames' energy records.
+pub const RECORD_LOG: &str = "record.bin";
 
 impl OutputDir {
     /// Checks that `root` can be an output directory: it is a directory or does not exist, and its
@@ -92,7 +102,14 @@ impl OutputDir {
                 }
             }
         }
-        for name in [FRAMES, "run.pvd", "final.vtu", "summary.json", CHECKPOINT] {
+        for name in [
+            FRAMES,
+            "run.pvd",
+            "final.vtu",
+            "summary.json",
+            CHECKPOINT,
+            RECORD_LOG,
+        ] {
             let p = root.join(name);
             let is_dir = p.is_dir();
             if (name == FRAMES && p.exists() && !is_dir) || (name != FRAMES && is_dir) {
@@ -237,6 +254,11 @@ impl OutputDir {
     /// `DIR/checkpoint.bin`.
     pub fn checkpoint(&self) -> PathBuf {
         self.root.join(CHECKPOINT)
+    }
+
+    /// `DIR/record.bin`.
+    pub fn record_log(&self) -> PathBuf {
+        self.root.join(RECORD_LOG)
     }
 
     /// The frame file of `step`, relative to `DIR` (as the PVD index lists it).

@@ -5,12 +5,13 @@
 //! a run killed with SIGKILL has none and is still resumable), the checkpoint (magic, format version,
 //! checksum, sizes), the drape version that wrote it, the scene (read again from the file the run was
 //! started with, which must hash the same: a scene edited since would continue another simulation), the
-//! mesh (vertex count and hash), the pipeline, integrator and time step, the integrator history, and the
-//! frames the checkpoint lists. Any mismatch exits with 2 naming the problem and the fix, and leaves the
+//! mesh (vertex count and hash), the pipeline, integrator and time step, the integrator history, the
+//! records of `record.bin` the checkpoint covers (their hash) and the frames they list. Any mismatch exits with 2 naming the problem and the fix, and leaves the
 //! directory as it was.
 //!
 //! **Then the run is put back exactly as it was at the checkpoint.** Frames newer than the checkpoint
-//! are dropped and the PVD index is rewritten from the checkpoint's list; the stale final.vtu and
+//! are dropped, `record.bin` is cut back to the records it covers and the PVD index is rewritten from
+//! them; the stale final.vtu and
 //! summary.json go (a run in progress has neither). A step reads the state, the integrator's history and
 //! what the model derived from the run's *first* state: the pins' anchors (their positions at `t = 0`)
 //! and, for the explicit schemes, the energy monitor's reference. The last two are rebuilt by taking the
@@ -35,7 +36,7 @@ use drape_springs::{SymplecticEuler, SymplecticEulerParams};
 
 use crate::args::RunArgs;
 use crate::baseline::SpringsStepper;
-use crate::checkpoint::{self, Checkpoint};
+use crate::checkpoint::{self, Checkpoint, RecordLog};
 use crate::config::{Pipeline, RunConfig};
 use crate::driver::{Outcome, Plan, Start, Status};
 use crate::error::CliError;
@@ -134,11 +135,23 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
             )
         }));
     }
-    for f in &h.record.frames {
-        if f.step > k || !out.root().join(&f.file).is_file() {
+    let (frames, energies) = RecordLog::read(&out.record_log(), &h.record).map_err(|m| {
+        CliError::Input(format!(
+            "{m}: the run in {} cannot be resumed; start a new run with --force",
+            dir.display()
+        ))
+    })?;
+    if frames.last().map(|f| f.step) != Some(k) {
+        return Err(CliError::Input(format!(
+            "{} does not end at the checkpoint's step {k}: start a new run with --force",
+            out.record_log().display()
+        )));
+    }
+    for f in &frames {
+        if !out.root().join(&f.file).is_file() {
             return Err(CliError::Input(format!(
-                "frame {} of the run in {} is missing or newer than its checkpoint (step {k}): the directory \
-                 was changed by hand; start a new run with --force",
+                "frame {} of the run in {} is missing: the directory was changed by hand; start a new run \
+                 with --force",
                 f.file,
                 dir.display()
             )));
@@ -189,18 +202,24 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         }
     }
     std::fs::create_dir_all(out.frames_dir()).map_err(|e| failed(&out.frames_dir(), e))?;
-    let start_at = if k == 0 {
+    let log_error = |e: String| CliError::Failed(format!("preparing the record log: {e}"));
+    let (start_at, log) = if k == 0 {
         // nothing but frame 0: the resumed run is the run itself, frame 0 written again
-        Start::fresh(&out)
+        (
+            Start::fresh(&out),
+            RecordLog::fresh(out.record_log()).map_err(log_error)?,
+        )
     } else {
         let mut index = PvdIndex::new(out.pvd());
-        for f in &h.record.frames {
+        for f in &frames {
             index
-                .push(f.time.0, &f.file)
+                .push(f.time, &f.file)
                 .map_err(|e| CliError::Failed(format!("rewriting {}: {e}", out.pvd().display())))?;
         }
-        let (frames, energies, newton, timing) = h.record.unpack();
-        Start {
+        let newton = h.record.newton.unpack();
+        let timing = h.record.timing.clone();
+        let log = RecordLog::reopen(out.record_log(), &h.record).map_err(log_error)?;
+        let start = Start {
             step: k,
             outcome: Outcome {
                 status: Status::Completed,
@@ -211,7 +230,8 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
                 timing,
             },
             index,
-        }
+        };
+        (start, log)
     };
     let plan = Plan {
         steps: target,
@@ -254,6 +274,7 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
                 &plan,
                 &out,
                 start_at,
+                log,
                 &plan_ckpt,
                 &progress,
             )
@@ -281,6 +302,7 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
                 &plan,
                 &out,
                 start_at,
+                log,
                 &plan_ckpt,
                 &progress,
             )

@@ -12,7 +12,7 @@ use drape_springs::{MassSpring, SymplecticEuler, SymplecticEulerParams};
 
 use crate::args::RunArgs;
 use crate::baseline::SpringsStepper;
-use crate::checkpoint::{self, Checkpoint, Exact, FORMAT_VERSION, Header, Record, SceneId};
+use crate::checkpoint::{self, Checkpoint, Exact, FORMAT_VERSION, Header, RecordLog, SceneId};
 use crate::config::{LoadedScene, Pipeline, RunConfig};
 use crate::driver::{self, FrameTarget, Outcome, Plan, PointField, Start, Status, Stepper};
 use crate::error::{CliError, exit};
@@ -86,6 +86,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
                 &plan,
                 &out,
                 Start::fresh(&out),
+                RecordLog::fresh(out.record_log()).map_err(CliError::Failed)?,
                 &ckpt,
                 &progress,
             )
@@ -100,6 +101,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
                 &plan,
                 &out,
                 Start::fresh(&out),
+                RecordLog::fresh(out.record_log()).map_err(CliError::Failed)?,
                 &ckpt,
                 &progress,
             )
@@ -262,8 +264,15 @@ impl CheckpointPlan {
         }
     }
 
-    /// The checkpoint of `stepper` at `step`, with the record `outcome` so far.
-    fn checkpoint(&self, stepper: &dyn Stepper, step: u64, outcome: &Outcome) -> Checkpoint {
+    /// The checkpoint of `stepper` at `step`, with the totals of `outcome` so far and the records of
+    /// `log`.
+    fn checkpoint(
+        &self,
+        stepper: &dyn Stepper,
+        step: u64,
+        outcome: &Outcome,
+        log: &RecordLog,
+    ) -> Checkpoint {
         let history = stepper.history();
         let mut timing = outcome.timing.clone();
         timing.total += self.start.elapsed().as_secs_f64();
@@ -280,7 +289,7 @@ impl CheckpointPlan {
                 vertices: stepper.positions().len(),
                 scene: self.scene.clone(),
                 history_len: history.len(),
-                record: Record::new(&outcome.frames, &outcome.energies, &outcome.newton, &timing),
+                record: log.record(&outcome.newton, &timing),
             },
             x: stepper.positions().to_vec(),
             v: stepper.velocities().to_vec(),
@@ -305,19 +314,25 @@ pub fn scene_id(file: &Option<std::path::PathBuf>, text: &str, mesh: &TriMesh) -
     }
 }
 
-/// The time loop from `start`, with a checkpoint after each frame, then final.vtu.
+/// The time loop from `start`, with a record appended to `log` and a checkpoint after each frame, then
+/// final.vtu.
+#[allow(clippy::too_many_arguments)]
 pub fn run_dynamic(
     mesh: &TriMesh,
     stepper: &mut dyn Stepper,
     plan: &Plan,
     out: &OutputDir,
     start: Start,
+    mut log: RecordLog,
     ckpt: &CheckpointPlan,
     progress: &Progress,
 ) -> Ran {
     let path = out.checkpoint();
-    let mut write_checkpoint =
-        |s: &dyn Stepper, step: u64, o: &Outcome| ckpt.checkpoint(s, step, o).write(&path);
+    let mut write_checkpoint = |s: &dyn Stepper, step: u64, o: &Outcome| {
+        let last = o.energies.last().ok_or("no energy record for the frame")?;
+        log.append(last)?;
+        ckpt.checkpoint(s, step, o, &log).write(&path)
+    };
     let mut outcome = driver::run(mesh, stepper, plan, start, &mut write_checkpoint, progress);
     let mut final_written = false;
     if !matches!(outcome.status, Status::Failed(_)) {

@@ -429,6 +429,15 @@ fn directories_that_cannot_be_resumed_are_refused_and_left_untouched() {
     std::fs::write(&ckpt, &bytes[..bytes.len() / 2]).unwrap();
     assert_refused(&damaged, Some(10), "damaged");
 
+    // A record log altered after its checkpoint was written.
+    let altered = dir.join("altered");
+    assert_exit(&drape_run(&scene, &altered, 6), 0);
+    let log = altered.join("record.bin");
+    let mut bytes = std::fs::read(&log).unwrap();
+    bytes[9] ^= 1;
+    std::fs::write(&log, &bytes).unwrap();
+    assert_refused(&altered, Some(10), "does not match");
+
     // The scene edited since the run started: even one appended comment changes its hash.
     let mut text = std::fs::read_to_string(&scene).unwrap();
     text.push_str("# edited\n");

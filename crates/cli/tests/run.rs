@@ -123,6 +123,7 @@ fn a_directory_holding_another_run_is_refused_without_force_and_left_as_it_was()
         "final.vtu",
         "frames",
         "checkpoint.bin",
+        "record.bin",
     ] {
         let dir = out.parent().unwrap().join(format!("only-{keep}"));
         std::fs::create_dir_all(dir.join("frames")).unwrap();
