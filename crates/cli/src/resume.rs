@@ -65,14 +65,35 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         resume: None,
         quiet,
     };
-    if let Some(p) = &h.scene.path
-        && !Path::new(p).is_file()
-    {
-        return Err(CliError::Input(format!(
-            "the scene of the run in {}, {p}, is no longer there: put it back (a resume reads the scene \
-             from where the run found it)",
+    let scene_name = h
+        .scene
+        .path
+        .clone()
+        .unwrap_or_else(|| "the embedded default scene".into());
+    let edited = |now: &str| {
+        CliError::Input(format!(
+            "{scene_name} changed since the run in {} started (text hash {now}, the checkpoint's {}): \
+             restore the scene as it was, or start a new run with drape run SCENE --out {} --force",
+            dir.display(),
+            h.scene.text_hash,
             dir.display()
-        )));
+        ))
+    };
+    // The scene's text first, so that an edited scene is reported as such rather than as whatever the
+    // edit breaks; the text drape-scene reads is checked again below.
+    let text = match &h.scene.path {
+        Some(p) => std::fs::read_to_string(p).map_err(|e| {
+            CliError::Input(format!(
+                "the scene of the run in {}, {p}, cannot be read ({e}): put it back (a resume reads the \
+                 scene from where the run found it)",
+                dir.display()
+            ))
+        })?,
+        None => crate::config::DEFAULT_SCENE.to_string(),
+    };
+    let text_hash = checkpoint::text_hash(&text);
+    if text_hash != h.scene.text_hash {
+        return Err(edited(&text_hash));
     }
     let RunConfig {
         mut loaded,
@@ -83,20 +104,9 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         out,
         quiet,
     } = RunConfig::new(args)?;
-    let scene_name = h
-        .scene
-        .path
-        .clone()
-        .unwrap_or_else(|| "the embedded default scene".into());
     let text_hash = checkpoint::text_hash(loaded.scene.echo());
     if text_hash != h.scene.text_hash {
-        return Err(CliError::Input(format!(
-            "{scene_name} changed since the run in {} started (text hash {text_hash}, the checkpoint's {}): \
-             restore the scene as it was, or start a new run with drape run SCENE --out {} --force",
-            dir.display(),
-            h.scene.text_hash,
-            dir.display()
-        )));
+        return Err(edited(&text_hash));
     }
     let mesh = loaded.scene.mesh().clone();
     if mesh.num_vertices() != h.vertices || checkpoint::mesh_hash(&mesh) != h.scene.mesh_hash {

@@ -443,9 +443,12 @@ fn directories_that_cannot_be_resumed_are_refused_and_left_untouched() {
     text.push_str("# edited\n");
     std::fs::write(&scene, &text).unwrap();
     assert_refused(&done, Some(10), "changed since the run");
+    // An edit that breaks the scene is reported as an edit, not as the breakage.
+    std::fs::write(&scene, &text[..text.len() / 2]).unwrap();
+    assert_refused(&done, Some(10), "changed since the run");
     // ... and a scene that is gone.
     std::fs::remove_file(&scene).unwrap();
-    assert_refused(&done, Some(10), "no longer there");
+    assert_refused(&done, Some(10), "cannot be read");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
