@@ -216,6 +216,31 @@ fn symplectic_euler_resumed_equals_uninterrupted_bit_for_bit() {
     resumed_equals_uninterrupted("symplectic-euler");
 }
 
+/// A resumed run stopped again and resumed again is still the uninterrupted run.
+#[test]
+fn a_run_resumed_twice_equals_the_uninterrupted_run() {
+    let dir = temp_dir("resume-twice");
+    let scene = write_scene(&dir, "bdf2");
+    let (whole, parts) = (dir.join("whole"), dir.join("parts"));
+    assert_exit(&drape_run(&scene, &whole, 22), 0);
+    assert_exit(&drape_run(&scene, &parts, 6), 0);
+    assert_exit(&drape_resume(&parts, Some(15)), 0);
+    assert_exit(&drape_resume(&parts, Some(22)), 0);
+    assert_same_final_state(&whole, &parts);
+    let (sw, sp) = (summary(&whole), summary(&parts));
+    assert_eq!(sp["resumed_from_step"], 15);
+    assert_eq!(
+        sp["newton"], sw["newton"],
+        "every Newton figure, over the three parts"
+    );
+    assert_eq!(
+        sp["frames"].as_array().unwrap().len(),
+        sw["frames"].as_array().unwrap().len() + 2,
+        "the uninterrupted run's frames and those of steps 6 and 15"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn the_mass_spring_baseline_resumes_bit_for_bit() {
     let dir = temp_dir("resume-baseline");
