@@ -299,6 +299,27 @@ fn a_cloth_squeezed_to_a_tenth_buckles_and_recovers_when_released() {
         .step_by(50)
         .map(|st| width(&rest, &st.x))
         .collect();
+    // the area of the cloth's projection on its rest plane (signed, so folded-over layers cancel)
+    let projected = |x: &[Vector3<f64>]| -> f64 {
+        s.mesh()
+            .triangles()
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| x[v as usize]);
+                0.5 * (b - a).cross(&(c - a)).z
+            })
+            .sum()
+    };
+    let area_release = projected(&run.states[release].x);
+    let area_end = projected(&run.states.last().unwrap().x);
+    eprintln!(
+        "compression: projected area 1 -> {area_release:.3} at the release -> {area_end:.3} m^2"
+    );
+    assert!(
+        area_release < 0.12,
+        "projected area at the release {area_release}"
+    );
+    assert!(area_end > 0.8, "projected area at the end {area_end}");
     let buckle = run.states[release]
         .x
         .iter()
