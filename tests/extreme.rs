@@ -550,10 +550,12 @@ fn a_collapsed_neo_hookean_start_stops_with_an_error_naming_the_triangle() {
     );
 }
 
-/// Newton's line search never accepts a trial state with an infinite or NaN energy. A violent start (the
-/// free vertices of the patch thrown at 100 m/s in random directions, a step that carries triangles
-/// through collapse) makes the first trial states invalid; every accepted state still has every `J` above
-/// neo-Hookean's collapse threshold and a finite energy, and the line search did cut steps.
+/// No accepted state has a collapsed triangle, on a violent run: the free vertices of the patch thrown at
+/// 100 m/s in random directions, so the explicit predictor `x + h v` of many steps carries triangles
+/// through collapse (counted: a flipped normal in the predictor). Every accepted state has every `J`
+/// above neo-Hookean's collapse threshold and a finite energy. (Hitting `J = 0` exactly with a trial is
+/// a measure-zero event; the rule itself is tested deterministically by
+/// `the_line_search_rejects_every_trial_with_an_infinite_energy`.)
 #[test]
 fn the_line_search_never_accepts_a_collapsed_triangle() {
     let mut s = scene("neo_hookean_reflected");
