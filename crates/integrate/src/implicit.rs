@@ -560,3 +560,50 @@ impl Integrator for BaraffWitkin {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bdf2_history_round_trips_and_a_wrong_one_is_refused_leaving_it_unchanged() {
+        let mut bdf2 = Bdf2::default();
+        assert!(
+            bdf2.history().is_empty(),
+            "no history before the first step"
+        );
+        // t, dt, n = 1, then x_{n-1}, v_{n-1}, x_n
+        let h = [
+            0.3,
+            1.0 / 30.0,
+            1.0,
+            0.1,
+            -0.2,
+            1e-300,
+            4.0,
+            5.0,
+            -6.0,
+            7.0,
+            8.0,
+            9.5,
+        ];
+        bdf2.set_history(&h).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&bdf2.history()), bits(&h));
+        for bad in [
+            &h[..11],
+            &[0.3, 0.1][..],
+            &[0.3, 0.1, 1.5, 0.0, 0.0, 0.0][..],
+        ] {
+            assert!(bdf2.set_history(bad).is_err(), "{bad:?}");
+            assert_eq!(bits(&bdf2.history()), bits(&h), "unchanged after {bad:?}");
+        }
+        bdf2.set_history(&[]).unwrap();
+        assert!(bdf2.history().is_empty());
+        // A one-step scheme keeps nothing and accepts only nothing.
+        let mut be = BackwardEuler::default();
+        assert!(be.history().is_empty());
+        assert!(be.set_history(&[]).is_ok());
+        assert!(be.set_history(&h).is_err());
+    }
+}
