@@ -137,18 +137,9 @@ const SCENE_CASES: &[Case] = &[
     ),
     case("pin_beyond_mesh.toml", ":14:", "allowed: vertex ids 0..15"),
     case("empty.toml", ":1:1:", "add a [mesh] table"),
-    // Known weakness: drape-scene reads the scene with `read_to_string`, so a scene that is not UTF-8
-    // gets no line; the message names the file and says it is not UTF-8 text.
-    case(
-        "binary_garbage.toml",
-        ": cannot read",
-        "did not contain valid UTF-8",
-    ),
-    case(
-        "non_utf8.toml",
-        ": cannot read",
-        "did not contain valid UTF-8",
-    ),
+    // A scene that is not UTF-8 gets the line and column of its first non-UTF-8 byte.
+    case("binary_garbage.toml", ": cannot read", "save the scene as UTF-8"),
+    case("non_utf8.toml", ": cannot read", "save the scene as UTF-8"),
 ];
 
 /// Runs `run --out`, `info` and `check` on `scene` from `dir`, asserting the contract for each.
@@ -257,7 +248,7 @@ fn a_folder_instead_of_a_file_is_refused() {
     let dir = temp_dir("folder");
     let folder = dir.join("looks_like.toml");
     std::fs::create_dir(&folder).unwrap();
-    let c = case("looks_like.toml", ": cannot read", "directory");
+    let c = case("looks_like.toml", ": cannot read", "it is a folder, not a file");
     assert_refused(&dir, &folder, "looks_like.toml", &c);
     // A folder as the mesh.
     std::fs::create_dir(dir.join("mesh.obj")).unwrap();

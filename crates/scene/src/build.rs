@@ -119,12 +119,11 @@ pub(crate) fn build_mesh(doc: &Doc<'_>, spec: &SceneSpec) -> Result<TriMesh, Sce
         MeshSource::Grid(g) => generated("grid", g.build()),
         MeshSource::Cylinder(c) => generated("cylinder", c.build()),
         MeshSource::Sphere(s) => generated("sphere", s.build()),
-        MeshSource::Obj(path) => read_obj(doc, path),
+        MeshSource::Obj(path, span) => read_obj(doc, path, span.start),
     }
 }
 
-fn read_obj(doc: &Doc<'_>, path: &Path) -> Result<TriMesh, SceneError> {
-    let offset = doc.text.find("obj").unwrap_or(0);
+fn read_obj(doc: &Doc<'_>, path: &Path, offset: usize) -> Result<TriMesh, SceneError> {
     if let Err(e) = std::fs::metadata(path) {
         return Err(doc.error_at(
             Some(offset),

@@ -127,14 +127,23 @@ impl Scene {
     /// [`SceneErrorKind::Read`] if the file cannot be read, else as [`Scene::from_str`].
     pub fn from_file(path: &Path) -> Result<Scene, SceneError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            SceneError::new(
-                name.clone(),
-                None,
-                SceneErrorKind::Read {
-                    message: e.to_string(),
-                },
-            )
+        let read_error =
+            |message: String| SceneError::new(name.clone(), None, SceneErrorKind::Read { message });
+        if path.is_dir() {
+            return Err(read_error(
+                "it is a folder, not a file: give the scene's TOML file".into(),
+            ));
+        }
+        let bytes = std::fs::read(path).map_err(|e| read_error(e.to_string()))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            // name the line and column of the first byte that is not UTF-8, as a TOML error would
+            let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = 1 + valid.iter().filter(|&&b| b == b'\n').count();
+            let column = 1 + valid.iter().rev().take_while(|&&b| b != b'\n').count();
+            read_error(format!(
+                "line {line}, column {column}: the file is not UTF-8 text (a binary file, or text \
+                 in another encoding): save the scene as UTF-8 TOML"
+            ))
         })?;
         let base = path.parent().unwrap_or_else(|| Path::new("."));
         Scene::from_str(&text, &name, base)
@@ -214,6 +223,36 @@ impl Scene {
         for pin in pins.pins() {
             let v = pin.vertex as usize;
             initial.v[v] = pin.motion.velocity(initial.x[v], 0.0);
+        }
+        // Each number is finite, but products of them need not be (a rotation about a centre at 1e308
+        // at 1e308 rad/s): refuse a state the integrators would only report as NaN at step 1.
+        let finite = |p: &Vector3<f64>| p.iter().all(|c| c.is_finite());
+        if let Some(v) =
+            (0..initial.x.len()).find(|&v| !finite(&initial.x[v]) || !finite(&initial.v[v]))
+        {
+            let (key, fix) = if pins.is_pinned(v) {
+                (
+                    "pin",
+                    "the motion of the pin holding it overflows: reduce its `velocity`, `rotate.centre` or `rotate.angular_velocity`",
+                )
+            } else {
+                (
+                    "initial",
+                    "reduce `initial.velocity` or the `initial.random` amplitude",
+                )
+            };
+            return Err(doc.error_at(
+                None,
+                SceneErrorKind::OutOfRange {
+                    key: key.into(),
+                    value: format!(
+                        "vertex {v} starting at x = {:?}, v = {:?}",
+                        initial.x[v].as_slice(),
+                        initial.v[v].as_slice()
+                    ),
+                    allowed: format!("a finite initial state; {fix}"),
+                },
+            ));
         }
         model = model
             .with_pins(pins)

@@ -24,8 +24,9 @@ pub enum MeshSource {
     Cylinder(Cylinder),
     /// `mesh.sphere`.
     Sphere(Sphere),
-    /// `mesh.obj`, resolved against the scene file's folder.
-    Obj(PathBuf),
+    /// `mesh.obj`, resolved against the scene file's folder, and where the path is written in the file
+    /// (so an error in the OBJ points at it).
+    Obj(PathBuf, Range<usize>),
 }
 
 /// How vertex masses are given.
@@ -704,7 +705,7 @@ fn parse_mesh(t: &Table<'_, '_>, base_dir: &std::path::Path) -> Result<MeshSourc
             if p.is_empty() {
                 return Err(v.out_of_range("\"\"", "a path to an OBJ file"));
             }
-            Ok(MeshSource::Obj(base_dir.join(p)))
+            Ok(MeshSource::Obj(base_dir.join(p), v.span()))
         }
     }
 }

@@ -539,3 +539,53 @@ fn study_tables_are_accepted_and_checked_for_shape() {
         assert!(e.to_string().contains("scene.toml:"), "{e}");
     }
 }
+
+#[test]
+fn a_pin_motion_that_overflows_is_refused_naming_the_vertex() {
+    // every number is finite; the rotation's velocity w x (p - c) is not (found by fuzzing)
+    let text = edit(
+        "where = \"x <= 0.0\"",
+        "where = \"x <= 0.0\"\nrotate = { axis = [1.0, 0.0, 0.0], centre = [0.5, 1.0, 1e308], angular_velocity = 1e308 }",
+    );
+    let e = fail(&text);
+    assert!(matches!(e.kind(), SceneErrorKind::OutOfRange { .. }), "{e}");
+    let m = e.to_string();
+    assert!(
+        m.contains("vertex 0") && m.contains("finite initial state"),
+        "{m}"
+    );
+    assert!(m.contains("rotate"), "the fix names the key: {m}");
+}
+
+#[test]
+fn an_error_in_the_obj_points_at_the_mesh_obj_key_not_at_the_first_obj_in_the_text() {
+    let dir = std::env::temp_dir().join(format!("drape-scene-objspan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    let text = VALID
+        .replace(
+            "[mesh]\ngrid = { size = [1.0, 0.5], cells = [12, 6], diagonal = \"ij\", plane = \"xy\" }",
+            "description = \"an obj mesh\"\n[mesh]\nobj = \"bad.obj\"",
+        )
+        .replace("[[pin]]\nwhere = \"x <= 0.0\"\n", "");
+    let e = Scene::from_str(&text, "scene.toml", &dir).expect_err("index 9 of 3 vertices");
+    let m = e.to_string();
+    assert!(
+        m.starts_with(&format!("scene.toml:{}:", line_of(&text, "obj = "))),
+        "{m}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_scene_file_that_is_not_utf8_or_is_a_folder_says_so_with_the_place() {
+    let dir = std::env::temp_dir().join(format!("drape-scene-utf8-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("latin1.toml");
+    std::fs::write(&file, b"description = \"ok\"\n# caf\xe9\n").unwrap();
+    let m = Scene::from_file(&file).expect_err("not UTF-8").to_string();
+    assert!(m.contains("line 2, column 6") && m.contains("UTF-8"), "{m}");
+    let m = Scene::from_file(&dir).expect_err("a folder").to_string();
+    assert!(m.contains("folder"), "{m}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
