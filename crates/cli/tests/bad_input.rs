@@ -138,7 +138,11 @@ const SCENE_CASES: &[Case] = &[
     case("pin_beyond_mesh.toml", ":14:", "allowed: vertex ids 0..15"),
     case("empty.toml", ":1:1:", "add a [mesh] table"),
     // A scene that is not UTF-8 gets the line and column of its first non-UTF-8 byte.
-    case("binary_garbage.toml", ": cannot read", "save the scene as UTF-8"),
+    case(
+        "binary_garbage.toml",
+        ": cannot read",
+        "save the scene as UTF-8",
+    ),
     case("non_utf8.toml", ": cannot read", "save the scene as UTF-8"),
 ];
 
@@ -248,7 +252,11 @@ fn a_folder_instead_of_a_file_is_refused() {
     let dir = temp_dir("folder");
     let folder = dir.join("looks_like.toml");
     std::fs::create_dir(&folder).unwrap();
-    let c = case("looks_like.toml", ": cannot read", "it is a folder, not a file");
+    let c = case(
+        "looks_like.toml",
+        ": cannot read",
+        "it is a folder, not a file",
+    );
     assert_refused(&dir, &folder, "looks_like.toml", &c);
     // A folder as the mesh.
     std::fs::create_dir(dir.join("mesh.obj")).unwrap();
