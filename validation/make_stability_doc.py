@@ -95,8 +95,8 @@ def claims(studies: dict) -> str:
         return [c for c in studies[name]["cells"] if c["integrator"] in integrators]
 
     descent = [c for name in studies for c in implicit(name, ("backward-euler", "bdf2"))]
-    bw_raw = [c for name in ("membrane", "springs") for c in implicit(name, ("baraff-witkin",))]
-    bw_clamp = implicit("springs-clamp", ("baraff-witkin",))
+    bw_clamp = [c for name in ("membrane", "springs") for c in implicit(name, ("baraff-witkin",))]
+    bw_raw = implicit("springs-raw", ("baraff-witkin",))
     failed = [c for s in studies.values() for c in s["cells"] if c["status"] == "failed"]
 
     def n_unstable(cs):
@@ -106,11 +106,12 @@ def claims(studies: dict) -> str:
     where = "; ".join(f"k = {c['stiffness']:.0e}, dt = {c['dt']:.0e} (strain {c['max_strain']:.2f} by step {c['steps']})" for c in raw_bad)
     lines.append(
         f"2. **Implicit integrators never blow up**: backward Euler and BDF2: {n_unstable(descent)} of "
-        f"{len(descent)} cells unstable (all three studies). Baraff-Witkin with the clamped Hessian: "
-        f"{n_unstable(bw_clamp)} of {len(bw_clamp)}. **Baraff-Witkin on the raw Hessian: {len(raw_bad)} of "
-        f"{len(bw_raw)} cells unstable**{(' (springs: ' + where + ')') if raw_bad else ''}: one linear solve "
-        "with an indefinite matrix (compressed springs have negative transverse stiffness) has no descent "
-        "guarantee, so the claim holds for it only with a PSD projection. "
+        f"{len(descent)} cells unstable (all three studies). Baraff-Witkin with its default, clamped Hessian: "
+        f"{n_unstable(bw_clamp)} of {len(bw_clamp)} (membrane and springs). **Baraff-Witkin on the raw Hessian: "
+        f"{len(raw_bad)} of {len(bw_raw)} cells unstable**{(' (springs: ' + where + ')') if raw_bad else ''}: one "
+        "linear solve with an indefinite matrix (compressed springs have negative transverse stiffness) has no "
+        "descent guarantee, which is why drape's Baraff-Witkin clamps the Hessian per element unless a scene "
+        "says `projection = \"none\"`. "
         f"{len(failed)} cells failed in all, each with its residual or solver message in stability.json (table below)."
     )
     be = [c for c in case7.cells(studies["membrane"], "backward-euler") if c["status"] == "stable"]
@@ -196,11 +197,11 @@ def main() -> int:
             return 1
     m, sp = studies["membrane"], studies["springs"]
     p = m["parameters"]
-    sc = studies["springs-clamp"]
+    sc = studies["springs-raw"]
     fm, fs = scene_facts(m), scene_facts(sp)
     springs = {k: fs["energy"][0][k]["stiffness"] for k in ("structural", "shear", "bend")}
     softest = min((r for r in case7.critical_rows(sp) if r["integrator"] == "symplectic-euler"), key=lambda r: r["stiffness"])
-    scene_m, scene_s, scene_c = (f"validation/scenes/{case7.STUDIES[n][0]}" for n in ("membrane", "springs", "springs-clamp"))
+    scene_m, scene_s, scene_c = (f"validation/scenes/{case7.STUDIES[n][0]}" for n in ("membrane", "springs", "springs-raw"))
     parts = [
         f"""# Stability: stiff and extreme cases
 
@@ -239,8 +240,10 @@ decade, density fixed) x {len(p['dt'])} time steps ({min(p['dt']):.0e} .. {max(p
   bend = {springs['bend'] / springs['structural']:g} of structural), drag {fs['drag']:g} N s/m per vertex,
   {fs['gravity']}; structural k swept (the ratios kept); the five integrators and the drape-springs
   baseline's own symplectic Euler.
-* `{scene_c}`: the same springs cloth, implicit integrators only, with the elastic Hessian clamped to PSD per
-  element (`projection = "clamp"`; without it, the default, the Hessian is used as it is).
+* `{scene_c}`: the same springs cloth, implicit integrators only, on the raw elastic Hessian
+  (`projection = "none"`). Backward Euler and BDF2 use the raw Hessian by default in every study (Newton
+  with a line search and regularise-and-retry); Baraff-Witkin clamps it per element by default, and this
+  study shows why.
 
 ## The issue's claims
 
@@ -250,13 +253,13 @@ decade, density fixed) x {len(p['dt'])} time steps ({min(p['dt']):.0e} .. {max(p
 
 Green stable, red unstable, orange failed; the dashed line is 2/omega_max, the dots the bisected critical
 dt. (drape's own SVG maps: [membrane](stability/map_membrane.svg), [springs](stability/map_springs.svg),
-[springs, clamped](stability/map_springs-clamp.svg).)
+[springs, raw Hessian](stability/map_springs-raw.svg).)
 
 ![membrane map](stability/map_membrane.png)
 
 ![springs map](stability/map_springs.png)
 
-![springs map, clamped Hessian](stability/map_springs-clamp.png)
+![springs map, raw Hessian](stability/map_springs-raw.png)
 
 ### Per integrator, membrane
 
@@ -266,7 +269,7 @@ dt. (drape's own SVG maps: [membrane](stability/map_membrane.svg), [springs](sta
 
 {case7.summary_table(sp)}
 
-### Per integrator, springs with the clamped Hessian
+### Per integrator, springs on the raw Hessian
 
 {case7.summary_table(sc)}
 

@@ -10,8 +10,9 @@ Scenes:
 * `validation/scenes/stability_springs.toml`: a 6x6 springs-only cloth (structural, shear, bend), a little
   drag, structural k 1e2 .. 1e8 N/m (shear and bend scaled alike), the five integrators and the
   mass-spring baseline (drape-springs' own symplectic Euler).
-* `validation/scenes/stability_springs_clamp.toml`: the same cloth, implicit integrators only, with the
-  elastic Hessian clamped to PSD per element (`projection = "clamp"`).
+* `validation/scenes/stability_springs_raw.toml`: the same cloth, implicit integrators only, on the raw
+  elastic Hessian (`projection = "none"`, which Baraff-Witkin does not use by default: its default is the
+  per-element clamp, and this study is the evidence for that default).
 
 The first two run with `--bisect`: every explicit integrator's largest stable dt is bracketed to 0.5% on log(dt).
 The issue's three claims, asserted by `validation/tests/test_case7_stability.py` on these tables:
@@ -20,10 +21,10 @@ The issue's three claims, asserted by `validation/tests/test_case7_stability.py`
    2/omega_max (omega_max^2 the top eigenvalue of M^-1 K at rest) within 10%; it scales as
    stiffness^(-1/2) (omega ~ sqrt(E / rho));
 2. the implicit integrators never blow up: no backward Euler or BDF2 cell is `unstable` (both minimise
-   an incremental potential, so every step is a descent), nor any Baraff-Witkin cell with the clamped
-   Hessian; every `failed` cell carries its residual (non-converged Newton steps) or its solver message.
-   Baraff-Witkin on the raw, indefinite spring Hessian is *not* covered: it is one linear solve with no
-   descent guarantee, and the springs study records where it blows up (`unusual_cells`);
+   an incremental potential, so every step is a descent), nor any Baraff-Witkin cell with its default,
+   clamped Hessian; every `failed` cell carries its residual (non-converged Newton steps) or its solver
+   message. Baraff-Witkin on the raw, indefinite spring Hessian (`springs-raw`) is *not* covered: it is one
+   linear solve with no descent guarantee, and that study records where it blows up (`unusual_cells`);
 3. backward Euler with no external work never gains energy: its largest per-step energy change is
    <= 1e-8 of the energy scale (Newton's force-balance tolerance) in every cell.
 
@@ -63,10 +64,10 @@ _SPRING_K = ["--spring-k", ",".join(f"{k:g}" for k in STIFFNESS)]
 STUDIES = {
     "membrane": ("stability_membrane.toml", [*_YOUNG, "--bisect"]),
     "springs": ("stability_springs.toml", [*_SPRING_K, "--bisect"]),
-    "springs-clamp": ("stability_springs_clamp.toml", [*_SPRING_K, "--integrators", ",".join(IMPLICIT)]),
+    "springs-raw": ("stability_springs_raw.toml", [*_SPRING_K, "--integrators", ",".join(IMPLICIT)]),
 }
-"""name: (scene in validation/scenes, arguments). springs-clamp: the implicit integrators only, with the
-elastic Hessian clamped per element (the scene's `projection = "clamp"`)."""
+"""name: (scene in validation/scenes, arguments). springs-raw: the implicit integrators only, on the raw
+elastic Hessian (the scene's `projection = "none"`, Baraff-Witkin included)."""
 CACHE = drapeval.FIGURES / "case7"
 
 

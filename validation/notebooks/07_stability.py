@@ -15,7 +15,7 @@
 #
 # `drape stability` sweeps Young's modulus (a 6x6 StVK + hinge membrane, no gravity, no drag) and the
 # structural spring stiffness (a 6x6 mass-spring cloth, with the drape-springs baseline; and the same cloth
-# with the implicit integrators' Hessian clamped to PSD) over six decades against dt over four, for every
+# with the implicit integrators on the raw, unprojected Hessian) over six decades against dt over four, for every
 # integrator, and bisects each explicit integrator's critical time step.
 # `validation/cases/case7_stability.py` runs it (cached in `validation/figures/case7/`);
 # `validation/tests/test_case7_stability.py` asserts the issue's three claims.

@@ -59,10 +59,10 @@ def test_the_map_agrees_with_the_measured_critical_dt(study):
 
 
 def test_implicit_integrators_never_blow_up(study):
-    """Claim 2: no backward Euler or BDF2 cell is unstable (nor Baraff-Witkin with the clamped Hessian),
-    and every failure is reported with its residual or message."""
-    clamped = "projection = \"clamp\"" in study["scene_echo"]
-    guaranteed = ("backward-euler", "bdf2", "baraff-witkin") if clamped else ("backward-euler", "bdf2")
+    """Claim 2: no backward Euler or BDF2 cell is unstable (nor Baraff-Witkin with its default, clamped
+    Hessian), and every failure is reported with its residual or message."""
+    raw = "projection = \"none\"" in study["scene_echo"]
+    guaranteed = ("backward-euler", "bdf2") if raw else ("backward-euler", "bdf2", "baraff-witkin")
     for c in study["cells"]:
         if c["integrator"] in guaranteed:
             assert c["status"] != "unstable", c

@@ -94,7 +94,12 @@ impl Bdf2 {
 /// The parameters of [`BaraffWitkin`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LinearParams {
-    /// Per-element PSD projection of the elastic Hessian.
+    /// Per-element PSD projection of the elastic Hessian. Default [`Projection::Clamp`]: with one linear
+    /// solve and no line search, an indefinite matrix (a compressed spring or membrane element has
+    /// negative transverse stiffness) gives a step with no descent guarantee, and the step blows up; the
+    /// stability study measured it (docs/stability.md: springs, k = 1e5 N/m, dt = 1e-2 s, energy x 1.9e3 in
+    /// 3 steps with `None`, stable in every cell with `Clamp`). Choi and Ko ("Stable but responsive cloth",
+    /// SIGGRAPH 2002) describe the same buckling instability of this scheme.
     pub projection: Projection,
     /// The linear solver.
     pub solver: SolverKind,
@@ -107,7 +112,7 @@ pub struct LinearParams {
 impl Default for LinearParams {
     fn default() -> Self {
         LinearParams {
-            projection: Projection::None,
+            projection: Projection::Clamp,
             solver: SolverKind::Cholesky,
             max_regularizations: 20,
             regularization_start: 1e-6,
@@ -125,7 +130,8 @@ impl Default for LinearParams {
 /// with `f = -grad E + f_ext - a v`, `df/dx = -Hess E` at `x_n` and `df/dv = -a I`. It is one Newton
 /// iteration of backward Euler linearised at `x_n` (not at `x_pred`) with no line search, so its cost is
 /// one assembly and one factorisation per step; it is stable for large steps as long as the
-/// linearisation holds, and has no convergence test (`converged` is always `true`). Pinned DOFs are
+/// linearisation holds and the matrix is positive definite (hence the per-element projection by default,
+/// [`LinearParams::projection`]), and has no convergence test (`converged` is always `true`). Pinned DOFs are
 /// eliminated: their `dv` is prescribed and moved to the right-hand side.
 #[derive(Default)]
 pub struct BaraffWitkin {

@@ -490,22 +490,33 @@ impl Scene {
 
 /// The integrator of a solve spec, `None` for static.
 fn integrator(solve: &SolveSpec) -> Option<Box<dyn Integrator>> {
-    use drape_integrate::{
-        BackwardEuler, BaraffWitkin, Bdf2, ForwardEuler, LinearParams, SymplecticEuler,
-    };
+    use drape_integrate::{BackwardEuler, BaraffWitkin, Bdf2, ForwardEuler, SymplecticEuler};
     let newton = newton_params(&solve.newton, drape_integrate::NewtonParams::default());
     Some(match solve.kind {
         SolveKind::Static => return None,
         SolveKind::ForwardEuler => Box::new(ForwardEuler),
         SolveKind::SymplecticEuler => Box::new(SymplecticEuler),
         SolveKind::BackwardEuler => Box::new(BackwardEuler::new(newton)),
-        SolveKind::BaraffWitkin => Box::new(BaraffWitkin::new(LinearParams {
-            projection: newton.projection,
-            solver: newton.solver,
-            ..LinearParams::default()
-        })),
+        SolveKind::BaraffWitkin => Box::new(BaraffWitkin::new(baraff_witkin_params(&solve.newton))),
         SolveKind::Bdf2 => Box::new(Bdf2::new(newton)),
     })
+}
+
+/// Baraff-Witkin's parameters from a scene's `[solve]` keys: `projection` and `solver` as given, the
+/// projection defaulting to drape-integrate's [`LinearParams`] default (`clamp`: one linear solve with an
+/// indefinite matrix has no descent guarantee), not to Newton's `none`.
+pub fn baraff_witkin_params(spec: &NewtonSpec) -> drape_integrate::LinearParams {
+    let defaults = drape_integrate::LinearParams::default();
+    let newton = newton_params(spec, drape_integrate::NewtonParams::default());
+    drape_integrate::LinearParams {
+        projection: if spec.projection.is_some() {
+            newton.projection
+        } else {
+            defaults.projection
+        },
+        solver: newton.solver,
+        ..defaults
+    }
 }
 
 /// `base` with the scene's Newton overrides.

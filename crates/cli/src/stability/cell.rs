@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use drape_integrate::{
     BackwardEuler, BaraffWitkin, Bdf2, ForwardEuler, GROWTH_LIMIT, IntegrateError, Integrator,
-    LinearParams, NewtonParams, State, SymplecticEuler,
+    NewtonParams, State, SymplecticEuler,
 };
 use drape_scene::Scene;
 use nalgebra::Vector3;
@@ -216,11 +216,9 @@ impl Setup {
             Scheme::ForwardEuler => Box::new(ForwardEuler),
             Scheme::SymplecticEuler => Box::new(SymplecticEuler),
             Scheme::BackwardEuler => Box::new(BackwardEuler::new(newton)),
-            Scheme::BaraffWitkin => Box::new(BaraffWitkin::new(LinearParams {
-                projection: newton.projection,
-                solver: newton.solver,
-                ..LinearParams::default()
-            })),
+            Scheme::BaraffWitkin => Box::new(BaraffWitkin::new(drape_scene::baraff_witkin_params(
+                &self.scene.spec().solve.newton,
+            ))),
             Scheme::Bdf2 => Box::new(Bdf2::new(newton)),
             Scheme::Baseline => unreachable!("run_baseline"),
         };
