@@ -1,8 +1,9 @@
 //! # drape: the command line
 //!
-//! `drape run`, `drape check`, `drape info` and `drape converge` (convergence studies, docs/converge.md)
-//! on a scene file (docs/cli.md has every option, the output layout, the summary.json schema and the exit
-//! codes). This binary owns no physics: drape-scene turns the file into a model, drape-integrate (or
+//! `drape run` (and `drape run --resume DIR`), `drape check`, `drape info`, `drape converge` (convergence
+//! studies, docs/converge.md) and `drape stability` (stiffness x time-step stability maps and the explicit
+//! critical time step, docs/stability.md) on a scene file (docs/cli.md has every option, the output
+//! layout, the summary.json schema, the checkpoint format and the exit codes). This binary owns no physics: drape-scene turns the file into a model, drape-integrate (or
 //! drape-springs, for the baseline) moves it, drape-mesh writes the frames. What is here is what a person
 //! at a terminal, or a script, needs from a research code:
 //!
@@ -21,6 +22,11 @@
 //! `atomic_write`), and the PVD index is rewritten after each frame, so whatever stops the run (Ctrl-C,
 //! a diverging step, a full disk) leaves an index listing only complete frames and a summary saying why it
 //! stopped. An interrupted run exits with 130, a failed one with 1.
+//!
+//! **Nothing of another run is lost, and a stopped run can go on.** An output directory that holds another
+//! run's (or study's) outputs is refused unless `--force`. Each frame is followed by a checkpoint (exact
+//! state, integrator history, the scene's hash), and `drape run --resume DIR` continues from it to the
+//! same final state, bit for bit, as a run that was never stopped ([`checkpoint`], [`resume`]).
 //!
 //! **Checks that are honest at rest.** `drape check` runs drape-forces' derivative check at the rest state
 //! and at a perturbed state; at rest an elastic gradient is zero and relative gradient errors are
