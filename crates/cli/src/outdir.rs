@@ -151,7 +151,8 @@ impl OutputDir {
             return Ok(());
         }
         Err(CliError::Input(format!(
-            "output directory {} already holds the outputs of another run ({}): give --force to replace              them (only drape's own files are removed), or another --out",
+            "output directory {} already holds the outputs of another run ({}): give --force to replace \
+             them (only drape's own files are removed), or another --out",
             self.root.display(),
             found.join(", ")
         )))

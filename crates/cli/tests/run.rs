@@ -141,7 +141,10 @@ fn a_directory_holding_another_run_is_refused_without_force_and_left_as_it_was()
         assert_exit(&o, 2);
         let e = stderr(&o);
         assert!(
-            e.contains(&dir.display().to_string()) && e.contains("--force") && e.contains("--out"),
+            e.contains(&dir.display().to_string())
+                && e.contains("--force")
+                && e.contains("--out")
+                && !e.contains("  "),
             "{keep}: the message names the directory and both fixes: {e}"
         );
         assert_eq!(snapshot(&dir), held, "{keep}: nothing was touched");
