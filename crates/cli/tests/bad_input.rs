@@ -194,13 +194,12 @@ fn assert_refused(dir: &Path, scene: &Path, named: &str, c: &Case) {
     }
 }
 
-#[test]
-fn every_malformed_obj_is_refused_with_its_line_or_element_and_a_fix() {
-    let template = std::fs::read_to_string(fixtures().join("obj_scene.toml")).unwrap();
-    assert!(template.contains("obj = \"mesh.obj\""));
-    let mut listed: Vec<&str> = OBJ_CASES.iter().map(|c| c.file).collect();
+/// The fixture folder `kind` holds exactly the files `cases` lists: no fixture without a row, no row
+/// without a fixture.
+fn assert_every_fixture_has_a_row(kind: &str, cases: &[Case]) {
+    let mut listed: Vec<&str> = cases.iter().map(|c| c.file).collect();
     listed.sort();
-    let mut files: Vec<String> = std::fs::read_dir(fixtures().join("obj"))
+    let mut files: Vec<String> = std::fs::read_dir(fixtures().join(kind))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
@@ -209,6 +208,13 @@ fn every_malformed_obj_is_refused_with_its_line_or_element_and_a_fix() {
         files, listed,
         "every fixture has a row and every row a fixture"
     );
+}
+
+#[test]
+fn every_malformed_obj_is_refused_with_its_line_or_element_and_a_fix() {
+    let template = std::fs::read_to_string(fixtures().join("obj_scene.toml")).unwrap();
+    assert!(template.contains("obj = \"mesh.obj\""));
+    assert_every_fixture_has_a_row("obj", OBJ_CASES);
     for c in OBJ_CASES {
         let dir = temp_dir("bad-obj");
         let obj = fixtures().join("obj").join(c.file);
@@ -227,17 +233,7 @@ fn every_malformed_obj_is_refused_with_its_line_or_element_and_a_fix() {
 
 #[test]
 fn every_malformed_scene_is_refused_with_its_line_and_a_fix() {
-    let mut listed: Vec<&str> = SCENE_CASES.iter().map(|c| c.file).collect();
-    listed.sort();
-    let mut files: Vec<String> = std::fs::read_dir(fixtures().join("scene"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    files.sort();
-    assert_eq!(
-        files, listed,
-        "every fixture has a row and every row a fixture"
-    );
+    assert_every_fixture_has_a_row("scene", SCENE_CASES);
     for c in SCENE_CASES {
         let dir = temp_dir("bad-scene");
         let scene = fixtures().join("scene").join(c.file);

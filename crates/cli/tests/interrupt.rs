@@ -3,8 +3,6 @@
 
 mod common;
 
-use std::time::{Duration, Instant};
-
 use common::*;
 
 #[test]
@@ -21,26 +19,8 @@ fn sigint_after_the_first_frames_keeps_them_and_says_where_the_run_stopped() {
         .unwrap();
     // Wait for a frame after the initial one to be listed.
     let pvd = out.join("run.pvd");
-    let start = Instant::now();
-    loop {
-        if pvd.is_file() && pvd_frames(&pvd).len() >= 2 {
-            break;
-        }
-        if let Some(status) = child.try_wait().unwrap() {
-            panic!("drape ended before it was interrupted: {status:?}");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no frame after two minutes"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let kill = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let o = child.wait_with_output().unwrap();
+    wait_for_frames(&mut child, &pvd, 2);
+    let o = interrupt(child);
     assert_exit(&o, 130);
     // The run can be continued: a checkpoint is there and the message says how.
     assert!(out.join("checkpoint.bin").is_file());

@@ -6,7 +6,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 use common::*;
 
@@ -278,23 +277,8 @@ fn a_run_stopped_by_sigint_resumes_to_the_uninterrupted_state() {
         .spawn()
         .unwrap();
     let pvd = parts.join("run.pvd");
-    let start = Instant::now();
-    while !(pvd.is_file() && pvd_frames(&pvd).len() >= 3) {
-        if let Some(status) = child.try_wait().unwrap() {
-            panic!("drape ended before it was interrupted: {status:?}");
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no frames after two minutes"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let kill = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let o = child.wait_with_output().unwrap();
+    wait_for_frames(&mut child, &pvd, 3);
+    let o = interrupt(child);
     assert_exit(&o, 130);
     assert!(stderr(&o).contains("--resume"), "{}", stderr(&o));
     let stopped = summary(&parts)["steps_completed"].as_u64().unwrap();
@@ -363,15 +347,7 @@ fn a_killed_run_without_a_summary_resumes_from_its_checkpoint() {
         .spawn()
         .unwrap();
     let pvd = parts.join("run.pvd");
-    let start = Instant::now();
-    while !(pvd.is_file() && pvd_frames(&pvd).len() >= 3) {
-        assert!(child.try_wait().unwrap().is_none(), "drape ended early");
-        assert!(
-            start.elapsed() < Duration::from_secs(120),
-            "no frames after two minutes"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    wait_for_frames(&mut child, &pvd, 3);
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!parts.join("summary.json").exists());

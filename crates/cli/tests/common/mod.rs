@@ -162,3 +162,29 @@ pub fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// Waits until `child`'s run lists at least `frames` frames in `pvd` (two minutes at most), so it can
+/// be stopped part way. Panics if the run ends first.
+pub fn wait_for_frames(child: &mut std::process::Child, pvd: &Path, frames: usize) {
+    let start = std::time::Instant::now();
+    while !(pvd.is_file() && pvd_frames(pvd).len() >= frames) {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("drape ended before it was stopped: {status:?}");
+        }
+        assert!(
+            start.elapsed() < std::time::Duration::from_secs(120),
+            "fewer than {frames} frames after two minutes"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
+
+/// Sends SIGINT to `child` (as Ctrl-C does) and waits for its output.
+pub fn interrupt(child: std::process::Child) -> Output {
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    child.wait_with_output().unwrap()
+}
