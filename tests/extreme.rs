@@ -85,10 +85,8 @@ fn assert_sane(run: &Run) {
 
 /// Checks that the steps of `run` that did not converge are reported with a residual below `limit` and
 /// come only once the cloth is at rest: the elastic energy at their start below `1e-6` of the run's
-/// largest. There Newton meets its round-off floor (docs/integrators.md, known weaknesses): the line
-/// search's round-off allowance is `8 eps |Phi|`, but the energy of a cloth at rest is summed from terms
-/// of the size of its stiffness times its area, whose round-off exceeds the decrease the last Newton
-/// steps would bring, so it stops at `max_iterations`. Returns how many there were.
+/// largest, where Newton's force scale is tiny (docs/integrators.md, the round-off of `Phi`). Returns how
+/// many there were.
 fn assert_unconverged_only_at_rest(model: &mut Model, run: &Run, limit: f64) -> usize {
     let elastic: Vec<f64> = run
         .states
@@ -480,16 +478,18 @@ fn a_reflected_neo_hookean_start_runs_and_every_accepted_state_is_valid() {
         "the start has {flipped0} reflected triangles"
     );
     assert!(min_j > drape::energy::NeoHookean::MIN_AREA_RATIO && min_j.is_finite());
-    // Steps that do not converge are reported, and only near rest: there Newton's force-balance
-    // tolerance (1e-8 of a tiny force scale) is below what the line search's energy comparisons can
-    // resolve (the elastic energy cancels terms 1e7 times larger), so Newton stops at max_iterations
-    // with a relative residual of 1e-7..1e-5 (measured). The first 100 steps, the recovery, all converge.
+    // Every step converges, near rest too. Near rest the elastic energy cancels terms 1e7 times larger
+    // (neo-Hookean's tr C - 2 - 2 ln J), so its round-off is eps times the size of its terms, not of
+    // their sum; Newton's line search allows for that size (l^2 sum |H_jj|). With an allowance relative
+    // to the net energy alone, 8 of these 200 steps stopped at max_iterations after 8903 halvings in
+    // all (residuals 1e-7..2e-5): the assertions below caught that.
+    assert_eq!(not_converged, 0, "not converged: {bad:?}");
     assert!(
-        not_converged < run.reports.len() / 10,
-        "{not_converged} steps not converged"
+        backtracks < 10 * run.reports.len(),
+        "{backtracks} line-search halvings in {} steps",
+        run.reports.len()
     );
     assert_unconverged_only_at_rest(s.model_mut(), &run, 1e-4);
-    assert!(bad.iter().all(|&(k, _)| k > 100), "{bad:?}");
     assert_eq!(flipped1, 0, "reflected triangles remain at the end");
     assert!(e1 < 1e-6 * e0, "elastic energy {e0} -> {e1}");
 }
@@ -1047,10 +1047,9 @@ fn backward_euler_survives_1000_m_per_s_on_a_1e9_pa_cloth() {
         "the energy grew by {worst_rise} (relative) in a step"
     );
     assert!(*energies.last().unwrap() < 1e-3 * e0);
-    for (k, r) in &not_converged {
-        // reported, and (with the scene's clamped projection) only at the round-off floor
-        assert!(r.is_finite() && *r < 1e-5, "step {k}: residual {r}");
-    }
+    // Every step converges (with an energy round-off allowance relative to the net energy alone, steps
+    // 12, 15 and 17 ran to the 100-iteration cap at residuals 3e-8..4e-7).
+    assert!(not_converged.is_empty(), "not converged: {not_converged:?}");
 }
 
 // ---------------------------------------------------------------------------------------------------

@@ -38,7 +38,9 @@ use crate::report::Timings;
 ///
 /// Both are scale-free: the same tolerances serve a handkerchief and a sail, in any units. A line search
 /// that finds no decrease when the predicted decrease `-g . dx` is already below the round-off of `Phi`
-/// also ends the iteration as converged (stagnation at the answer).
+/// also ends the iteration as converged (stagnation at the answer). That round-off is estimated as
+/// `eps (8 (|E| + |quad| + F max(rms moved, 1)) + l^2 sum_j |H_jj|)` (`l^2` the area per vertex): the
+/// last term is the size of the elastic energy's terms, which near rest is far above their cancelled sum.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NewtonParams {
     /// Iteration limit per step (per load step in a static solve). Reaching it is not an error; the
@@ -198,6 +200,7 @@ pub(crate) fn minimise(
         return Ok(out);
     }
     let mut mu_hint = params.regularization_start;
+    let area_per_vertex = bounding_diagonal(&x_start).powi(2) / x_start.len() as f64;
     for iteration in 0..=params.max_iterations {
         // --- assembly
         let t0 = Instant::now();
@@ -208,6 +211,20 @@ pub(crate) fn minimise(
             .map_err(|e| eval_error(e, step))?;
         let energy = eval.energy;
         out.projected += eval.projected;
+        // The size of the elastic energy's terms, not of their sum: l^2 sum_j |H_jj| with l^2 = L^2 / n
+        // (the area per vertex of a sheet). Near rest an energy such as neo-Hookean's
+        // `tr C - 2 - 2 ln J` cancels to ~0 while its round-off stays ~eps mu h A per element; the
+        // line search's allowance must see that size, or it cannot tell noise from an increase.
+        let stiffness_energy = {
+            let h = eval.hessian;
+            let col_ptr = h.pattern().col_ptr();
+            let values = h.values();
+            let diagonal: f64 = (0..col_ptr.len() - 1)
+                .filter(|&j| col_ptr[j + 1] > col_ptr[j])
+                .map(|j| values[col_ptr[j + 1] as usize - 1].abs())
+                .sum();
+            diagonal * area_per_vertex
+        };
         let dim = system.dim();
         buffers.g.resize(dim, 0.0);
         buffers.d.resize(dim, 0.0);
@@ -366,8 +383,9 @@ pub(crate) fn minimise(
         // --- line search (Armijo, halving)
         let quad0 = quadratic_part(model, x, problem);
         let phi0 = energy + quad0;
-        let roundoff =
-            8.0 * f64::EPSILON * (energy.abs() + quad0.abs() + force_scale * rms_moved.max(1.0));
+        let roundoff = f64::EPSILON
+            * (8.0 * (energy.abs() + quad0.abs() + force_scale * rms_moved.max(1.0))
+                + stiffness_energy);
         buffers.trial.clear();
         buffers.trial.extend_from_slice(x);
         let free = model.pins().free_vertices().to_vec();
