@@ -195,11 +195,11 @@ def _reflected(run: Run) -> tuple[str, bool]:
         and flipped1 == 0
         and j_min > 1e-50
         and elastic[-1] < 1e-6 * elastic[0]
-        and n.get("residual_max", 1.0) < 1e-4
+        and n.get("unconverged_steps", 1) == 0
     )
     line = (
         f"{flipped0} reflected triangles at the start, {flipped1} at the end; smallest area ratio over the frames "
-        f"{j_min:.2f}; elastic energy {elastic[0]:.3g} -> {elastic[-1]:.2g} J; {newton_line(run)} (only near rest)"
+        f"{j_min:.2f}; elastic energy {elastic[0]:.3g} -> {elastic[-1]:.2g} J; {newton_line(run)}"
     )
     return line, ok
 
@@ -258,7 +258,7 @@ def _huge(run: Run) -> tuple[str, bool]:
         and np.isfinite(total).all()
         and rise <= 1e-9
         and total[-1] < 1e-3 * total[0]
-        and n.get("residual_max", 1.0) < 1e-3
+        and n.get("unconverged_steps", 1) == 0
     )
     line = (
         f"total energy {total[0]:.3g} -> {total[1]:.3g} J after one step -> {total[-1]:.2g} J, largest relative "
@@ -324,7 +324,7 @@ CASES = [
         "normal-flipped triangles: J > 0 for a membrane in 3D); collapsed starts (J = 0) are refused, "
         "see tests/extreme.rs",
         "no NaN, no accepted state with a collapsed triangle, every normal back to +z, energy falls > 1e6x; "
-        "unconverged steps only at the round-off floor (residual < 1e-4)",
+        "every step converged, near rest too",
         _reflected,
     ),
     (
@@ -347,7 +347,7 @@ CASES = [
         "huge velocity, huge stiffness",
         "huge_velocity_stiff.toml",
         "E = 1e9 Pa cloth pinned at one corner, every free vertex at 1000 m/s, backward Euler at dt = 1/30 s",
-        "no NaN, total energy never grows, falls > 1000x, unconverged steps reported with residual < 1e-3",
+        "no NaN, total energy never grows, falls > 1000x, every step converged",
         _huge,
     ),
     (
