@@ -137,12 +137,19 @@ impl OutputDir {
     }
 
     /// Refuses a directory that holds the outputs of another command (`names`, and frame files when
-    /// `frames`), unless `force`. Touches nothing either way: with `force`, [`OutputDir::create`] (or the
+    /// `frames`), unless `force`, and one where a folder sits in the place of one of `names` (even with
+    /// `force`: drape removes only its own files). Touches nothing either way: with `force`, [`OutputDir::create`] (or the
     /// command's own writes) replaces them.
     ///
     /// # Errors
     /// [`CliError::Input`] naming the directory, what is in it and the two fixes.
     pub fn refuse_reuse(&self, force: bool, names: &[&str], frames: bool) -> Result<(), CliError> {
+        if let Some(dir) = names.iter().map(|n| self.root.join(n)).find(|p| p.is_dir()) {
+            return Err(CliError::Input(format!(
+                "{} is a directory in the way of drape's output: remove it or give another --out",
+                dir.display()
+            )));
+        }
         if force {
             return Ok(());
         }
@@ -266,6 +273,15 @@ impl OutputDir {
     pub fn frame_file(step: u64) -> String {
         format!("{FRAMES}/{FRAME_PREFIX}{step:06}.vtu")
     }
+}
+
+/// Writes `text` to `path` atomically (a temporary file in the same directory, then a rename), so a
+/// reader never sees half of it.
+///
+/// # Errors
+/// [`CliError::Failed`] with the file system's message.
+pub fn write_text(path: &Path, text: &str) -> Result<(), CliError> {
+    drape_mesh::io::atomic_write(path, |w| w.write_all(text.as_bytes())).map_err(CliError::failed)
 }
 
 #[cfg(test)]

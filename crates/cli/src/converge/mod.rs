@@ -431,7 +431,7 @@ fn finish(mut study: StudyFile, out: &OutputDir, quiet: bool) -> Result<ExitCode
         .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", dir.display())))?;
     if let Some(shard) = study.shard.clone() {
         let json = serde_json::to_string_pretty(&study).map_err(CliError::failed)?;
-        report::write(&dir.join("study.json"), &json)?;
+        crate::outdir::write_text(&dir.join("study.json"), &json)?;
         if !quiet {
             println!(
                 "drape: shard {shard}: ran {} of {} points; wrote {}/study.json (combine the shards \
@@ -450,9 +450,9 @@ fn finish(mut study: StudyFile, out: &OutputDir, quiet: bool) -> Result<ExitCode
     let svg = report::svg(&study.header, &study.points, &analysis)?;
     study.analysis = Some(analysis);
     let json = serde_json::to_string_pretty(&study).map_err(CliError::failed)?;
-    report::write(&dir.join("study.csv"), &csv)?;
-    report::write(&dir.join("study.json"), &json)?;
-    report::write(&dir.join("study.svg"), &svg)?;
+    crate::outdir::write_text(&dir.join("study.csv"), &csv)?;
+    crate::outdir::write_text(&dir.join("study.json"), &json)?;
+    crate::outdir::write_text(&dir.join("study.svg"), &svg)?;
     if !quiet {
         print!("{table}");
         println!("drape: wrote {}/study.{{csv,json,svg}}", dir.display());

@@ -1,7 +1,6 @@
 //! The study's outputs: the terminal table, study.csv, study.json and study.svg (plotters, SVG backend).
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -242,9 +241,4 @@ pub fn svg(
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     Ok(out)
-}
-
-/// Writes `text` to `path` atomically.
-pub fn write(path: &Path, text: &str) -> Result<(), CliError> {
-    drape_mesh::io::atomic_write(path, |w| w.write_all(text.as_bytes())).map_err(CliError::failed)
 }

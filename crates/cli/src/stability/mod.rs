@@ -40,6 +40,7 @@ use toml::{Table, Value};
 
 use crate::args::StabilityArgs;
 use crate::error::CliError;
+use crate::outdir::{OutputDir, write_text};
 use cell::{Cell, Scheme, Setup};
 use report::{Critical, Parameters, StabilityFile};
 
@@ -182,8 +183,8 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
     }
 
     // The output directory: checked now, created at the end.
-    let out = args.out.clone().unwrap_or_else(|| default_out(&scene_path));
-    check_out(&out, args.force)?;
+    let out = OutputDir::validate(args.out.clone().unwrap_or_else(|| default_out(&scene_path)))?;
+    out.refuse_reuse(args.force, OUTPUTS, false)?;
 
     // One scene per stiffness, all built before anything runs.
     let name = scene_path.display().to_string();
@@ -323,19 +324,20 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
         cells,
         critical,
     };
-    std::fs::create_dir_all(&out)
-        .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", out.display())))?;
+    let root = out.root();
+    std::fs::create_dir_all(root)
+        .map_err(|e| CliError::Failed(format!("cannot create {}: {e}", root.display())))?;
     let json = serde_json::to_string_pretty(&study).map_err(CliError::failed)?;
     let svg = report::svg(&study)?;
-    report::write(&out.join("stability.csv"), &report::cells_csv(&study))?;
-    report::write(&out.join("critical.csv"), &report::critical_csv(&study))?;
-    report::write(&out.join("stability.svg"), &svg)?;
-    report::write(&out.join("stability.json"), &json)?;
+    write_text(&root.join("stability.csv"), &report::cells_csv(&study))?;
+    write_text(&root.join("critical.csv"), &report::critical_csv(&study))?;
+    write_text(&root.join("stability.svg"), &svg)?;
+    write_text(&root.join("stability.json"), &json)?;
     if !args.quiet {
         print!("{}", report::table(&study));
         println!(
             "drape: wrote {}/{{stability.json,stability.csv,critical.csv,stability.svg}}",
-            out.display()
+            root.display()
         );
     }
     Ok(ExitCode::SUCCESS)
@@ -422,48 +424,20 @@ fn positive_list(option: &str, mut v: Vec<f64>, unit: &str) -> Result<Vec<f64>, 
     Ok(v)
 }
 
+/// What `drape stability` writes (and, without `--force`, refuses to overwrite).
+const OUTPUTS: &[&str] = &[
+    "stability.json",
+    "stability.csv",
+    "critical.csv",
+    "stability.svg",
+];
+
 fn default_out(scene: &Path) -> PathBuf {
     let stem = scene
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
     PathBuf::from("drape-out").join(format!("{stem}-stability"))
-}
-
-/// `out` may be created (or reused with `--force`); creates nothing.
-fn check_out(out: &Path, force: bool) -> Result<(), CliError> {
-    if out.as_os_str().is_empty() {
-        return Err(CliError::Input(
-            "--out is empty: give a directory, for example --out stability".into(),
-        ));
-    }
-    if out.exists() && !out.is_dir() {
-        return Err(CliError::Input(format!(
-            "output directory {} exists and is not a directory: give another --out",
-            out.display()
-        )));
-    }
-    if out.join("stability.json").exists() && !force {
-        return Err(CliError::Input(format!(
-            "{} already holds a stability study (stability.json): give --force to overwrite it, or \
-             another --out",
-            out.display()
-        )));
-    }
-    for name in [
-        "stability.json",
-        "stability.csv",
-        "critical.csv",
-        "stability.svg",
-    ] {
-        if out.join(name).is_dir() {
-            return Err(CliError::Input(format!(
-                "{} is a directory in the way of drape's output: remove it or give another --out",
-                out.join(name).display()
-            )));
-        }
-    }
-    Ok(())
 }
 
 fn progress(total: u64, visible: bool) -> ProgressBar {

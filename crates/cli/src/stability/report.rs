@@ -1,7 +1,6 @@
 //! The study's outputs: stability.json, stability.csv, critical.csv, stability.svg and the terminal table.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -315,9 +314,4 @@ pub fn svg(s: &StabilityFile) -> Result<String, CliError> {
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     Ok(out)
-}
-
-/// Writes `text` to `path` atomically.
-pub fn write(path: &Path, text: &str) -> Result<(), CliError> {
-    drape_mesh::io::atomic_write(path, |w| w.write_all(text.as_bytes())).map_err(CliError::failed)
 }
