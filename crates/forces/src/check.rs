@@ -370,20 +370,6 @@ fn ratio(diff2: f64, ref2: f64) -> f64 {
     }
 }
 
-/// A seeded stream of uniform numbers in `[-1, 1)` (splitmix64): reproducible without a dependency.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
-}
-
 impl<E: ElementEnergy<N> + 'static, const N: usize> CheckableTerm for Checkable<E, N>
 where
     Stencil<N>: SupportedStencil<N>,
@@ -393,7 +379,7 @@ where
     }
 
     fn perturbed(&self, x: &[Vector3<f64>], amplitude: f64, seed: u64) -> Vec<Vector3<f64>> {
-        let mut rng = SplitMix(seed);
+        let mut rng = crate::SplitMix64::new(seed);
         x.iter()
             .enumerate()
             .map(|(v, p)| {
@@ -402,7 +388,7 @@ where
                 } else {
                     0.0
                 };
-                p + Vector3::new(rng.next(), rng.next(), rng.next()) * scale
+                p + Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * scale
             })
             .collect()
     }

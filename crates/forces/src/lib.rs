@@ -90,6 +90,7 @@ mod pattern;
 mod potential;
 mod projection;
 mod reduced;
+mod rng;
 mod stencil;
 
 pub use ad::Ad;
@@ -107,4 +108,5 @@ pub use pattern::{
 pub use potential::{Evaluation, Potential, TermValue};
 pub use projection::{Projection, hessian_eigenvalues, project_derivatives, project_hessian};
 pub use reduced::ReducedAd;
+pub use rng::SplitMix64;
 pub use stencil::{CERTIFY_SHIFT, Stencil, SupportedStencil};

@@ -88,7 +88,7 @@ pub use field::{Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, Force
 pub use implicit::{BackwardEuler, BaraffWitkin, Bdf2, LinearParams};
 pub use linear::SolverKind;
 pub use model::{Energies, Model};
-pub use newton::NewtonParams;
+pub use newton::{NewtonParams, bounding_diagonal};
 pub use pins::{Motion, Pin, Pins};
 pub use report::{Integrator, StepReport, Timings};
 pub use run::{RunSummary, run};

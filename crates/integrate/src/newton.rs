@@ -457,8 +457,9 @@ pub(crate) fn rms_velocity(model: &Model, v: &[Vector3<f64>]) -> f64 {
         .sqrt()
 }
 
-/// The diagonal of the bounding box of `x` (m).
-pub(crate) fn bounding_diagonal(x: &[Vector3<f64>]) -> f64 {
+/// The diagonal of the bounding box of `x` (m): the length scale drape's scale-free tolerances and
+/// energy bounds use. `0` for no points.
+pub fn bounding_diagonal(x: &[Vector3<f64>]) -> f64 {
     let mut lo = Vector3::repeat(f64::INFINITY);
     let mut hi = Vector3::repeat(f64::NEG_INFINITY);
     for p in x {

@@ -45,16 +45,11 @@ pub fn critical_time_step(model: &mut Model, x: &[Vector3<f64>]) -> Result<f64, 
         .map_err(|e| eval_error(e, None))?;
     let h = eval.hessian;
     let mut z = vec![0.0; 3 * n];
-    // splitmix64: a fixed, well-spread start vector
-    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    // a fixed, well-spread start vector
+    let mut rng = drape_forces::SplitMix64::new(0x9E37_79B9_7F4A_7C15);
     for &v in &free {
         for k in 0..3 {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut r = s;
-            r = (r ^ (r >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            r = (r ^ (r >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            r ^= r >> 31;
-            z[3 * v as usize + k] = (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            z[3 * v as usize + k] = rng.uniform() - 0.5;
         }
     }
     let normalise = |z: &mut [f64]| {

@@ -539,7 +539,7 @@ pub(crate) fn initial_positions(
             amplitude,
             seed,
         } => {
-            let mut rng = SplitMix64(seed);
+            let mut rng = drape_forces::SplitMix64::new(seed);
             let n = rest.len() as f64;
             let centroid = rest.iter().sum::<Vector3<f64>>() / n;
             Ok(rest
@@ -558,26 +558,6 @@ pub(crate) fn initial_positions(
                 })
                 .collect())
         }
-    }
-}
-
-/// SplitMix64 (Steele, Lea and Flood, "Fast splittable pseudorandom number generators", OOPSLA 2014):
-/// a tiny generator with a fixed, documented stream, so a seeded start is the same on every platform and
-/// every version of every dependency.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)`, 53 random bits.
-    fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 }
 

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use drape_integrate::{
     BackwardEuler, BaraffWitkin, Bdf2, ForwardEuler, GROWTH_LIMIT, IntegrateError, Integrator,
-    NewtonParams, State, SymplecticEuler,
+    NewtonParams, State, SymplecticEuler, bounding_diagonal,
 };
 use drape_scene::Scene;
 use nalgebra::Vector3;
@@ -154,9 +154,9 @@ impl Setup {
         let rest_lengths: Vec<f64> = edges.iter().map(|[a, b]| (x[*a] - x[*b]).norm()).collect();
         let mean_edge = rest_lengths.iter().sum::<f64>() / rest_lengths.len().max(1) as f64;
         let mut initial = scene.initial_state();
-        let mut rng = SplitMix(SEED);
+        let mut rng = drape_forces::SplitMix64::new(SEED);
         for (i, xi) in initial.x.iter_mut().enumerate() {
-            let u = Vector3::new(rng.uniform(), rng.uniform(), rng.uniform());
+            let u = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric());
             if !scene.model().pins().is_pinned(i) {
                 *xi += u * (amplitude * mean_edge);
             }
@@ -391,17 +391,6 @@ fn max_strain(edges: &[[usize; 2]], rest_lengths: &[f64], x: &[Vector3<f64>]) ->
         .fold(0.0, f64::max)
 }
 
-/// The diagonal of the bounding box of `x` (m).
-fn bounding_diagonal(x: &[Vector3<f64>]) -> f64 {
-    let mut lo = Vector3::repeat(f64::INFINITY);
-    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-    for p in x {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    if x.is_empty() { 0.0 } else { (hi - lo).norm() }
-}
-
 /// The result of a bisection: the largest dt found stable and the smallest found unstable.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Bracket {
@@ -471,19 +460,4 @@ pub fn bisect(
     b.stable = Some(lo);
     b.unstable = Some(hi);
     b
-}
-
-/// splitmix64: a small, well-spread, reproducible generator.
-struct SplitMix(u64);
-
-impl SplitMix {
-    /// Uniform in `[-1, 1)`.
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut r = self.0;
-        r = (r ^ (r >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        r = (r ^ (r >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        r ^= r >> 31;
-        2.0 * ((r >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-    }
 }
