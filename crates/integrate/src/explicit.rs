@@ -2,7 +2,6 @@
 
 use std::time::Instant;
 
-use nalgebra::Vector3;
 
 use crate::error::IntegrateError;
 use crate::model::{Model, Monitor, eval_error};
@@ -78,6 +77,9 @@ fn explicit_step(
     dt: f64,
     symplectic: bool,
 ) -> Result<StepReport, IntegrateError> {
+    if model.has_directors() {
+        return Err(directors_unsupported());
+    }
     let step = model.begin_step(state, dt)?;
     let t0 = Instant::now();
     let n = model.num_vertices();
@@ -96,16 +98,16 @@ fn explicit_step(
     let h = dt;
     let mut x = state.x.clone();
     let mut v = state.v.clone();
-    for &i in model.pins().free_vertices() {
-        let i = i as usize;
-        let force = Vector3::new(f[3 * i], f[3 * i + 1], f[3 * i + 2]) - state.v[i] * a;
+    for &d in model.pins().free_dofs() {
+        let (i, c) = (d as usize / 3, d as usize % 3);
+        let force = f[d as usize] - state.v[i][c] * a;
         let accel = force / model.masses()[i];
         if symplectic {
-            v[i] = state.v[i] + accel * h;
-            x[i] = state.x[i] + v[i] * h;
+            v[i][c] = state.v[i][c] + accel * h;
+            x[i][c] = state.x[i][c] + v[i][c] * h;
         } else {
-            x[i] = state.x[i] + state.v[i] * h;
-            v[i] = state.v[i] + accel * h;
+            x[i][c] = state.x[i][c] + state.v[i][c] * h;
+            v[i][c] = state.v[i][c] + accel * h;
         }
     }
     let t = state.t + h;
@@ -123,6 +125,17 @@ fn explicit_step(
         },
         ..StepReport::default()
     })
+}
+
+/// The error an explicit integrator (or the explicit critical time step) gives for a model with director
+/// unknowns.
+pub(crate) fn directors_unsupported() -> IntegrateError {
+    IntegrateError::Unsupported {
+        what: "an explicit integrator (forward-euler, symplectic-euler) on a model with director unknowns \
+               (midedge-bending)",
+        fix: "directors carry no mass, so an explicit step has no acceleration for them; use backward-euler, \
+              bdf2 or baraff-witkin, which solve for the directors in the same Newton system as the positions",
+    }
 }
 
 /// Checks the energy of the state at the start of an explicit step against the run's reference.

@@ -225,3 +225,63 @@ impl ForceField for Aerodynamic {
         }
     }
 }
+
+/// Dead point loads: a constant force `f_k` (N) on vertex `v_k`, the `[[force]]` of a scene.
+///
+/// Conservative (potential `-sum f_k . x_{v_k}`) but kept with the fields, so that it is part of the
+/// external load `f_ext` that a static solve scales with gravity ([`crate::solve_static_with_load_scale`]):
+/// load stepping ramps it. A vertex may appear more than once; its forces add.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointLoads {
+    loads: Vec<(u32, Vector3<f64>)>,
+}
+
+impl PointLoads {
+    /// The loads `(vertex, force)` on a mesh of `num_vertices` vertices.
+    ///
+    /// # Errors
+    /// [`IntegrateError::InvalidParameter`] for a non-finite force, [`IntegrateError::SizeMismatch`] for a
+    /// vertex out of range.
+    pub fn new(
+        num_vertices: usize,
+        loads: Vec<(u32, Vector3<f64>)>,
+    ) -> Result<PointLoads, crate::IntegrateError> {
+        for &(v, f) in &loads {
+            if v as usize >= num_vertices {
+                return Err(crate::IntegrateError::SizeMismatch {
+                    what: "point-load vertex",
+                    found: v as usize,
+                    expected: num_vertices,
+                    fix: "load a vertex of the mesh",
+                });
+            }
+            if let Some(&c) = f.iter().find(|c| !c.is_finite()) {
+                return Err(crate::IntegrateError::InvalidParameter {
+                    parameter: "point load",
+                    value: c,
+                    allowed: "finite (N)",
+                });
+            }
+        }
+        Ok(PointLoads { loads })
+    }
+
+    /// The loads.
+    pub fn loads(&self) -> &[(u32, Vector3<f64>)] {
+        &self.loads
+    }
+}
+
+impl ForceField for PointLoads {
+    fn name(&self) -> &'static str {
+        "point-loads"
+    }
+
+    fn add_force(&self, _x: &[Vector3<f64>], _v: &[Vector3<f64>], _t: f64, f: &mut [f64]) {
+        for &(v, load) in &self.loads {
+            for k in 0..3 {
+                f[3 * v as usize + k] += load[k];
+            }
+        }
+    }
+}

@@ -161,13 +161,17 @@ fn weights(
     x_pred: &[Vector3<f64>],
     z: &[Vector3<f64>],
 ) -> (Vec<f64>, Vec<Vector3<f64>>) {
-    let a = model.drag();
     let mut c = Vec::with_capacity(x_pred.len());
     let mut y = Vec::with_capacity(x_pred.len());
-    for (i, m) in model.masses().iter().enumerate() {
-        let (ci, di) = (alpha * m, beta * a);
+    for i in 0..x_pred.len() {
+        let (ci, di) = (alpha * model.node_mass(i), beta * model.node_drag(i));
         c.push(ci + di);
-        y.push((x_pred[i] * ci + z[i] * di) / (ci + di));
+        // a director node has no inertia: its target is irrelevant (c = 0)
+        y.push(if ci + di > 0.0 {
+            (x_pred[i] * ci + z[i] * di) / (ci + di)
+        } else {
+            x_pred[i]
+        });
     }
     (c, y)
 }
@@ -190,7 +194,7 @@ fn report(t: f64, o: &Outcome) -> StepReport {
 fn step_scale(model: &Model, state: &State, h: f64) -> f64 {
     let v = rms_velocity(model, &state.v)
         + model.gravity().norm() * h
-        + 1e-6 * bounding_diagonal(&state.x) / h;
+        + 1e-6 * bounding_diagonal(&state.x[..model.num_vertices()]) / h;
     v * h
 }
 
@@ -220,7 +224,7 @@ fn implicit_step(
     scheme: ImplicitScheme<'_>,
 ) -> Result<StepReport, IntegrateError> {
     let t0 = Instant::now();
-    let n = model.num_vertices();
+    let n = model.num_nodes();
     let mut f_ext = vec![0.0; 3 * n];
     model.external_force(&state.x, &state.v, state.t, 1.0, &mut f_ext);
     model.check_external(&f_ext, Some(step))?;
@@ -433,7 +437,7 @@ impl Integrator for BaraffWitkin {
         let p = self.params;
         let mut timings = Timings::default();
         let t0 = Instant::now();
-        let n = model.num_vertices();
+        let n = model.num_nodes();
         let a = model.drag();
         let t = state.t + h;
         let mut f = vec![0.0; 3 * n];
@@ -447,7 +451,7 @@ impl Integrator for BaraffWitkin {
         for pin in model.pins().pins() {
             let i = pin.vertex as usize;
             let dvi = (x_pinned[i] - state.x[i]) / h - state.v[i];
-            for k in 0..3 {
+            for k in (0..3).filter(|&k| pin.holds(k)) {
                 dv_p[3 * i + k] = dvi[k];
             }
         }
@@ -465,23 +469,22 @@ impl Integrator for BaraffWitkin {
         if !pins.is_empty() {
             eval.hessian.mul_vec(&dv_p, &mut hp);
         }
-        let free = pins.free_vertices();
+        let free = pins.free_dofs();
         let dim = system.dim();
         self.rhs.resize(dim, 0.0);
         self.d.resize(dim, 0.0);
-        for (k, &v) in free.iter().enumerate() {
-            let i = v as usize;
-            for c in 0..3 {
-                let j = 3 * i + c;
-                let force = f[j] - a * flat_v[j] - eval.gradient[j];
-                self.rhs[3 * k + c] = (force - h * hv[j]) / h - hp[j];
-                self.d[3 * k + c] = masses[i] / (h * h) + a / h;
-            }
+        for (k, &d) in free.iter().enumerate() {
+            let (j, i) = (d as usize, d as usize / 3);
+            // a director node (i >= masses.len()) has neither mass nor drag
+            let (m, a) = (masses.get(i).copied().unwrap_or(0.0), if i < masses.len() { a } else { 0.0 });
+            let force = f[j] - a * flat_v[j] - eval.gradient[j];
+            self.rhs[k] = (force - h * hv[j]) / h - hp[j];
+            self.d[k] = m / (h * h) + a / h;
         }
         if let Some(k) = self.rhs.iter().position(|v| !v.is_finite()) {
             return Err(IntegrateError::NonFinite {
                 step: Some(step),
-                vertex: free[k / 3] as usize,
+                vertex: free[k] as usize / 3,
                 term: "Baraff-Witkin right-hand side".into(),
             });
         }
@@ -544,10 +547,12 @@ impl Integrator for BaraffWitkin {
         let free = free.to_vec();
         let mut x = state.x.clone();
         let mut v = state.v.clone();
-        for (k, &i) in free.iter().enumerate() {
-            let i = i as usize;
-            v[i] += Vector3::new(self.rhs[3 * k], self.rhs[3 * k + 1], self.rhs[3 * k + 2]);
-            x[i] += v[i] * h;
+        for (k, &d) in free.iter().enumerate() {
+            let (i, c) = (d as usize / 3, d as usize % 3);
+            v[i][c] += self.rhs[k];
+        }
+        for (xi, vi) in x.iter_mut().zip(&v) {
+            *xi += vi * h;
         }
         model.pins().apply(&mut x, &mut v, t);
         let next = State { x, v, t };

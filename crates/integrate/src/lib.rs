@@ -84,12 +84,14 @@ mod statics;
 
 pub use error::IntegrateError;
 pub use explicit::{ForwardEuler, GROWTH_LIMIT, SymplecticEuler};
-pub use field::{Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, ForceField};
+pub use field::{
+    Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, ForceField, PointLoads,
+};
 pub use implicit::{BackwardEuler, BaraffWitkin, Bdf2, LinearParams};
 pub use linear::SolverKind;
 pub use model::{Energies, Model};
 pub use newton::{NewtonParams, bounding_diagonal};
-pub use pins::{Motion, Pin, Pins};
+pub use pins::{Components, Motion, Pin, Pins};
 pub use report::{Integrator, StepReport, Timings};
 pub use run::{RunSummary, run};
 pub use stability::{POWER_ITERATIONS, critical_time_step};

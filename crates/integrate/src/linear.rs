@@ -2,7 +2,7 @@
 //!
 //! The potential's Hessian is the upper triangle of a `3n x 3n` matrix in CSC form with `u32` indices,
 //! its diagonal the last entry of each column. [`ReducedSystem::new`] keeps the columns and rows of the
-//! free vertices only, renumbered, in the same order, so the reduced matrix is again upper CSC with the
+//! free DOFs only, renumbered, in the same order, so the reduced matrix is again upper CSC with the
 //! diagonal last; it remembers for every reduced entry the index of the Hessian value it copies (`src`).
 //! A refill is then one gather plus a diagonal add, `O(nnz)`, no search, no allocation. The Cholesky
 //! symbolic analysis (AMD ordering, elimination tree, supernodes) runs once, on first use; the numeric
@@ -72,26 +72,23 @@ struct CgBuffers {
 }
 
 impl ReducedSystem {
-    /// The reduced pattern of `pattern` over the free vertices of `pins`.
+    /// The reduced pattern of `pattern` over the free DOFs of `pins`.
     pub fn new(pattern: &HessianPattern, pins: &Pins) -> ReducedSystem {
         let n = pattern.num_vertices();
         let full_col_ptr = pattern.col_ptr();
         let full_row_idx = pattern.row_idx();
         // full DOF -> reduced DOF (u32::MAX for pinned)
         let mut reduced = vec![u32::MAX; 3 * n];
-        let mut dofs = Vec::with_capacity(3 * pins.free_vertices().len());
-        for &v in pins.free_vertices() {
-            for c in 0..3 {
-                reduced[3 * v as usize + c] = dofs.len() as u32;
-                dofs.push(3 * v + c as u32);
-            }
+        let dofs = pins.free_dofs();
+        for (k, &d) in dofs.iter().enumerate() {
+            reduced[d as usize] = k as u32;
         }
         let dim = dofs.len();
         let mut col_ptr = Vec::with_capacity(dim + 1);
         col_ptr.push(0u32);
         let mut row_idx = Vec::new();
         let mut src = Vec::new();
-        for &full_col in &dofs {
+        for &full_col in dofs {
             let (a, b) = (
                 full_col_ptr[full_col as usize] as usize,
                 full_col_ptr[full_col as usize + 1] as usize,
@@ -118,7 +115,7 @@ impl ReducedSystem {
         }
     }
 
-    /// The number of unknowns (3 x free vertices).
+    /// The number of unknowns (the free DOFs).
     pub fn dim(&self) -> usize {
         self.dim
     }

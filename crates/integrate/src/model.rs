@@ -92,11 +92,18 @@ impl Model {
     /// A model with masses `masses` (kg, one per vertex, each finite and `> 0`) and the potential
     /// `potential`; no gravity, no drag, no fields, no pins.
     ///
+    /// **Nodes beyond the vertices.** The potential's unknowns are *nodes* of three DOFs each. The first
+    /// `masses.len()` are the mesh vertices; a potential with more nodes than masses (a midedge shell, whose
+    /// director nodes follow the vertices, see docs/architecture.md) makes the extra nodes **director
+    /// nodes**: massless, without drag or loads, their component `x` the director angle (rad) and their
+    /// components `y`, `z` unused, held by structural pins ([`crate::Components::YZ`]) so that every linear
+    /// system eliminates them. The model's states then carry one entry per node ([`Model::state`]).
+    ///
     /// # Errors
-    /// [`IntegrateError::SizeMismatch`] when the masses do not match the potential's vertex count,
+    /// [`IntegrateError::SizeMismatch`] when there are more masses than the potential has nodes,
     /// [`IntegrateError::InvalidParameter`] for a mass that is not finite and positive.
     pub fn new(masses: Vec<f64>, potential: Potential) -> Result<Model, IntegrateError> {
-        if masses.len() != potential.num_vertices() {
+        if masses.len() > potential.num_vertices() || masses.is_empty() {
             return Err(IntegrateError::SizeMismatch {
                 what: "masses",
                 found: masses.len(),
@@ -112,7 +119,7 @@ impl Model {
             });
         }
         let n = masses.len();
-        Ok(Model {
+        let mut model = Model {
             masses,
             potential,
             gravity: Vector3::zeros(),
@@ -122,7 +129,69 @@ impl Model {
             system: None,
             steps: 0,
             monitor: None,
-        })
+        };
+        model.pins = model.with_structural_pins(Pins::none(n))?;
+        Ok(model)
+    }
+
+    /// `pins` (on the vertices or on every node) extended to every node, with the director nodes' unused
+    /// components held. A pin the caller put on a director node (a clamped edge) gains `y` and `z`.
+    fn with_structural_pins(&self, pins: Pins) -> Result<Pins, IntegrateError> {
+        let (n, nodes) = (self.masses.len(), self.num_nodes());
+        if pins.num_vertices() == nodes && n == nodes {
+            return Ok(pins);
+        }
+        if pins.num_vertices() != n && pins.num_vertices() != nodes {
+            return Err(IntegrateError::SizeMismatch {
+                what: "pins' mesh",
+                found: pins.num_vertices(),
+                expected: n,
+                fix: "build the pins with the model's vertex count",
+            });
+        }
+        pins.extended(nodes, n)
+    }
+
+    /// A state at rest at the vertex positions `x` (one per vertex), with every director at 0, at
+    /// `t = 0`: the start of a run on this model.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] unless `x` has one position per vertex (or per node).
+    pub fn state(&self, x: Vec<Vector3<f64>>) -> Result<State, IntegrateError> {
+        let (n, nodes) = (self.masses.len(), self.num_nodes());
+        if x.len() != n && x.len() != nodes {
+            return Err(IntegrateError::SizeMismatch {
+                what: "positions",
+                found: x.len(),
+                expected: n,
+                fix: "give one position per vertex of the mesh the model was built on",
+            });
+        }
+        let mut x = x;
+        x.resize(nodes, Vector3::zeros());
+        Ok(State::new(x))
+    }
+
+    /// The number of nodes: the vertices, then the director nodes (if any).
+    pub fn num_nodes(&self) -> usize {
+        self.potential.num_vertices()
+    }
+
+    /// Whether the model has unknowns beyond vertex positions (massless director nodes).
+    pub fn has_directors(&self) -> bool {
+        self.num_nodes() > self.masses.len()
+    }
+
+    /// The mass of node `i` (kg): the vertex's lumped mass, 0 for a director node.
+    #[inline]
+    pub fn node_mass(&self, i: usize) -> f64 {
+        self.masses.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// The drag coefficient of node `i` (N s/m): the model's drag on a vertex, 0 on a director node.
+    #[inline]
+    pub fn node_drag(&self, i: usize) -> f64 {
+        if i < self.masses.len() { self.drag } else { 0.0 }
     }
 
     /// The same model under uniform gravity `g` (m/s^2): the load `m_i g` on every vertex.
@@ -146,25 +215,19 @@ impl Model {
         self
     }
 
-    /// The same model with these pins (replacing any earlier ones).
+    /// The same model with these pins (replacing any earlier ones). Pins are built on the mesh's vertex
+    /// count (or on the model's node count, to hold a director node: a clamped edge); the director nodes'
+    /// structural pins are added here.
     ///
     /// # Errors
     /// [`IntegrateError::SizeMismatch`] when the pins were built for another vertex count.
     pub fn with_pins(mut self, pins: Pins) -> Result<Self, IntegrateError> {
-        if pins.num_vertices() != self.masses.len() {
-            return Err(IntegrateError::SizeMismatch {
-                what: "pins' mesh",
-                found: pins.num_vertices(),
-                expected: self.masses.len(),
-                fix: "build the pins with the model's vertex count",
-            });
-        }
-        self.pins = pins;
+        self.pins = self.with_structural_pins(pins)?;
         self.system = None;
         Ok(self)
     }
 
-    /// The number of vertices.
+    /// The number of vertices (the nodes that carry mass; see [`Model::num_nodes`]).
     pub fn num_vertices(&self) -> usize {
         self.masses.len()
     }
@@ -221,16 +284,16 @@ impl Model {
         self.steps = 0;
         self.monitor = None;
         let restarted = self.pins.restarted();
-        if restarted.free_vertices() != self.pins.free_vertices() {
+        if restarted.free_dofs() != self.pins.free_dofs() {
             // a pin released during the last run holds again: the free set changed
             self.system = None;
         }
         self.pins = restarted;
     }
 
-    /// The size of the reduced (free-DOF) linear system: 3 x the number of free vertices.
+    /// The size of the reduced (free-DOF) linear system: the number of free DOFs.
     pub fn free_dofs(&self) -> usize {
-        3 * self.pins.free_vertices().len()
+        self.pins.free_dofs().len()
     }
 
     /// The reduced (free-DOF) linear system's dimension and stored upper-triangle entries, building its
@@ -295,7 +358,7 @@ impl Model {
     }
 
     pub(crate) fn check_state(&self, state: &State) -> Result<(), IntegrateError> {
-        let n = self.masses.len();
+        let n = self.num_nodes();
         for (what, found) in [
             ("state positions", state.x.len()),
             ("state velocities", state.v.len()),
@@ -305,7 +368,7 @@ impl Model {
                     what,
                     found,
                     expected: n,
-                    fix: "use a state of the mesh the model was built on",
+                    fix: "use a state of the mesh the model was built on (Model::state builds one)",
                 });
             }
         }
@@ -334,7 +397,7 @@ impl Model {
         self.steps += 1;
     }
 
-    /// `f = scale (M g + fields(x, v, t))` (N), `3n` entries, overwritten.
+    /// `f = scale (M g + fields(x, v, t))` (N), `3 nodes` entries, overwritten (zero on director nodes).
     pub(crate) fn external_force(
         &self,
         x: &[Vector3<f64>],
@@ -343,13 +406,15 @@ impl Model {
         scale: f64,
         f: &mut [f64],
     ) {
+        f.fill(0.0);
         for (i, m) in self.masses.iter().enumerate() {
             for k in 0..3 {
                 f[3 * i + k] = m * self.gravity[k];
             }
         }
+        let n = self.masses.len();
         for field in &self.fields {
-            field.add_force(x, v, t, f);
+            field.add_force(&x[..n], &v[..n], t, &mut f[..3 * n]);
         }
         if scale != 1.0 {
             f.iter_mut().for_each(|v| *v *= scale);

@@ -169,17 +169,30 @@ pub(crate) struct Buffers {
     trial: Vec<Vector3<f64>>,
 }
 
-/// The part of `Phi` that is not the elastic energy, over the free vertices.
+/// The part of `Phi` that is not the elastic energy, over the free DOFs.
 fn quadratic_part(model: &Model, x: &[Vector3<f64>], p: &Problem) -> f64 {
     let mut q = 0.0;
-    for &v in model.pins().free_vertices() {
-        let i = v as usize;
-        q += 0.5 * p.c[i] * (x[i] - p.y[i]).norm_squared();
-        for k in 0..3 {
-            q -= p.f_ext[3 * i + k] * x[i][k];
-        }
+    for &d in model.pins().free_dofs() {
+        let (i, k) = (d as usize / 3, d as usize % 3);
+        q += 0.5 * p.c[i] * (x[i][k] - p.y[i][k]).powi(2);
+        q -= p.f_ext[d as usize] * x[i][k];
     }
     q
+}
+
+/// The weight of each free DOF in Newton's norms: 1 for a vertex coordinate (m, N); for a director
+/// angle (rad, J/rad) the length `l`, so that `w dphi` is a displacement (the director tip over an element)
+/// and `g / w` a force. `l^2` is the area per vertex.
+fn dof_weights(model: &Model, l: f64, out: &mut Vec<f64>) {
+    let n = model.num_vertices();
+    out.clear();
+    out.extend(
+        model
+            .pins()
+            .free_dofs()
+            .iter()
+            .map(|&d| if (d as usize) < 3 * n { 1.0 } else { l }),
+    );
 }
 
 /// Minimises `Phi` from `x` (pinned vertices already at their prescribed positions), in place.
@@ -194,18 +207,21 @@ pub(crate) fn minimise(
     params.validate()?;
     let mut out = Outcome::default();
     let x_start = x.clone();
-    let num_free = model.pins().free_vertices().len();
+    let num_free = model.pins().free_dofs().len();
     if num_free == 0 {
         out.converged = true;
         return Ok(out);
     }
     let mut mu_hint = params.regularization_start;
-    let area_per_vertex = bounding_diagonal(&x_start).powi(2) / x_start.len() as f64;
+    let nv = model.num_vertices();
+    let area_per_vertex = bounding_diagonal(&x_start[..nv]).powi(2) / nv as f64;
+    let mut weights = Vec::new();
+    dof_weights(model, area_per_vertex.sqrt(), &mut weights);
     for iteration in 0..=params.max_iterations {
         // --- assembly
         let t0 = Instant::now();
         let (system, potential, pins, _) = model.system_and_potential();
-        let free = pins.free_vertices();
+        let free = pins.free_dofs();
         let eval = potential
             .gradient_hessian(x, params.projection)
             .map_err(|e| eval_error(e, step))?;
@@ -229,26 +245,27 @@ pub(crate) fn minimise(
         buffers.g.resize(dim, 0.0);
         buffers.d.resize(dim, 0.0);
         let (mut n_ext, mut n_int, mut n_in) = (0.0, 0.0, 0.0);
-        for (k, &v) in free.iter().enumerate() {
-            let i = v as usize;
-            let inertia = (x[i] - problem.y[i]) * problem.c[i];
-            for c in 0..3 {
-                let (gi, fe, ii) = (
-                    eval.gradient[3 * i + c],
-                    problem.f_ext[3 * i + c],
-                    inertia[c],
-                );
-                buffers.g[3 * k + c] = ii + gi - fe;
-                buffers.d[3 * k + c] = problem.c[i];
-                n_ext += fe * fe;
-                n_int += gi * gi;
-                n_in += ii * ii;
-            }
+        for (k, &d) in free.iter().enumerate() {
+            let (j, i, c) = (d as usize, d as usize / 3, d as usize % 3);
+            let w = weights[k];
+            let (gi, fe, ii) = (
+                eval.gradient[j],
+                problem.f_ext[j],
+                (x[i][c] - problem.y[i][c]) * problem.c[i],
+            );
+            buffers.g[k] = ii + gi - fe;
+            buffers.d[k] = problem.c[i];
+            n_ext += (fe / w).powi(2);
+            n_int += (gi / w).powi(2);
+            n_in += (ii / w).powi(2);
         }
         // the elastic forces of the pinned DOFs are the reactions: part of the forces in balance
         for pin in pins.pins() {
             let i = pin.vertex as usize;
-            for c in 0..3 {
+            if i >= nv {
+                continue; // a director's unused slots carry no force; a clamped director's reaction is a moment
+            }
+            for c in (0..3).filter(|&c| pin.holds(c)) {
                 n_int += eval.gradient[3 * i + c] * eval.gradient[3 * i + c];
             }
         }
@@ -256,16 +273,22 @@ pub(crate) fn minimise(
         let floor = problem.step_scale
             * free
                 .iter()
-                .map(|&v| 3.0 * problem.c[v as usize].powi(2))
+                .map(|&d| problem.c[d as usize / 3].powi(2))
                 .sum::<f64>()
                 .sqrt();
         let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt() + floor;
-        let g_norm = buffers.g.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let g_norm = buffers
+            .g
+            .iter()
+            .zip(&weights)
+            .map(|(v, w)| (v / w).powi(2))
+            .sum::<f64>()
+            .sqrt();
         if !g_norm.is_finite() {
             let k = buffers.g.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(IntegrateError::NonFinite {
                 step,
-                vertex: free[k / 3] as usize,
+                vertex: free[k] as usize / 3,
                 term: "Newton gradient".into(),
             });
         }
@@ -370,11 +393,25 @@ pub(crate) fn minimise(
         // --- step criterion on the full Newton step
         let t0 = Instant::now();
         let dx = &buffers.rhs;
-        let rms_dx = (dx.iter().map(|v| v * v).sum::<f64>() / num_free as f64).sqrt();
-        let rms_moved = (free
-            .iter()
-            .map(|&v| (x[v as usize] - x_start[v as usize]).norm_squared())
-            .sum::<f64>()
+        // per-DOF mean squares times 3: the same per-vertex RMS as before when every vertex is free
+        let rms_dx = (3.0
+            * dx.iter()
+                .zip(&weights)
+                .map(|(v, w)| (v * w).powi(2))
+                .sum::<f64>()
+            / num_free as f64)
+            .sqrt();
+        let rms_moved = (3.0
+            * model
+                .pins()
+                .free_dofs()
+                .iter()
+                .zip(&weights)
+                .map(|(&d, w)| {
+                    let (i, c) = (d as usize / 3, d as usize % 3);
+                    ((x[i][c] - x_start[i][c]) * w).powi(2)
+                })
+                .sum::<f64>()
             / num_free as f64)
             .sqrt();
         let small_step = rms_dx <= params.step_tolerance * (problem.step_scale + rms_moved);
@@ -388,15 +425,14 @@ pub(crate) fn minimise(
                 + stiffness_energy);
         buffers.trial.clear();
         buffers.trial.extend_from_slice(x);
-        let free = model.pins().free_vertices().to_vec();
+        let free = model.pins().free_dofs().to_vec();
         let mut alpha = 1.0;
         let mut accepted = false;
         let mut last_error: Option<EvalError> = None;
         for _ in 0..=params.max_backtracks {
-            for (k, &v) in free.iter().enumerate() {
-                let i = v as usize;
-                buffers.trial[i] =
-                    x[i] + Vector3::new(dx[3 * k], dx[3 * k + 1], dx[3 * k + 2]) * alpha;
+            for (k, &d) in free.iter().enumerate() {
+                let (i, c) = (d as usize / 3, d as usize % 3);
+                buffers.trial[i][c] = x[i][c] + dx[k] * alpha;
             }
             match model.potential().value(&buffers.trial) {
                 Ok(e) => {
@@ -443,15 +479,23 @@ pub(crate) fn minimise(
     Ok(out)
 }
 
-/// The root mean square of the vertex velocities over the free vertices (m/s).
+/// The root mean square of the vertex velocities over the free vertex DOFs (m/s; per vertex, so 3x the
+/// mean square per DOF).
 pub(crate) fn rms_velocity(model: &Model, v: &[Vector3<f64>]) -> f64 {
-    let free = model.pins().free_vertices();
+    let n = model.num_vertices();
+    let free: Vec<u32> = model
+        .pins()
+        .free_dofs()
+        .iter()
+        .copied()
+        .filter(|&d| (d as usize) < 3 * n)
+        .collect();
     if free.is_empty() {
         return 0.0;
     }
-    (free
+    (3.0 * free
         .iter()
-        .map(|&i| v[i as usize].norm_squared())
+        .map(|&d| v[d as usize / 3][d as usize % 3].powi(2))
         .sum::<f64>()
         / free.len() as f64)
         .sqrt()

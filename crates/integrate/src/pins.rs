@@ -80,29 +80,96 @@ impl Motion {
     }
 }
 
-/// One pinned vertex and its motion.
+/// Which of a vertex's three coordinates a pin holds: any non-empty subset of `x`, `y`, `z`.
+///
+/// A pin with fewer than three components is a roller or a symmetry condition: only its components are
+/// eliminated from the linear systems (DOF by DOF) and follow the pin's motion; the others are free.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Components(u8);
+
+impl Components {
+    /// `x`, `y` and `z`: the whole vertex.
+    pub const ALL: Components = Components(0b111);
+    /// `y` and `z` only (used for the unused slots of a director node).
+    pub const YZ: Components = Components(0b110);
+
+    /// The components whose flags are set (`[x, y, z]`), `None` for the empty set.
+    pub fn new(x: bool, y: bool, z: bool) -> Option<Components> {
+        let bits = x as u8 | (y as u8) << 1 | (z as u8) << 2;
+        (bits != 0).then_some(Components(bits))
+    }
+
+    /// Whether coordinate `c` (0, 1, 2 for x, y, z) is held.
+    #[inline]
+    pub fn contains(self, c: usize) -> bool {
+        c < 3 && self.0 & (1 << c) != 0
+    }
+
+    /// Both sets together.
+    pub fn union(self, other: Components) -> Components {
+        Components(self.0 | other.0)
+    }
+
+    /// Whether all three coordinates are held.
+    pub fn is_all(self) -> bool {
+        self.0 == 0b111
+    }
+
+    /// The held coordinates as `"xyz"`, `"xz"`, ...
+    pub fn names(self) -> String {
+        (0..3).filter(|&c| self.contains(c)).map(|c| ['x', 'y', 'z'][c]).collect()
+    }
+}
+
+impl Default for Components {
+    fn default() -> Self {
+        Components::ALL
+    }
+}
+
+/// One pinned vertex: which of its coordinates are held, and how they move.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pin {
-    /// The vertex.
+    /// The vertex (a node of the model: a mesh vertex, or a director node of a midedge shell).
     pub vertex: u32,
-    /// Its prescribed motion.
+    /// The coordinates held ([`Components::ALL`] for an ordinary pin).
+    pub components: Components,
+    /// Its prescribed motion; a partial pin follows only its own components of it.
     pub motion: Motion,
 }
 
 impl Pin {
-    /// A vertex held where it is.
+    /// A vertex held where it is, in all three coordinates.
     pub fn fixed(vertex: u32) -> Pin {
         Pin {
             vertex,
+            components: Components::ALL,
             motion: Motion::Fixed,
         }
+    }
+
+    /// A vertex held where it is in `components` only.
+    pub fn fixed_components(vertex: u32, components: Components) -> Pin {
+        Pin {
+            vertex,
+            components,
+            motion: Motion::Fixed,
+        }
+    }
+
+    /// Whether the pin holds global DOF `3 vertex + c`.
+    #[inline]
+    pub fn holds(&self, c: usize) -> bool {
+        self.components.contains(c)
     }
 }
 
 /// The Dirichlet conditions of a model: which vertices are pinned, and how they move.
 ///
 /// Pinned degrees of freedom are **eliminated** from every linear system (the solvers work on the free
-/// vertices only), not penalised: a pinned vertex is exactly at its prescribed position at every step.
+/// DOFs only), not penalised: a pinned coordinate is exactly at its prescribed value at every step. A pin
+/// may hold only some coordinates of its vertex ([`Components`]); elimination is DOF by DOF, so the free
+/// set is a list of global DOFs ([`Pins::free_dofs`]), not of vertices.
 /// The anchors `p0` (positions at `t = 0`) are taken from the first state a model is stepped from, by
 /// inverting the motion at that state's time (so a run restarted at `t > 0` keeps the same trajectory),
 /// or set explicitly with [`Pins::set_anchors`].
@@ -114,7 +181,7 @@ impl Pin {
 /// straddles `T` keeps the pin to its end: the release happens on the time grid, never inside a step.
 /// Releasing changes the free set, so the model drops its reduced linear system (pattern and symbolic
 /// Cholesky analysis) and rebuilds it on the next implicit step; [`Pins::pins`],
-/// [`Pins::free_vertices`] and [`Pins::is_pinned`] always describe the pins still holding.
+/// [`Pins::free_dofs`] and [`Pins::is_pinned`] always describe the pins still holding.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pins {
     num_vertices: usize,
@@ -125,10 +192,8 @@ pub struct Pins {
     original: Vec<(Pin, Option<f64>)>,
     /// `slot[v]` = index into `pins`, or `u32::MAX` for a free vertex.
     slot: Vec<u32>,
-    /// `free[k]` = the `k`-th free vertex, ascending.
+    /// `free[k]` = the `k`-th free global DOF (`3 v + c`), ascending.
     free: Vec<u32>,
-    /// `free_index[v]` = position of `v` in `free`, or `u32::MAX` for a pinned vertex.
-    free_index: Vec<u32>,
     anchors: Option<Vec<Vector3<f64>>>,
 }
 
@@ -188,24 +253,30 @@ impl Pins {
             }
             slot[v] = index as u32;
         }
-        let mut free = Vec::with_capacity(num_vertices - pins.len());
-        let mut free_index = vec![NONE; num_vertices];
-        for v in 0..num_vertices {
-            if slot[v] == NONE {
-                free_index[v] = free.len() as u32;
-                free.push(v as u32);
-            }
-        }
-        Ok(Pins {
+        let mut p = Pins {
             num_vertices,
             release: vec![None; pins.len()],
             original: pins.iter().map(|&p| (p, None)).collect(),
             pins,
             slot,
-            free,
-            free_index,
+            free: Vec::new(),
             anchors: None,
-        })
+        };
+        p.rebuild_free();
+        Ok(p)
+    }
+
+    /// Recomputes the free DOFs from `slot` and `pins`.
+    fn rebuild_free(&mut self) {
+        self.free.clear();
+        for v in 0..self.num_vertices {
+            let s = self.slot[v];
+            for c in 0..3 {
+                if s == NONE || !self.pins[s as usize].holds(c) {
+                    self.free.push((3 * v + c) as u32);
+                }
+            }
+        }
     }
 
     /// The same pins with release times: `release_at[k]` (s, finite and `>= 0`) lets pin `k` go at that
@@ -285,15 +356,42 @@ impl Pins {
         for (k, pin) in self.pins.iter().enumerate() {
             self.slot[pin.vertex as usize] = k as u32;
         }
-        self.free.clear();
-        self.free_index.iter_mut().for_each(|f| *f = NONE);
-        for v in 0..self.num_vertices {
-            if self.slot[v] == NONE {
-                self.free_index[v] = self.free.len() as u32;
-                self.free.push(v as u32);
+        self.rebuild_free();
+        true
+    }
+
+    /// These pins on a model of `nodes` nodes whose first `vertices` are mesh vertices and the rest
+    /// director nodes: every director node's unused coordinates `y`, `z` are held (a pin already on a
+    /// director node, a clamped edge, gains them). Idempotent; release times are kept; anchors are unset.
+    ///
+    /// # Errors
+    /// [`IntegrateError::SizeMismatch`] unless the pins were built on `vertices` or `nodes` nodes.
+    pub fn extended(&self, nodes: usize, vertices: usize) -> Result<Pins, IntegrateError> {
+        if self.num_vertices != vertices && self.num_vertices != nodes {
+            return Err(IntegrateError::SizeMismatch {
+                what: "pins' mesh",
+                found: self.num_vertices,
+                expected: vertices,
+                fix: "build the pins with the model's vertex count",
+            });
+        }
+        let (mut list, mut release): (Vec<Pin>, Vec<Option<f64>>) =
+            self.original.iter().copied().unzip();
+        let mut held = vec![false; nodes - vertices];
+        for pin in &mut list {
+            let v = pin.vertex as usize;
+            if v >= vertices {
+                pin.components = pin.components.union(Components::YZ);
+                held[v - vertices] = true;
             }
         }
-        true
+        for (k, h) in held.iter().enumerate() {
+            if !h {
+                list.push(Pin::fixed_components((vertices + k) as u32, Components::YZ));
+                release.push(None);
+            }
+        }
+        Pins::new(nodes, list)?.with_release_times(release)
     }
 
     /// No pins.
@@ -317,9 +415,22 @@ impl Pins {
         self.num_vertices
     }
 
-    /// Whether vertex `v` is pinned (`false` for a vertex out of range).
+    /// Whether vertex `v` is pinned in any coordinate (`false` for a vertex out of range).
     pub fn is_pinned(&self, v: usize) -> bool {
         self.slot.get(v).is_some_and(|&s| s != NONE)
+    }
+
+    /// The coordinates of vertex `v` that are held, `None` for a free vertex (or one out of range).
+    pub fn held_components(&self, v: usize) -> Option<Components> {
+        self.slot
+            .get(v)
+            .and_then(|&s| (s != NONE).then(|| self.pins[s as usize].components))
+    }
+
+    /// Whether global DOF `3 v + c` is held by a pin.
+    pub fn is_held(&self, dof: usize) -> bool {
+        self.held_components(dof / 3)
+            .is_some_and(|k| k.contains(dof % 3))
     }
 
     /// The number of pinned vertices.
@@ -337,16 +448,10 @@ impl Pins {
         &self.pins
     }
 
-    /// The free vertices, ascending.
-    pub fn free_vertices(&self) -> &[u32] {
+    /// The free global DOFs (`3 v + c`), ascending: the unknowns of every reduced linear system, in its
+    /// order.
+    pub fn free_dofs(&self) -> &[u32] {
         &self.free
-    }
-
-    /// The index of vertex `v` among the free vertices, `None` if pinned or out of range.
-    pub fn free_index(&self, v: usize) -> Option<usize> {
-        self.free_index
-            .get(v)
-            .and_then(|&k| (k != NONE).then_some(k as usize))
     }
 
     /// The anchors `p0` (positions at `t = 0`) of the pins, in pin order, once set.
@@ -397,8 +502,11 @@ impl Pins {
             .expect("anchors are set before a step");
         for (pin, &p0) in self.pins.iter().zip(anchors) {
             let i = pin.vertex as usize;
-            x[i] = pin.motion.position(p0, t);
-            v[i] = pin.motion.velocity(p0, t);
+            let (p, w) = (pin.motion.position(p0, t), pin.motion.velocity(p0, t));
+            for c in (0..3).filter(|&c| pin.holds(c)) {
+                x[i][c] = p[c];
+                v[i][c] = w[c];
+            }
         }
     }
 
@@ -409,7 +517,10 @@ impl Pins {
             .as_ref()
             .expect("anchors are set before a step");
         for (pin, &p0) in self.pins.iter().zip(anchors) {
-            x[pin.vertex as usize] = pin.motion.position(p0, t);
+            let p = pin.motion.position(p0, t);
+            for c in (0..3).filter(|&c| pin.holds(c)) {
+                x[pin.vertex as usize][c] = p[c];
+            }
         }
     }
 }
@@ -461,8 +572,7 @@ mod tests {
         assert!(!p.release_due(0.2, dt));
         // 0.25 minus round-off of a summed time still counts as 0.25
         assert!(p.release_due(0.25 - 1e-13, dt));
-        assert_eq!(p.free_vertices(), &[1, 3, 4]);
-        assert_eq!(p.free_index(4), Some(2));
+        assert_eq!(p.free_dofs(), &[3, 4, 5, 9, 10, 11, 12, 13, 14]);
         assert!(!p.is_pinned(4) && p.is_pinned(5));
         let kept: Vec<u32> = p.pins().iter().map(|q| q.vertex).collect();
         assert_eq!(kept, [0, 2, 5]);
@@ -474,7 +584,7 @@ mod tests {
         assert_eq!(p.release_time(2), Some(0.5));
         assert!(!p.release_due(0.3, dt), "nothing more is due");
         assert!(p.release_due(0.5, dt));
-        assert_eq!(p.free_vertices(), &[0, 1, 3, 4, 5]);
+        assert_eq!(p.free_dofs().len(), 15);
         assert_eq!(p.pins()[0].vertex, 2);
         assert_eq!(p.len(), 1);
         // a new run holds every pin again

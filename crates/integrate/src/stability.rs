@@ -34,7 +34,10 @@ pub fn critical_time_step(model: &mut Model, x: &[Vector3<f64>]) -> Result<f64, 
             fix: "use positions of the mesh the model was built on",
         });
     }
-    let free: Vec<u32> = model.pins().free_vertices().to_vec();
+    if model.has_directors() {
+        return Err(crate::explicit::directors_unsupported());
+    }
+    let free: Vec<u32> = model.pins().free_dofs().to_vec();
     if free.is_empty() {
         return Ok(f64::INFINITY);
     }
@@ -47,10 +50,8 @@ pub fn critical_time_step(model: &mut Model, x: &[Vector3<f64>]) -> Result<f64, 
     let mut z = vec![0.0; 3 * n];
     // a fixed, well-spread start vector
     let mut rng = drape_forces::SplitMix64::new(0x9E37_79B9_7F4A_7C15);
-    for &v in &free {
-        for k in 0..3 {
-            z[3 * v as usize + k] = rng.uniform() - 0.5;
-        }
+    for &d in &free {
+        z[d as usize] = rng.uniform() - 0.5;
     }
     let normalise = |z: &mut [f64]| {
         let norm = z.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -63,9 +64,9 @@ pub fn critical_time_step(model: &mut Model, x: &[Vector3<f64>]) -> Result<f64, 
     let mut y = vec![0.0; 3 * n];
     let mut w = vec![0.0; 3 * n];
     let mut lambda = 0.0f64;
-    let mut pinned_mask = vec![true; n];
-    for &v in &free {
-        pinned_mask[v as usize] = false;
+    let mut pinned_mask = vec![true; 3 * n];
+    for &d in &free {
+        pinned_mask[d as usize] = false;
     }
     for it in 0..POWER_ITERATIONS {
         for i in 0..3 * n {
@@ -73,7 +74,7 @@ pub fn critical_time_step(model: &mut Model, x: &[Vector3<f64>]) -> Result<f64, 
         }
         h.mul_vec(&w, &mut y);
         for i in 0..3 * n {
-            y[i] = if pinned_mask[i / 3] {
+            y[i] = if pinned_mask[i] {
                 0.0
             } else {
                 y[i] * inv_sqrt_m[i / 3]

@@ -104,7 +104,7 @@ pub fn solve_static_with_load_scale(
     model.check_state(state)?;
     state.check_finite(None)?;
     model.pins_mut().ensure_anchors(&state.x, state.t)?;
-    let n = model.num_vertices();
+    let n = model.num_nodes();
     let mut f_unit = vec![0.0; 3 * n];
     model.external_force(&state.x, &state.v, state.t, 1.0, &mut f_unit);
     model.check_external(&f_unit, None)?;
@@ -113,7 +113,7 @@ pub fn solve_static_with_load_scale(
     let mut x = state.x.clone();
     let mut v = vec![Vector3::zeros(); n];
     model.pins().apply(&mut x, &mut v, state.t);
-    let step_scale = 1e-12 * bounding_diagonal(&x);
+    let step_scale = 1e-12 * bounding_diagonal(&x[..model.num_vertices()]);
     let mut buffers = Buffers::default();
     let mut report = StaticReport {
         converged: true,

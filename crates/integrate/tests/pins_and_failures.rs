@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use drape_energy::{constant_masses, lumped_masses};
 use drape_integrate::{
-    BackwardEuler, ForwardEuler, IntegrateError, Integrator, Model, Motion, Pin, Pins, State,
+    BackwardEuler, Components, ForwardEuler, IntegrateError, Integrator, Model, Motion, Pin, Pins, State,
     critical_time_step,
 };
 use drape_mesh::Plane;
@@ -25,6 +25,7 @@ fn a_rotate_pinned_vertex_follows_its_circle_and_fixed_pins_do_not_move() -> Res
             Pin::fixed(fixed),
             Pin {
                 vertex: spun,
+                components: Components::ALL,
                 motion: Motion::Rotate {
                     centre,
                     axis,
@@ -91,6 +92,7 @@ fn invalid_pins_are_rejected_with_the_pin_named() {
         4,
         vec![Pin {
             vertex: 0,
+            components: Components::ALL,
             motion: rotate,
         }],
     )
