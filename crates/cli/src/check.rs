@@ -56,7 +56,12 @@ pub fn check(args: CheckArgs) -> Result<bool, CliError> {
     let scene = &loaded.scene;
     let terms = scene.checkable_terms().map_err(CliError::input)?;
     let energies = scene.model().potential().terms();
-    let rest: Vec<Vector3<f64>> = scene.mesh().positions().to_vec();
+    // every node: the vertices, then a midedge shell's director nodes at their rest value 0
+    let rest: Vec<Vector3<f64>> = scene
+        .model()
+        .state(scene.mesh().positions().to_vec())
+        .map_err(|e| CliError::Failed(format!("{}: {e}", scene.name())))?
+        .x;
     let mut options = CheckOptions {
         max_vertices: Some(args.max_vertices),
         ..CheckOptions::default()

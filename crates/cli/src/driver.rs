@@ -30,8 +30,17 @@ pub struct StepStats {
 pub trait Stepper {
     /// Current positions (m), one per mesh vertex.
     fn positions(&self) -> &[Vector3<f64>];
-    /// Current velocities (m/s).
+    /// Current velocities (m/s), one per mesh vertex.
     fn velocities(&self) -> &[Vector3<f64>];
+    /// The whole state the integrator steps, for a checkpoint: one entry per node (the vertices, then a
+    /// midedge shell's director nodes; docs/architecture.md). The vertices' positions by default.
+    fn state_positions(&self) -> &[Vector3<f64>] {
+        self.positions()
+    }
+    /// The velocities of every node, as [`Stepper::state_positions`].
+    fn state_velocities(&self) -> &[Vector3<f64>] {
+        self.velocities()
+    }
     /// Current time (s).
     fn time(&self) -> f64;
     /// Advances one time step. On error the run stops; the message is the integrator's.

@@ -33,10 +33,18 @@ impl<'a> EnergyStepper<'a> {
 
 impl Stepper for EnergyStepper<'_> {
     fn positions(&self) -> &[Vector3<f64>] {
-        &self.state.x
+        &self.state.x[..self.model.num_vertices()]
     }
 
     fn velocities(&self) -> &[Vector3<f64>] {
+        &self.state.v[..self.model.num_vertices()]
+    }
+
+    fn state_positions(&self) -> &[Vector3<f64>] {
+        &self.state.x
+    }
+
+    fn state_velocities(&self) -> &[Vector3<f64>] {
         &self.state.v
     }
 
@@ -94,7 +102,7 @@ pub fn model_forces(model: &mut Model, state: &State) -> Result<Vec<Vector3<f64>
     let n = model.num_vertices();
     let mut f = vec![0.0; 3 * n];
     for field in model.fields() {
-        field.add_force(&state.x, &state.v, state.t, &mut f);
+        field.add_force(&state.x[..n], &state.v[..n], state.t, &mut f);
     }
     let (g, a) = (model.gravity(), model.drag());
     let masses = model.masses().to_vec();

@@ -109,12 +109,15 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         return Err(edited(&text_hash));
     }
     let mesh = loaded.scene.mesh().clone();
-    if mesh.num_vertices() != h.vertices || checkpoint::mesh_hash(&mesh) != h.scene.mesh_hash {
+    // the checkpoint's state has one entry per node: the vertices, then a midedge shell's directors
+    let nodes = loaded.scene.model().num_nodes();
+    if nodes != h.vertices || checkpoint::mesh_hash(&mesh) != h.scene.mesh_hash {
         return Err(CliError::Input(format!(
-            "the mesh of {scene_name} is not the one the run in {} started with ({} vertices now, {} then, \
-             or the same count with other positions): restore the mesh file, or start a new run with --force",
+            "the mesh of {scene_name} is not the one the run in {} started with ({} unknowns of 3 now, {} \
+             then, or the same count with other positions): restore the mesh file, or start a new run with \
+             --force",
             dir.display(),
-            mesh.num_vertices(),
+            nodes,
             h.vertices
         )));
     }

@@ -286,13 +286,13 @@ impl CheckpointPlan {
                 time: Exact(stepper.time()),
                 dt: Exact(self.dt),
                 steps_planned: self.steps_planned,
-                vertices: stepper.positions().len(),
+                vertices: stepper.state_positions().len(),
                 scene: self.scene.clone(),
                 history_len: history.len(),
                 record: log.record(&outcome.newton, &timing),
             },
-            x: stepper.positions().to_vec(),
-            v: stepper.velocities().to_vec(),
+            x: stepper.state_positions().to_vec(),
+            v: stepper.state_velocities().to_vec(),
             history,
         }
     }

@@ -233,11 +233,9 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
         })?;
         let omega = 2.0 / estimate;
         let model = setup.scene.model();
-        let mut masses: Vec<f64> = model
-            .pins()
-            .free_vertices()
-            .iter()
-            .map(|&v| model.masses()[v as usize])
+        let mut masses: Vec<f64> = (0..model.num_vertices())
+            .filter(|&v| !model.pins().is_pinned(v))
+            .map(|v| model.masses()[v])
             .collect();
         masses.sort_by(f64::total_cmp);
         let m = masses.get(masses.len() / 2).copied().unwrap_or(f64::NAN);
