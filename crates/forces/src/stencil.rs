@@ -2,8 +2,10 @@
 //!
 //! Stable Rust cannot write `SVector<T, { 3 * N }>`, yet plain AD in all `3N` variables and the
 //! eigen-decomposition of an element Hessian both need a statically sized `3N`. [`SupportedStencil`] is
-//! implemented by a macro for `N = 1, 2, 3, 4` (`3N = 3, 6, 9, 12`): vertex, edge, triangle and hinge
-//! stencils. Users never name `3N`; they write `Ad::new(term)` and the bound
+//! implemented by a macro for `N = 1, 2, 3, 4, 9` (`3N = 3, 6, 9, 12, 27`): vertex, edge, triangle and
+//! hinge stencils, and the 9-node stencil of midedge-director bending (a face, its three far vertices and
+//! its three edges' director nodes). Plain AD at `N = 9` carries a 27 x 27 Hessian through every operation
+//! (about 6 KB per dual number): a reference for tests, not a production path. Users never name `3N`; they write `Ad::new(term)` and the bound
 //! `Stencil<N>: SupportedStencil<N>` picks the right instance.
 
 use drape_energy::{ElementDerivatives, ElementEnergy};
@@ -12,7 +14,7 @@ use num_dual::{Dual2SVec64, DualSVec64};
 
 use crate::projection::Projection;
 
-/// A stencil of `N` vertices, as a type. Only `N = 1..=4` implement [`SupportedStencil`].
+/// A stencil of `N` vertices, as a type. Only `N = 1..=4` and `N = 9` implement [`SupportedStencil`].
 #[derive(Clone, Copy, Debug)]
 pub struct Stencil<const N: usize>;
 
@@ -21,7 +23,8 @@ mod sealed {
 }
 
 /// The dense per-element operations that need `3N` as a type: plain AD in `3N` variables, PSD projection
-/// and eigenvalues of an element Hessian. Sealed; implemented for `Stencil<1>` to `Stencil<4>`.
+/// and eigenvalues of an element Hessian. Sealed; implemented for `Stencil<1>` to `Stencil<4>` and
+/// `Stencil<9>`.
 pub trait SupportedStencil<const N: usize>: sealed::Sealed {
     /// `3N`, the number of local DOFs; local DOF `3a + i` is coordinate `i` of local vertex `a`.
     const DOFS: usize;
@@ -159,6 +162,7 @@ supported_stencil!(1, 3);
 supported_stencil!(2, 6);
 supported_stencil!(3, 9);
 supported_stencil!(4, 12);
+supported_stencil!(9, 27);
 
 /// The `3N x 3N` matrix of `N x N` blocks: entry `(3a + i, 3b + j)` is `h[a][b][(i, j)]`.
 #[inline]

@@ -9,6 +9,7 @@
 //! |---|---|---|---|
 //! | `hinge.rs` | [`HingeBending`] | `k (theta - theta_rest)^2 3 \|e\|^2 / (A_A + A_B)` (Grinspun et al. 2003) | any |
 //! | `quadratic.rs` | [`QuadraticBending`] | `k 3 / (A_A + A_B) \|sum_i K_i x_i\|^2` (Bergou et al. 2006) | flat |
+//! | `midedge.rs` | [`MidedgeBending`] | per *triangle*: `Abar D/2 [nu tr(M)^2 + (1 - nu) tr(M^2)]`, edge directors (Chen et al. 2018) | any |
 //!
 //! Both use `k = D / 6`, the constant for which the hinge energy's continuum limit on equilateral
 //! triangles matches the mean-curvature part of the Kirchhoff plate energy (derived in [`HingeBending`]'s
@@ -32,10 +33,17 @@
 //! non-constant Hessian. The quadratic model is a fixed quadratic form (constant Hessian, so an implicit
 //! step's bending part never needs refactoring) that is exact for isometric bending of a flat sheet, and it
 //! penalises in-plane non-affine motion that the hinge ignores. The tests pin down where they agree.
+//!
+//! **The midedge model is the exception to the hinge stencil.** [`MidedgeBending`] is a discrete second
+//! fundamental form per triangle with one extra unknown per edge (a director angle, stored in the `.x` of
+//! a director node `n + e`): a 9-node stencil (the face, the three far vertices, the three directors). It
+//! converges to the Kirchhoff plate on every triangulation, with the material's Poisson ratio, where the
+//! hinge's constant is mesh dependent.
 
 mod clamp;
 pub mod dihedral;
 mod hinge;
+mod midedge;
 mod quadratic;
 
 use nalgebra::Vector3;
@@ -85,4 +93,7 @@ pub use dihedral::{
     dihedral_angle_gradient, wrap_angle,
 };
 pub use hinge::{HingeBending, HingeRest};
+pub use midedge::{
+    MidedgeBending, MidedgeFormulation, MidedgeRest, MidedgeSide, TAN_ALPHA_BOUND, clamp_angle,
+};
 pub use quadratic::{FLATNESS_TOLERANCE, QuadraticBending, QuadraticRest, cotangent_stencil};

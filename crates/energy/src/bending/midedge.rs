@@ -1,0 +1,1111 @@
+//! [`MidedgeBending`]: the midedge-director discrete second fundamental form of Chen, Wang, Vouga et al.
+//! (2018), with its tan, sin and plain-angle variants.
+
+use std::f64::consts::PI;
+
+use drape_mesh::{NO_FACE, TriMesh};
+use nalgebra::{ComplexField, Matrix2, Matrix3, SVector, Vector3};
+use num_dual::{Dual2SVec64, hessian};
+
+use super::dihedral::{atan2_smooth, dihedral_angle, dihedral_angle_derivatives};
+use crate::element::{ElementEnergy, ReducedEnergy, ReducedMap};
+use crate::error::EnergyError;
+use crate::material::PlaneStress;
+use crate::scalar::{Scalar, constant, re};
+
+/// The term's name, as a scene file and its errors name it.
+const NAME: &str = "midedge-bending";
+
+/// The largest `|alpha|` (radians) the tan variant accepts: `0.45 pi` (81 degrees, `tan = 6.31`). At and
+/// beyond it [`MidedgeFormulation::Tan`] returns `+inf`: `tan` has a pole at `pi/2`, where the midedge
+/// normal would lie in the face's plane. With the director at 0 this admits folds `|theta| < 0.9 pi`
+/// (162 degrees). (libshell rejects director angles outside `(-3 pi/4, 3 pi/4)`; drape bounds `alpha`
+/// itself, the argument of `tan`, which is what must stay away from the pole.)
+pub const TAN_ALPHA_BOUND: f64 = 0.45 * PI;
+
+/// How the midedge normal's tilt `alpha` enters the second fundamental form: `II = 2 h f(alpha)`.
+///
+/// All three agree to first order (`f(alpha) = alpha + O(alpha^3)`), so they have the same Hessian at a
+/// flat rest state and the same small-deflection limit (the plate); they differ at large rotations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MidedgeFormulation {
+    /// `f = tan`: the midedge normal scaled to unit height over the face (libshell's
+    /// `MidedgeAngleTanFormulation`, Chen et al. 2018). The default. `+inf` for `|alpha| >=`
+    /// [`TAN_ALPHA_BOUND`].
+    #[default]
+    Tan,
+    /// `f = sin`: the unit midedge normal's in-plane part (libshell's `MidedgeAngleSinFormulation`,
+    /// Weischedel 2012). Finite for every finite `alpha`.
+    Sin,
+    /// `f(alpha) = alpha`: the plain angle (Grinspun, Gingold, Reisman & Zorin 2006). Finite for every
+    /// finite `alpha`.
+    Angle,
+}
+
+impl MidedgeFormulation {
+    /// The name a scene file uses: `"tan"`, `"sin"`, `"angle"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MidedgeFormulation::Tan => "tan",
+            MidedgeFormulation::Sin => "sin",
+            MidedgeFormulation::Angle => "angle",
+        }
+    }
+
+    /// The bound on `|alpha|` (radians) at and beyond which the energy is `+inf`, if any.
+    pub fn alpha_bound(self) -> Option<f64> {
+        match self {
+            MidedgeFormulation::Tan => Some(TAN_ALPHA_BOUND),
+            MidedgeFormulation::Sin | MidedgeFormulation::Angle => None,
+        }
+    }
+
+    /// `f(alpha)`.
+    #[inline]
+    pub fn apply<T: Scalar>(self, alpha: T) -> T {
+        match self {
+            MidedgeFormulation::Tan => ComplexField::tan(alpha),
+            MidedgeFormulation::Sin => ComplexField::sin(alpha),
+            MidedgeFormulation::Angle => alpha,
+        }
+    }
+}
+
+/// What a face knows about one of its edges.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MidedgeSide {
+    /// An interior edge: `theta` is the dihedral angle with the neighbouring face.
+    Interior,
+    /// A free boundary edge: `theta = 0`, the director free.
+    Free,
+    /// A clamped boundary edge: `theta = 2 beta`, `beta` the signed angle from the current face normal to
+    /// `rest_normal` (the face's unit normal at rest, fixed in the world frame) about the current edge.
+    Clamped {
+        /// The face's rest unit normal.
+        rest_normal: Vector3<f64>,
+    },
+}
+
+/// Rest data of one face, computed once from the rest positions (directors at 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MidedgeRest {
+    /// `Abar`, the rest area, m^2.
+    pub area: f64,
+    /// `IIbar_i = 2 hbar_i f(alphabar_i)` (m), the rest second fundamental form's edge coefficients.
+    pub second_form: Vector3<f64>,
+    /// `Q` (N m / m^2 = J/m^2): the energy is `(II - IIbar)^T Q (II - IIbar)`; see [`MidedgeBending`].
+    pub weights: Matrix3<f64>,
+    /// `s_i`: `+1` if this face is `edges().faces()[e_i][0]`, else `-1`.
+    pub signs: [f64; 3],
+    /// The kind of each edge.
+    pub sides: [MidedgeSide; 3],
+}
+
+/// Midedge-director bending: one element per triangle, energy
+///
+/// ```text
+/// E_f = Abar D/2 [ nu tr(M)^2 + (1 - nu) tr(M^2) ],   M = abar^-1 (b - bbar),   D = E h^3 / (12 (1 - nu^2))
+/// ```
+///
+/// (J), the Koiter/Kirchhoff bending energy density of a plate, `D/2 [nu (tr S)^2 + (1 - nu) tr S^2]` with
+/// `S` the change of the shape operator (for a flat rest state `D/2 [(2H)^2 - 2 (1 - nu) K]`), evaluated
+/// with a discrete second fundamental form `b` that is constant on each face and integrated over the rest
+/// area `Abar`. `D` (N m) is [`PlaneStress::bending_modulus`]; equivalently
+/// `E_f = Abar h^3/24 [lambda* tr(M)^2 + 2 mu tr(M^2)]` with the plane-stress Lame parameters.
+///
+/// **The discrete second fundamental form** (Grinspun et al. 2006; Chen, Wang, Vouga et al. 2018). Face
+/// `f = (v0, v1, v2)`, counter-clockwise, edge `i` opposite `v_i` (from `v_{i+1}` to `v_{i+2}`), in the
+/// edge basis `e1 = x1 - x0`, `e2 = x2 - x0`:
+///
+/// ```text
+/// b = [[II0 + II1, II0], [II0, II0 + II2]],    II_i = 2 h_i f(alpha_i),    alpha_i = theta_i / 2 + s_i phi_i,
+/// ```
+///
+/// with `h_i = 2 A / |e_i|` the current altitude of `v_i` over edge `i`, `theta_i` the signed dihedral angle
+/// at edge `i`, `phi_i` the director angle of edge `i` and `s_i = +-1` (below). Derivation: the midedge
+/// normal `n_i = n + f(alpha_i) t_i` (for tan; `t_i` the in-plane unit vector perpendicular to edge `i`,
+/// pointing away from `v_i`), tilted by `alpha_i` from the face normal `n` towards `t_i`, interpolated
+/// linearly between the edge midpoints `m_i`: since `m_1 - m_0 = -e1 / 2` and `m_2 - m_0 = -e2 / 2`,
+/// `dn(e_a) = 2 (n_0 - n_a)` and `b(e_a, e_b) = -dn(e_a) . e_b = 2 (n_a - n_0) . e_b` (`a = 1, 2`); then
+/// `t_0 . e1 = t_0 . e2 = h_0`, `t_1 . e1 = -h_1`, `t_2 . e2 = -h_2`, `t_1 . e2 = t_2 . e1 = 0` give the
+/// matrix above (up to an overall sign that the energy, quadratic in `b - bbar`, does not see; drape's `b` is
+/// positive for bending away from the normals, the sign of the dihedral angle). The pure-bending patch
+/// test (`tests/midedge_patch.rs`) checks the assignment: a grid rolled onto a cylinder of curvature `k`
+/// stores `D/2 k^2` per unit area. `abar`, `bbar` are the same forms of the rest mesh with the directors
+/// at 0, so any rest shape is stress free as built; the current first fundamental form is not used (the
+/// membrane term carries stretching).
+///
+/// **Implementation.** `b - bbar` is linear in `d = II - IIbar`, so `E_f = d^T Q d` with the symmetric
+/// `Q_kl = Abar D/2 [nu tr(M_k) tr(M_l) + (1 - nu) tr(M_k M_l)]`, `M_k = abar^-1 B_k`,
+/// `B_0 = [[1, 1], [1, 1]]`, `B_1 = [[1, 0], [0, 0]]`, `B_2 = [[0, 0], [0, 1]]`, computed once per face
+/// ([`MidedgeRest::weights`]); the unit tests compare it with the formula above.
+///
+/// **Angles and signs.** `theta_i` is [`dihedral_angle`] of the hinge `[x_{i+1}, x_{i+2}, x_i, o_i]`
+/// (`o_i` the far vertex of the neighbouring face): positive when the neighbour bends away from the
+/// normals (convex seen from the side the normals point to), the same value seen from either face. The
+/// director `phi_e` (radians, 0 at rest) rotates edge `e`'s midedge normal about the edge; the face
+/// `edges().faces()[e][0]` sees it with `s = +1`, the other with `s = -1`, so a twist that tilts the
+/// midedge normal further from one face tilts it closer to the other.
+///
+/// **Boundaries.** A free boundary edge has `theta_i = 0` and a free director (the natural condition
+/// `M = 0` across it, a free or simply supported edge once its vertices are pinned). A *clamped* edge
+/// ([`MidedgeBending::with_clamped_edges`]) has `theta_i = 2 beta_i`, `beta_i` the signed angle from the
+/// current face normal to the face's *rest* normal (fixed in the world frame) about the current edge
+/// direction, `atan2(e . (N x n_rest), |e| N . n_rest)`: the dihedral angle with a mirrored ghost face held
+/// at rest. With the director held at 0 (the integrator fixes all three components of a clamped edge's
+/// director node) the midedge normal stays the rest normal: the slope is clamped. Only the face's own
+/// three vertices enter. Clamping makes the energy depend on the world frame, so
+/// [`ElementEnergy::is_internal`] is `false` for a term with clamped edges.
+///
+/// **Nodes.** The unknowns are *nodes* (`Vector3<f64>` each): nodes `0..n` are the mesh vertices
+/// (positions, m), node `n + e` is the director node of mesh edge `e`, whose `.x` is `phi_e` (radians) and
+/// whose `.y`, `.z` are never read (their derivatives are exactly zero). [`MidedgeBending::rest_nodes`]
+/// builds the rest node vector.
+///
+/// **Stencil `N = 9`.** Element `f` reads `x = [x0, x1, x2, o0, o1, o2, d0, d1, d2]`
+/// ([`ElementEnergy::element_vertices`]): the face's vertices, the far vertex `o_i` across edge `i` (`v_i`
+/// itself on a boundary edge, a slot the kernel does not read), and the director nodes of edges
+/// `0, 1, 2`. Gradient = minus the force (N on positions, N m = J/rad on directors).
+///
+/// **Range.** The tan variant returns `+inf` when any `|alpha_i| >= `[`TAN_ALPHA_BOUND`]; every variant
+/// returns `+inf` for a non-finite input or a degenerate current face (zero area or edge length), never
+/// NaN. The branch is taken on real parts ([`re`]) and never differentiated. `theta_i` lies in `(-pi, pi]`:
+/// a fold through `pi` jumps (the tan variant is `+inf` long before).
+///
+/// **Reduced form** ([`ReducedEnergy<9, 7>`]): `q = (alpha_0, alpha_1, alpha_2, 2A, |e_0|, |e_1|, |e_2|)`,
+/// `psi(q) = d^T Q d`, `d_i = 2 (2A / |e_i|) f(alpha_i) - IIbar_i`. `alpha_i` has the dihedral angle's
+/// closed-form derivatives halved ([`dihedral_angle_derivatives`]) plus the affine director; a clamped
+/// edge's `beta` is differentiated by num-dual in the face's 9 coordinates (boundary faces only);
+/// `2A = |N|` and `|e_i|` have the closed forms of [`MidedgeBending::reduced_map`].
+///
+/// References: H.-Y. Chen, A. Sastry, W. M. van Rees, E. Vouga, "Physical simulation of environmentally
+/// induced thin shell deformation", ACM TOG 37(4) 2018 (libshell); E. Grinspun, Y. Gingold, J. Reisman,
+/// D. Zorin, "Computing discrete shape operators on general meshes", Eurographics 2006; M. Weischedel, "A
+/// discrete geometric view on shear-deformable shell models", 2012.
+#[derive(Clone, Debug)]
+pub struct MidedgeBending {
+    formulation: MidedgeFormulation,
+    num_vertices: usize,
+    num_edges: usize,
+    elements: Vec<[u32; 9]>,
+    rest: Vec<MidedgeRest>,
+    clamped: Vec<u32>,
+}
+
+impl MidedgeBending {
+    /// Midedge bending of `mesh` (rest state: its positions, directors 0) with every boundary edge free.
+    ///
+    /// # Errors
+    /// As [`MidedgeBending::with_clamped_edges`].
+    pub fn new(
+        mesh: &TriMesh,
+        material: PlaneStress,
+        formulation: MidedgeFormulation,
+    ) -> Result<MidedgeBending, EnergyError> {
+        Self::with_clamped_edges(mesh, material, formulation, &[])
+    }
+
+    /// Midedge bending of `mesh` with the boundary edges `clamped` (ids into `mesh.edges()`, any order,
+    /// repeats allowed) clamped: see the type's documentation.
+    ///
+    /// # Errors
+    /// [`EnergyError::InvalidParameter`] if `D` is not finite and `> 0` (a `PlaneStress` not made by
+    /// [`PlaneStress::new`]); [`EnergyError::InvalidRest`] naming the entry of `clamped` that is not an
+    /// edge or not a boundary edge (`element` is its position in `clamped`), or the first face whose rest
+    /// state has no finite energy (a tan rest fold with `|theta| / 2 >= `[`TAN_ALPHA_BOUND`]).
+    pub fn with_clamped_edges(
+        mesh: &TriMesh,
+        material: PlaneStress,
+        formulation: MidedgeFormulation,
+        clamped: &[u32],
+    ) -> Result<MidedgeBending, EnergyError> {
+        let d = material.bending_modulus();
+        if !(d.is_finite() && d > 0.0) {
+            return Err(EnergyError::InvalidParameter {
+                term: NAME,
+                parameter: "bending_modulus",
+                value: d,
+                allowed: "E h^3 / (12 (1 - nu^2)) finite and > 0: build the material with PlaneStress::new",
+            });
+        }
+        let nu = material.poisson;
+        let edges = mesh.edges();
+        let n = mesh.num_vertices();
+        let mut is_clamped = vec![false; edges.len()];
+        for (k, &e) in clamped.iter().enumerate() {
+            let why = if e as usize >= edges.len() {
+                Some(format!(
+                    "clamped edge {e} is not an edge of the mesh (ids 0..{}); give ids into \
+                     mesh.edges()",
+                    edges.len()
+                ))
+            } else if edges.is_interior(e as usize) {
+                let [a, b] = edges.vertices()[e as usize];
+                let [f0, f1] = edges.faces()[e as usize];
+                Some(format!(
+                    "clamped edge {e} ([{a}, {b}]) is interior (triangles {f0} and {f1}); only boundary \
+                     edges can be clamped: remove it from the list"
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(EnergyError::InvalidRest {
+                    term: NAME,
+                    element: k,
+                    why,
+                });
+            }
+            is_clamped[e as usize] = true;
+        }
+        let x = mesh.positions();
+        let mut term = MidedgeBending {
+            formulation,
+            num_vertices: n,
+            num_edges: edges.len(),
+            elements: Vec::with_capacity(mesh.num_triangles()),
+            rest: Vec::with_capacity(mesh.num_triangles()),
+            clamped: (0..edges.len() as u32)
+                .filter(|&e| is_clamped[e as usize])
+                .collect(),
+        };
+        for (f, tri) in mesh.triangles().iter().enumerate() {
+            let mut vertices = [0u32; 9];
+            let mut signs = [0.0; 3];
+            let mut sides = [MidedgeSide::Free; 3];
+            let xf = tri.map(|v| x[v as usize]);
+            let big_n = (xf[1] - xf[0]).cross(&(xf[2] - xf[0]));
+            for i in 0..3 {
+                // Edge i runs v_{i+1} -> v_{i+2}: triangle_edges' side i + 1.
+                let e = edges.triangle_edges()[f][(i + 1) % 3];
+                let [f0, f1] = edges.faces()[e as usize];
+                let (sign, other) = if f0 == f as u32 {
+                    (1.0, f1)
+                } else {
+                    (-1.0, f0)
+                };
+                vertices[i] = tri[i];
+                vertices[6 + i] = (n + e as usize) as u32;
+                signs[i] = sign;
+                if other == NO_FACE {
+                    vertices[3 + i] = tri[i];
+                    if is_clamped[e as usize] {
+                        sides[i] = MidedgeSide::Clamped {
+                            rest_normal: big_n.normalize(),
+                        };
+                    }
+                } else {
+                    let (p, q) = (tri[(i + 1) % 3], tri[(i + 2) % 3]);
+                    vertices[3 + i] = *mesh.triangles()[other as usize]
+                        .iter()
+                        .find(|&&v| v != p && v != q)
+                        .expect("a validated triangle has three distinct vertices");
+                    sides[i] = MidedgeSide::Interior;
+                }
+            }
+            term.elements.push(vertices);
+            // Rest data: the same functions the kernel evaluates, at the rest nodes.
+            term.rest.push(MidedgeRest {
+                area: 0.0,
+                second_form: Vector3::zeros(),
+                weights: Matrix3::zeros(),
+                signs,
+                sides,
+            });
+            let x9 = vertices.map(|v| {
+                if (v as usize) < n {
+                    x[v as usize]
+                } else {
+                    Vector3::zeros()
+                }
+            });
+            let q = term.reduced_coordinates::<f64>(f, &x9);
+            let ii = second_form(formulation, &q);
+            let e1 = xf[1] - xf[0];
+            let e2 = xf[2] - xf[0];
+            let abar = Matrix2::new(e1.dot(&e1), e1.dot(&e2), e1.dot(&e2), e2.dot(&e2));
+            let area = big_n.norm() / 2.0;
+            let weights = abar
+                .try_inverse()
+                .map(|inv| energy_weights(&inv, area, d, nu))
+                .unwrap_or(Matrix3::repeat(f64::NAN));
+            let finite_rest = ii.iter().all(|c| c.is_finite())
+                && weights.iter().all(|c| c.is_finite())
+                && formulation
+                    .alpha_bound()
+                    .is_none_or(|b| (0..3).all(|i| q[i].abs() < b));
+            if !finite_rest {
+                return Err(EnergyError::InvalidRest {
+                    term: NAME,
+                    element: f,
+                    why: format!(
+                        "triangle {f} {tri:?} has no finite rest second fundamental form (half \
+                         dihedral angles {:.3}, {:.3}, {:.3} rad; area {area:e}); the {} variant needs \
+                         |theta| / 2 < {TAN_ALPHA_BOUND:.4} at rest: use the sin or angle variant, or \
+                         unfold the rest mesh",
+                        q[0],
+                        q[1],
+                        q[2],
+                        formulation.as_str()
+                    ),
+                });
+            }
+            let rest = term.rest.last_mut().expect("just pushed");
+            rest.area = area;
+            rest.second_form = ii;
+            rest.weights = weights;
+        }
+        Ok(term)
+    }
+
+    /// The variant.
+    pub fn formulation(&self) -> MidedgeFormulation {
+        self.formulation
+    }
+
+    /// The number of mesh vertices `n` (nodes `0..n`).
+    pub fn num_vertices(&self) -> usize {
+        self.num_vertices
+    }
+
+    /// The number of nodes: `n` vertices plus one director node per mesh edge.
+    pub fn num_nodes(&self) -> usize {
+        self.num_vertices + self.num_edges
+    }
+
+    /// The node whose `.x` is the director angle of mesh edge `e`: `n + e`.
+    ///
+    /// # Panics
+    /// If `e` is not an edge of the mesh.
+    pub fn director_node(&self, e: usize) -> u32 {
+        assert!(
+            e < self.num_edges,
+            "{NAME}: edge {e} is not an edge of the mesh (ids 0..{})",
+            self.num_edges
+        );
+        (self.num_vertices + e) as u32
+    }
+
+    /// The node vector of the rest state: `rest` (the vertices' positions) followed by one zero
+    /// director node per edge.
+    ///
+    /// # Panics
+    /// Unless `rest.len() == num_vertices()`.
+    pub fn rest_nodes(&self, rest: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+        assert_eq!(
+            rest.len(),
+            self.num_vertices,
+            "{NAME}: rest_nodes takes the {} vertex positions",
+            self.num_vertices
+        );
+        let mut nodes = Vec::with_capacity(self.num_nodes());
+        nodes.extend_from_slice(rest);
+        nodes.resize(self.num_nodes(), Vector3::zeros());
+        nodes
+    }
+
+    /// The clamped edges, ascending, without repeats. The integrator must hold their director nodes at 0.
+    pub fn clamped_edges(&self) -> &[u32] {
+        &self.clamped
+    }
+
+    /// Rest data of every face.
+    pub fn rest(&self) -> &[MidedgeRest] {
+        &self.rest
+    }
+
+    /// The signed angle `theta_i` of face `f`'s edge `i` at the local positions `x`.
+    #[inline]
+    fn edge_angle<T: Scalar>(&self, f: usize, i: usize, x: &[Vector3<T>; 9]) -> T {
+        let (p, q, w) = (x[(i + 1) % 3], x[(i + 2) % 3], x[i]);
+        match self.rest[f].sides[i] {
+            MidedgeSide::Interior => dihedral_angle(&[p, q, w, x[3 + i]]),
+            MidedgeSide::Free => constant(0.0),
+            MidedgeSide::Clamped { rest_normal } => clamp_angle(&p, &q, &w, &rest_normal) * 2.0,
+        }
+    }
+}
+
+/// `Q_kl = Abar D/2 [nu tr(M_k) tr(M_l) + (1 - nu) tr(M_k M_l)]`, `M_k = abar^-1 B_k`.
+fn energy_weights(abar_inv: &Matrix2<f64>, area: f64, d: f64, nu: f64) -> Matrix3<f64> {
+    let basis = [
+        Matrix2::new(1.0, 1.0, 1.0, 1.0),
+        Matrix2::new(1.0, 0.0, 0.0, 0.0),
+        Matrix2::new(0.0, 0.0, 0.0, 1.0),
+    ]
+    .map(|b| abar_inv * b);
+    Matrix3::from_fn(|k, l| {
+        area * d / 2.0
+            * (nu * basis[k].trace() * basis[l].trace()
+                + (1.0 - nu) * (basis[k] * basis[l]).trace())
+    })
+}
+
+/// `II_i = 2 (2A / |e_i|) f(alpha_i)` from `q = (alpha_0..2, 2A, |e_0..2|)`.
+#[inline]
+fn second_form<T: Scalar>(formulation: MidedgeFormulation, q: &SVector<T, 7>) -> Vector3<T> {
+    Vector3::from_fn(|i, _| q[3] / q[4 + i] * formulation.apply(q[i]) * 2.0)
+}
+
+/// `beta = atan2(e . (N x r), |e| N . r)`: the signed angle from the normal `N = (q - p) x (w - p)` of the
+/// face `(p, q, w)` to the fixed unit vector `r`, about `e = q - p` (the dihedral angle of the face with a
+/// ghost whose normal is `r`). NaN for a degenerate face.
+pub fn clamp_angle<T: Scalar>(
+    p: &Vector3<T>,
+    q: &Vector3<T>,
+    w: &Vector3<T>,
+    r: &Vector3<f64>,
+) -> T {
+    let e = q - p;
+    let big_n = e.cross(&(w - p));
+    let ee = e.dot(&e);
+    if !(re(ee) > 0.0 && re(big_n.dot(&big_n)) > 0.0) {
+        return constant(f64::NAN);
+    }
+    let r = Vector3::new(constant::<T>(r.x), constant(r.y), constant(r.z));
+    atan2_smooth(
+        e.dot(&big_n.cross(&r)),
+        big_n.dot(&r) * ComplexField::sqrt(ee),
+    )
+}
+
+impl ElementEnergy<9> for MidedgeBending {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn num_elements(&self) -> usize {
+        self.elements.len()
+    }
+
+    fn element_vertices(&self, f: usize) -> [u32; 9] {
+        self.elements[f]
+    }
+
+    /// `reduced_energy(reduced_coordinates(x))`: `(II - IIbar)^T Q (II - IIbar)`.
+    fn element_energy<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> T {
+        self.reduced_energy(f, &self.reduced_coordinates(f, x))
+    }
+
+    /// A clamped edge's rest normal is fixed in the world frame: rotating the sheet changes the energy.
+    fn is_internal(&self) -> bool {
+        self.clamped.is_empty()
+    }
+}
+
+impl ReducedEnergy<9, 7> for MidedgeBending {
+    /// `q = (alpha_0, alpha_1, alpha_2, 2A, |e_0|, |e_1|, |e_2|)`, `alpha_i = theta_i / 2 + s_i phi_i`.
+    fn reduced_coordinates<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> SVector<T, 7> {
+        let signs = self.rest[f].signs;
+        let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
+        let mut q = SVector::<T, 7>::zeros();
+        for i in 0..3 {
+            q[i] = self.edge_angle(f, i, x) * 0.5 + x[6 + i].x * signs[i];
+            q[4 + i] = (x[(i + 2) % 3] - x[(i + 1) % 3]).norm();
+        }
+        q[3] = big_n.norm();
+        q
+    }
+
+    /// `psi(q) = d^T Q d`, `d = II(q) - IIbar`; `+inf` (a constant) outside the valid range.
+    fn reduced_energy<T: Scalar>(&self, f: usize, q: &SVector<T, 7>) -> T {
+        let inf = constant(f64::INFINITY);
+        let bound = self.formulation.alpha_bound().unwrap_or(f64::INFINITY);
+        for i in 0..3 {
+            let a = re(q[i]);
+            if !(a.abs() < bound) || !a.is_finite() {
+                return inf;
+            }
+            if !(re(q[4 + i]) > 0.0) {
+                return inf;
+            }
+        }
+        if !(re(q[3]) > 0.0 && re(q[3]).is_finite()) {
+            return inf;
+        }
+        let rest = &self.rest[f];
+        let ii = second_form(self.formulation, q);
+        let d: [T; 3] = std::array::from_fn(|i| ii[i] - rest.second_form[i]);
+        let w = &rest.weights;
+        let energy = d[0]
+            * (d[0] * w[(0, 0)] + d[1] * (2.0 * w[(0, 1)]) + d[2] * (2.0 * w[(0, 2)]))
+            + d[1] * (d[1] * w[(1, 1)] + d[2] * (2.0 * w[(1, 2)]))
+            + d[2] * d[2] * w[(2, 2)];
+        if re(energy).is_finite() { energy } else { inf }
+    }
+
+    /// `q` with its Jacobian and Hessians: `alpha_i` from [`dihedral_angle_derivatives`] halved (interior)
+    /// or num-dual of [`clamp_angle`] (clamped) plus `s_i` on the director's `.x`;
+    /// `2A = |N|` with `grad_j |N| = n x E_j` (`E_j = x_{j+2} - x_{j+1}`) and
+    /// `d^2 |N| / dx_j dx_k = -[E_j]x (I - n n^T) [E_k]x / |N| + [n]x (delta_{k, j+2} - delta_{k, j+1})`;
+    /// `|e_i|` with `+-t_i` and `+-(I - t_i t_i^T) / |e_i|`.
+    fn reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> ReducedMap<9, 7> {
+        let rest = &self.rest[f];
+        let mut q = SVector::<f64, 7>::zeros();
+        let mut jacobian = [[Vector3::zeros(); 9]; 7];
+        let mut hess = Box::new([[[Matrix3::zeros(); 9]; 9]; 7]);
+        for i in 0..3 {
+            let slots = [(i + 1) % 3, (i + 2) % 3, i, 3 + i];
+            let half_theta = match rest.sides[i] {
+                MidedgeSide::Interior => {
+                    let hinge = slots.map(|s| x[s]);
+                    let (theta, g, h) = dihedral_angle_derivatives(&hinge);
+                    for a in 0..4 {
+                        jacobian[i][slots[a]] = g[a] * 0.5;
+                        for b in 0..4 {
+                            hess[i][slots[a]][slots[b]] = h[a][b] * 0.5;
+                        }
+                    }
+                    theta * 0.5
+                }
+                MidedgeSide::Free => 0.0,
+                MidedgeSide::Clamped { rest_normal } => {
+                    let y = SVector::<f64, 9>::from_fn(|k, _| x[slots[k / 3]][k % 3]);
+                    let (beta, g, h) = hessian(
+                        |y: SVector<Dual2SVec64<9>, 9>| {
+                            let v = |a: usize| Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2]);
+                            clamp_angle(&v(0), &v(1), &v(2), &rest_normal)
+                        },
+                        &y,
+                    );
+                    for a in 0..3 {
+                        jacobian[i][slots[a]] = Vector3::new(g[3 * a], g[3 * a + 1], g[3 * a + 2]);
+                        for b in 0..3 {
+                            hess[i][slots[a]][slots[b]] =
+                                h.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
+                        }
+                    }
+                    // theta / 2 = beta.
+                    beta
+                }
+            };
+            q[i] = half_theta + x[6 + i].x * rest.signs[i];
+            jacobian[i][6 + i] = Vector3::new(rest.signs[i], 0.0, 0.0);
+        }
+        // 2A = |N|.
+        let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
+        let twice_area = big_n.norm();
+        let n = big_n / twice_area;
+        let proj = Matrix3::identity() - n * n.transpose();
+        let opposite: [Vector3<f64>; 3] = std::array::from_fn(|j| x[(j + 2) % 3] - x[(j + 1) % 3]);
+        let cross: [Matrix3<f64>; 3] = opposite.map(|e| e.cross_matrix());
+        let n_cross = n.cross_matrix();
+        q[3] = twice_area;
+        for j in 0..3 {
+            jacobian[3][j] = n.cross(&opposite[j]);
+            for k in 0..3 {
+                let mut block = -(cross[j] * proj * cross[k]) / twice_area;
+                if k == (j + 2) % 3 {
+                    block += n_cross;
+                } else if k == (j + 1) % 3 {
+                    block -= n_cross;
+                }
+                hess[3][j][k] = block;
+            }
+        }
+        // |e_i|, e_i = x_{i+2} - x_{i+1}.
+        for i in 0..3 {
+            let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+            let len = opposite[i].norm();
+            let t = opposite[i] / len;
+            let h = (Matrix3::identity() - t * t.transpose()) / len;
+            q[4 + i] = len;
+            jacobian[4 + i][b] = t;
+            jacobian[4 + i][a] = -t;
+            hess[4 + i][a][a] = h;
+            hess[4 + i][b][b] = h;
+            hess[4 + i][a][b] = -h;
+            hess[4 + i][b][a] = -h;
+        }
+        ReducedMap {
+            q,
+            jacobian,
+            hessian: Some(hess),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use drape_mesh::{Cylinder, Diagonal, Grid, Sphere};
+    use nalgebra::{Rotation3, SMatrix};
+    use num_dual::{DualSVec64, gradient};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    const ALL: [MidedgeFormulation; 3] = [
+        MidedgeFormulation::Tan,
+        MidedgeFormulation::Sin,
+        MidedgeFormulation::Angle,
+    ];
+
+    fn material() -> PlaneStress {
+        PlaneStress::new("test", 1.0e6, 0.3, 1.0e-2).unwrap()
+    }
+
+    fn local(term: &MidedgeBending, nodes: &[Vector3<f64>], f: usize) -> [Vector3<f64>; 9] {
+        term.element_vertices(f).map(|v| nodes[v as usize])
+    }
+
+    fn total(term: &MidedgeBending, nodes: &[Vector3<f64>]) -> f64 {
+        (0..term.num_elements())
+            .map(|f| term.element_energy::<f64>(f, &local(term, nodes, f)))
+            .sum()
+    }
+
+    /// Value and gradient of element `f` by plain first-order AD in all 27 local coordinates.
+    fn ad_gradient(term: &MidedgeBending, f: usize, x: &[Vector3<f64>; 9]) -> (f64, Vec<f64>) {
+        let flat = SVector::<f64, 27>::from_fn(|k, _| x[k / 3][k % 3]);
+        let (v, g) = gradient(
+            |y: SVector<DualSVec64<27>, 27>| {
+                let xs =
+                    std::array::from_fn(|a| Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2]));
+                term.element_energy(f, &xs)
+            },
+            &flat,
+        );
+        (v, g.iter().copied().collect())
+    }
+
+    /// Every mesh vertex moved by up to `amplitude` per coordinate and every director set in
+    /// `[-amplitude, amplitude]` radians (seeded).
+    fn perturbed(
+        term: &MidedgeBending,
+        mesh: &TriMesh,
+        amplitude: f64,
+        seed: u64,
+    ) -> Vec<Vector3<f64>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut nodes = term.rest_nodes(mesh.positions());
+        for (k, p) in nodes.iter_mut().enumerate() {
+            let d = Vector3::from_fn(|_, _| rng.random_range(-amplitude..amplitude));
+            if k < term.num_vertices() {
+                *p += d;
+            } else {
+                p.x = d.x;
+            }
+        }
+        nodes
+    }
+
+    fn curved_meshes() -> Vec<(&'static str, TriMesh)> {
+        vec![
+            (
+                "closed cylinder",
+                Cylinder::closed(0.5, 1.0, 12, 4).build().unwrap(),
+            ),
+            (
+                "cylinder panel",
+                Cylinder::panel(0.5, 1.0, 2.0, 6, 3).build().unwrap(),
+            ),
+            ("icosphere", Sphere::new(1.0, 2).build().unwrap()),
+        ]
+    }
+
+    fn flat_meshes() -> Vec<(&'static str, TriMesh)> {
+        [
+            ("ij", Diagonal::IJ),
+            ("ji", Diagonal::JI),
+            ("alternating", Diagonal::Alternating),
+            ("crossed", Diagonal::Crossed),
+        ]
+        .map(|(name, d)| {
+            (
+                name,
+                Grid::new([4, 3], [1.0, 0.7]).diagonal(d).build().unwrap(),
+            )
+        })
+        .into()
+    }
+
+    #[test]
+    fn the_stencil_is_face_far_vertices_directors() {
+        let mesh = Grid::new([3, 3], [1.0, 1.0]).build().unwrap();
+        let term = MidedgeBending::new(&mesh, material(), MidedgeFormulation::Tan).unwrap();
+        let n = mesh.num_vertices();
+        let edges = mesh.edges();
+        assert_eq!(term.num_nodes(), n + edges.len());
+        assert_eq!(term.num_elements(), mesh.num_triangles());
+        for (f, tri) in mesh.triangles().iter().enumerate() {
+            let v = term.element_vertices(f);
+            assert_eq!(&v[..3], tri);
+            for i in 0..3 {
+                let e = v[6 + i] as usize - n;
+                assert_eq!(term.director_node(e), v[6 + i]);
+                // Edge i is opposite v_i.
+                let mut ends = edges.vertices()[e];
+                ends.sort();
+                let mut expect = [tri[(i + 1) % 3], tri[(i + 2) % 3]];
+                expect.sort();
+                assert_eq!(ends, expect, "face {f} edge {i}");
+                let sign = term.rest()[f].signs[i];
+                assert_eq!(sign == 1.0, edges.faces()[e][0] == f as u32);
+                if edges.is_interior(e) {
+                    let other = edges.faces()[e][if sign == 1.0 { 1 } else { 0 }] as usize;
+                    assert!(mesh.triangles()[other].contains(&v[3 + i]));
+                    assert!(!tri.contains(&v[3 + i]));
+                } else {
+                    assert_eq!(v[3 + i], tri[i], "a boundary edge names v_i itself");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn weights_reproduce_the_trace_formula() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mesh = Grid::new([3, 2], [1.0, 0.6])
+            .diagonal(Diagonal::Crossed)
+            .build()
+            .unwrap();
+        let m = material();
+        let (d, nu) = (m.bending_modulus(), m.poisson);
+        let term = MidedgeBending::new(&mesh, m, MidedgeFormulation::Angle).unwrap();
+        for (f, rest) in term.rest().iter().enumerate() {
+            let [x0, x1, x2] = mesh.triangle_positions(f);
+            let (e1, e2) = (x1 - x0, x2 - x0);
+            let abar = Matrix2::new(e1.dot(&e1), e1.dot(&e2), e1.dot(&e2), e2.dot(&e2));
+            let dii = Vector3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let b = Matrix2::new(dii[0] + dii[1], dii[0], dii[0], dii[0] + dii[2]);
+            let mm = abar.try_inverse().unwrap() * b;
+            let direct =
+                rest.area * d / 2.0 * (nu * mm.trace().powi(2) + (1.0 - nu) * (mm * mm).trace());
+            let quadratic = dii.dot(&(rest.weights * dii));
+            assert!(
+                (direct - quadratic).abs() <= 1e-13 * direct.abs(),
+                "{direct} vs {quadratic}"
+            );
+            assert!((rest.area - mesh.triangle_area(f)).abs() <= 1e-15);
+        }
+    }
+
+    #[test]
+    fn flat_rest_has_zero_energy_and_zero_gradient() {
+        for (name, mesh) in flat_meshes() {
+            for formulation in ALL {
+                let term = MidedgeBending::new(&mesh, material(), formulation).unwrap();
+                let nodes = term.rest_nodes(mesh.positions());
+                for f in 0..term.num_elements() {
+                    let (v, g) = ad_gradient(&term, f, &local(&term, &nodes, f));
+                    assert_eq!(v, 0.0, "{name} {formulation:?} face {f}");
+                    assert!(
+                        g.iter().all(|&c| c == 0.0),
+                        "{name} {formulation:?} face {f}: {g:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn curved_rest_has_zero_energy_and_zero_gradient() {
+        // The f64 value is the rest data's own evaluation, so exactly zero; the AD real part rounds `tan`,
+        // `sin`, `atan` its own way, so its gradient is round-off: `|g| <= 1e-12 D` per entry (the
+        // gradient of a 1 % perturbation is ~1e-2 D).
+        let d = material().bending_modulus();
+        for (name, mesh) in curved_meshes() {
+            for formulation in ALL {
+                let term = MidedgeBending::new(&mesh, material(), formulation).unwrap();
+                let nodes = term.rest_nodes(mesh.positions());
+                for f in 0..term.num_elements() {
+                    let x = local(&term, &nodes, f);
+                    assert_eq!(
+                        term.element_energy::<f64>(f, &x),
+                        0.0,
+                        "{name} {formulation:?} face {f}"
+                    );
+                    let (v, g) = ad_gradient(&term, f, &x);
+                    assert!(
+                        v.abs() <= 1e-24 * d,
+                        "{name} {formulation:?} face {f}: {v:e}"
+                    );
+                    let worst = g.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+                    assert!(
+                        worst <= 1e-12 * d,
+                        "{name} {formulation:?} face {f}: {worst:e}"
+                    );
+                }
+                // And it is not trivially zero: a perturbation costs energy.
+                assert!(total(&term, &perturbed(&term, &mesh, 1e-2, 3)) > 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn tan_is_infinite_at_and_beyond_its_bound_and_nan_is_infinite_for_all() {
+        let mesh = Grid::new([2, 2], [1.0, 1.0]).build().unwrap();
+        let interior = (0..mesh.edges().len())
+            .find(|&e| mesh.edges().is_interior(e))
+            .unwrap();
+        for formulation in ALL {
+            let term = MidedgeBending::new(&mesh, material(), formulation).unwrap();
+            let node = term.director_node(interior) as usize;
+            let faces = mesh.edges().faces()[interior];
+            for (phi, tan_finite) in [
+                (TAN_ALPHA_BOUND * 0.999, true),
+                (TAN_ALPHA_BOUND, false),
+                (-TAN_ALPHA_BOUND - 1e-9, false),
+                (2.0, false),
+                (10.0, false),
+            ] {
+                let mut nodes = term.rest_nodes(mesh.positions());
+                nodes[node].x = phi;
+                for &f in &faces {
+                    let v =
+                        term.element_energy::<f64>(f as usize, &local(&term, &nodes, f as usize));
+                    let finite = formulation != MidedgeFormulation::Tan || tan_finite;
+                    assert_eq!(v.is_finite(), finite, "{formulation:?} phi = {phi}: {v}");
+                    assert!(v > 0.0);
+                }
+            }
+            for bad in [f64::NAN, f64::INFINITY] {
+                let mut nodes = term.rest_nodes(mesh.positions());
+                nodes[node].x = bad;
+                let v = term.element_energy::<f64>(
+                    faces[0] as usize,
+                    &local(&term, &nodes, faces[0] as usize),
+                );
+                assert_eq!(v, f64::INFINITY, "{formulation:?} director {bad}");
+                let mut nodes = term.rest_nodes(mesh.positions());
+                nodes[mesh.triangles()[faces[0] as usize][0] as usize].z = bad;
+                let v = term.element_energy::<f64>(
+                    faces[0] as usize,
+                    &local(&term, &nodes, faces[0] as usize),
+                );
+                assert_eq!(v, f64::INFINITY, "{formulation:?} position {bad}");
+            }
+            // A collapsed face.
+            let mut nodes = term.rest_nodes(mesh.positions());
+            let tri = mesh.triangles()[0];
+            nodes[tri[2] as usize] = nodes[tri[0] as usize];
+            assert_eq!(
+                term.element_energy::<f64>(0, &local(&term, &nodes, 0)),
+                f64::INFINITY
+            );
+        }
+    }
+
+    #[test]
+    fn energy_is_invariant_under_rigid_motion() {
+        for (name, mesh) in flat_meshes().into_iter().chain(curved_meshes()) {
+            for formulation in ALL {
+                let term = MidedgeBending::new(&mesh, material(), formulation).unwrap();
+                let nodes = perturbed(&term, &mesh, 0.05, 11);
+                let rot = Rotation3::from_euler_angles(0.3, -1.1, 2.0);
+                let shift = Vector3::new(3.0, -2.0, 0.5);
+                let moved: Vec<_> = nodes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| {
+                        if k < term.num_vertices() {
+                            rot * p + shift
+                        } else {
+                            *p
+                        }
+                    })
+                    .collect();
+                let (a, b) = (total(&term, &nodes), total(&term, &moved));
+                assert!(
+                    a > 0.0 && (a - b).abs() <= 1e-10 * a,
+                    "{name} {formulation:?}: {a} vs {b}"
+                );
+            }
+        }
+    }
+
+    /// Two congruent triangles folded symmetrically about their shared edge: the two faces see the same
+    /// dihedral angle and, through `s = +-1`, opposite director signs, so `E(phi) = E(-phi)` and the
+    /// untwisted director is stationary. Were both signs equal, twisting one way would unload both faces.
+    #[test]
+    fn the_two_faces_see_the_director_with_opposite_signs() {
+        let fold = 0.4;
+        let (c, s) = (fold.cos(), fold.sin());
+        let x = vec![
+            Vector3::new(0.0, 0.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.5, 0.8, 0.0),
+            Vector3::new(0.5, -0.8, 0.0),
+        ];
+        let mesh = TriMesh::new(x, vec![[0, 1, 2], [1, 0, 3]]).unwrap();
+        let shared = (0..mesh.edges().len())
+            .find(|&e| mesh.edges().is_interior(e))
+            .unwrap();
+        for formulation in ALL {
+            let term = MidedgeBending::new(&mesh, material(), formulation).unwrap();
+            let mut nodes = term.rest_nodes(mesh.positions());
+            // Lift both wings by the same angle: a symmetric fold about the x axis.
+            nodes[2] = Vector3::new(0.5, 0.8 * c, 0.8 * s);
+            nodes[3] = Vector3::new(0.5, -0.8 * c, 0.8 * s);
+            let node = term.director_node(shared) as usize;
+            let energy = |phi: f64| {
+                let mut y = nodes.clone();
+                y[node].x = phi;
+                total(&term, &y)
+            };
+            for phi in [0.01, 0.1, 0.3] {
+                let (p, m) = (energy(phi), energy(-phi));
+                assert!(
+                    (p - m).abs() <= 1e-12 * p,
+                    "{formulation:?} phi {phi}: {p} vs {m}"
+                );
+                assert!(
+                    p > energy(0.0),
+                    "{formulation:?}: the untwisted director is the minimum"
+                );
+            }
+            let signs: Vec<f64> = (0..2)
+                .map(|f| {
+                    let i = (0..3)
+                        .find(|&i| term.element_vertices(f)[6 + i] as usize == node)
+                        .unwrap();
+                    term.rest()[f].signs[i]
+                })
+                .collect();
+            assert_eq!(signs[0], -signs[1]);
+        }
+    }
+
+    #[test]
+    fn clamping_an_interior_or_unknown_edge_is_an_error_naming_it() {
+        let mesh = Grid::new([2, 2], [1.0, 1.0]).build().unwrap();
+        let interior = (0..mesh.edges().len())
+            .find(|&e| mesh.edges().is_interior(e))
+            .unwrap() as u32;
+        let boundary = (0..mesh.edges().len())
+            .find(|&e| !mesh.edges().is_interior(e))
+            .unwrap() as u32;
+        let err = MidedgeBending::with_clamped_edges(
+            &mesh,
+            material(),
+            MidedgeFormulation::Tan,
+            &[boundary, interior],
+        )
+        .unwrap_err();
+        match err {
+            EnergyError::InvalidRest { element, why, .. } => {
+                assert_eq!(element, 1);
+                assert!(why.contains(&format!("clamped edge {interior} ")), "{why}");
+                assert!(why.contains("interior"), "{why}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let err =
+            MidedgeBending::with_clamped_edges(&mesh, material(), MidedgeFormulation::Tan, &[999])
+                .unwrap_err()
+                .to_string();
+        assert!(err.contains("clamped edge 999 is not an edge"), "{err}");
+        let ok = MidedgeBending::with_clamped_edges(
+            &mesh,
+            material(),
+            MidedgeFormulation::Tan,
+            &[boundary, boundary],
+        )
+        .unwrap();
+        assert_eq!(ok.clamped_edges(), &[boundary]);
+        assert!(!ok.is_internal());
+    }
+
+    /// A strip clamped along its `x = 0` edge, rotated rigidly about that edge: free, it costs nothing;
+    /// clamped, the clamped faces pay for the slope `beta`: their edge angle is `2 beta`.
+    #[test]
+    fn a_clamped_edge_holds_the_slope() {
+        let mesh = Grid::new([4, 2], [1.0, 0.5]).build().unwrap();
+        let clamped: Vec<u32> = (0..mesh.edges().len() as u32)
+            .filter(|&e| {
+                let [a, b] = mesh.edges().vertices()[e as usize];
+                mesh.positions()[a as usize].x == 0.0 && mesh.positions()[b as usize].x == 0.0
+            })
+            .collect();
+        assert_eq!(clamped.len(), 2);
+        let beta = 0.2;
+        let rot = Rotation3::from_axis_angle(&Vector3::y_axis(), -beta);
+        for formulation in ALL {
+            let free = MidedgeBending::new(&mesh, material(), formulation).unwrap();
+            let held = MidedgeBending::with_clamped_edges(&mesh, material(), formulation, &clamped)
+                .unwrap();
+            let rest = held.rest_nodes(mesh.positions());
+            assert_eq!(total(&held, &rest), 0.0);
+            let mut nodes = rest.clone();
+            for p in nodes.iter_mut().take(mesh.num_vertices()) {
+                *p = rot * *p;
+            }
+            assert!(total(&free, &nodes).abs() < 1e-20, "{formulation:?}");
+            let e = total(&held, &nodes);
+            assert!(e > 0.0, "{formulation:?}");
+            // Exactly the clamped faces' alpha moved, by beta (the sheet tilts up, away from... either way
+            // |alpha| = beta).
+            for f in 0..held.num_elements() {
+                let q = held.reduced_coordinates::<f64>(f, &local(&held, &nodes, f));
+                for i in 0..3 {
+                    let edge = held.element_vertices(f)[6 + i] as usize - mesh.num_vertices();
+                    let expect = if clamped.contains(&(edge as u32)) {
+                        beta
+                    } else {
+                        0.0
+                    };
+                    assert!(
+                        (q[i].abs() - expect).abs() < 1e-12,
+                        "{formulation:?} face {f}: {}",
+                        q[i]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The closed-form Jacobian and Hessians of `reduced_map` against second-order AD of the generic
+    /// `reduced_coordinates`, on perturbed interior, free-boundary and clamped faces.
+    #[test]
+    fn reduced_map_matches_ad_of_the_reduced_coordinates() {
+        let mesh = Grid::new([3, 3], [1.0, 1.0])
+            .diagonal(Diagonal::Alternating)
+            .build()
+            .unwrap();
+        let clamped: Vec<u32> = (0..mesh.edges().len() as u32)
+            .filter(|&e| !mesh.edges().is_interior(e as usize))
+            .step_by(2)
+            .collect();
+        let term = MidedgeBending::with_clamped_edges(
+            &mesh,
+            material(),
+            MidedgeFormulation::Tan,
+            &clamped,
+        )
+        .unwrap();
+        let nodes = perturbed(&term, &mesh, 0.08, 5);
+        let mut worst: f64 = 0.0;
+        for f in 0..term.num_elements() {
+            let x = local(&term, &nodes, f);
+            let map = term.reduced_map(f, &x);
+            let hess = map.hessian.as_ref().unwrap();
+            let flat = SVector::<f64, 27>::from_fn(|k, _| x[k / 3][k % 3]);
+            for k in 0..7 {
+                let (v, g, h) = num_dual::hessian(
+                    |y: SVector<Dual2SVec64<27>, 27>| {
+                        let xs = std::array::from_fn(|a| {
+                            Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
+                        });
+                        term.reduced_coordinates(f, &xs)[k]
+                    },
+                    &flat,
+                );
+                assert!(
+                    (v - map.q[k]).abs() <= 1e-14 * (1.0 + v.abs()),
+                    "face {f} q{k}"
+                );
+                let gm = SVector::<f64, 27>::from_fn(|i, _| map.jacobian[k][i / 3][i % 3]);
+                let hm =
+                    SMatrix::<f64, 27, 27>::from_fn(|i, j| hess[k][i / 3][j / 3][(i % 3, j % 3)]);
+                let eg = (gm - g).norm() / g.norm().max(1e-300);
+                let eh = (hm - h).norm() / h.norm().max(1e-300);
+                assert!(
+                    eg < 1e-12 && eh < 1e-12,
+                    "face {f} q{k}: gradient {eg:e}, Hessian {eh:e}"
+                );
+                worst = worst.max(eg).max(eh);
+            }
+        }
+        eprintln!("reduced map vs AD: worst relative error {worst:.1e}");
+    }
+}
