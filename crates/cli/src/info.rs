@@ -21,12 +21,18 @@ pub fn info(args: InfoArgs) -> Result<(), CliError> {
     let rest = scene.mesh().positions().to_vec();
     let solve = *scene.solve();
     let description = scene.spec().description.clone();
-    let critical = critical_time_step(scene.model_mut(), &rest).map_err(|e| {
-        CliError::Failed(format!(
-            "cannot estimate the critical time step of {}: {e}",
-            scene.name()
-        ))
-    })?;
+    let directors = scene.model().num_nodes() - scene.model().num_vertices();
+    // a midedge shell has no explicit critical time step (its directors carry no mass)
+    let critical = if directors > 0 {
+        None
+    } else {
+        Some(critical_time_step(scene.model_mut(), &rest).map_err(|e| {
+            CliError::Failed(format!(
+                "cannot estimate the critical time step of {}: {e}",
+                scene.name()
+            ))
+        })?)
+    };
 
     let mut s = String::new();
     let _ = writeln!(s, "scene: {}", scene.name());
@@ -38,11 +44,20 @@ pub fn info(args: InfoArgs) -> Result<(), CliError> {
     let _ = writeln!(s, "  edges: {edges}");
     let _ = writeln!(s, "  hinges: {} (interior edges)", d.hinges);
     let _ = writeln!(s, "  DOFs: {}", d.dofs);
+    if directors > 0 {
+        let _ = writeln!(
+            s,
+            "  director unknowns: {directors} (one per edge, midedge-bending; massless, solved with the positions)"
+        );
+    }
+    let pinned_vertices = (0..d.vertices)
+        .filter(|&v| scene.model().pins().is_pinned(v))
+        .count();
     let _ = writeln!(
         s,
         "  pinned DOFs: {} ({} vertices); free DOFs {}",
         d.pinned_dofs,
-        d.pinned_dofs / 3,
+        pinned_vertices,
         d.dofs - d.pinned_dofs
     );
     let _ = writeln!(s, "  terms: {}", d.terms.len());
@@ -72,7 +87,7 @@ pub fn info(args: InfoArgs) -> Result<(), CliError> {
             solve.duration()
         );
     }
-    if critical.is_finite() {
+    if let Some(critical) = critical.filter(|c| c.is_finite()) {
         let _ = writeln!(
             s,
             "  critical time step: {critical:.4e} s (explicit schemes, 2 / omega_max at the rest state)"
@@ -87,6 +102,11 @@ pub fn info(args: InfoArgs) -> Result<(), CliError> {
                 "  warning: dt = {dt:e} s is above the critical time step: the explicit run will be unstable"
             );
         }
+    } else if critical.is_none() {
+        let _ = writeln!(
+            s,
+            "  critical time step: none (explicit schemes cannot step massless directors: use an implicit one)"
+        );
     } else {
         let _ = writeln!(
             s,

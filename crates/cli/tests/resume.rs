@@ -12,6 +12,11 @@ use common::*;
 /// A small cloth scene with `kind` as integrator: one corner fixed, the other turning about the
 /// vertical (a moving pin, so the pins' anchors matter), gravity, drag, frames every 4 steps.
 fn scene_text(kind: &str, dt: f64, young: f64) -> String {
+    scene_text_with(kind, dt, young, "hinge")
+}
+
+/// As [`scene_text`], with `bending` as the bending kind.
+fn scene_text_with(kind: &str, dt: f64, young: f64, bending: &str) -> String {
     format!(
         r#"description = "resume test cloth"
 
@@ -28,7 +33,7 @@ poisson = 0.3
 thickness = 1.0e-3
 
 [[energy]]
-kind = "hinge"
+kind = "{bending}"
 young = {young:e}
 poisson = 0.3
 thickness = 1.0e-3
@@ -60,6 +65,8 @@ fields = ["displacement", "velocity"]
 fn write_scene(dir: &Path, kind: &str) -> PathBuf {
     let text = match kind {
         "symplectic-euler" => scene_text(kind, 1e-3, 2e4),
+        // the midedge shell: director unknowns in the state, the checkpoint and BDF2's history
+        "bdf2-midedge" => scene_text_with("bdf2", 1e-2, 5e5, "midedge-bending"),
         _ => scene_text(kind, 1e-2, 5e5),
     };
     let path = dir.join("scene.toml");
@@ -208,6 +215,11 @@ fn backward_euler_resumed_equals_uninterrupted_bit_for_bit() {
 #[test]
 fn bdf2_resumed_equals_uninterrupted_bit_for_bit() {
     resumed_equals_uninterrupted("bdf2");
+}
+
+#[test]
+fn a_midedge_shell_with_bdf2_resumed_equals_uninterrupted_bit_for_bit() {
+    resumed_equals_uninterrupted("bdf2-midedge");
 }
 
 #[test]

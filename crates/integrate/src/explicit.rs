@@ -2,7 +2,6 @@
 
 use std::time::Instant;
 
-
 use crate::error::IntegrateError;
 use crate::model::{Model, Monitor, eval_error};
 use crate::newton::bounding_diagonal;

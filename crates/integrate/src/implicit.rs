@@ -476,7 +476,10 @@ impl Integrator for BaraffWitkin {
         for (k, &d) in free.iter().enumerate() {
             let (j, i) = (d as usize, d as usize / 3);
             // a director node (i >= masses.len()) has neither mass nor drag
-            let (m, a) = (masses.get(i).copied().unwrap_or(0.0), if i < masses.len() { a } else { 0.0 });
+            let (m, a) = (
+                masses.get(i).copied().unwrap_or(0.0),
+                if i < masses.len() { a } else { 0.0 },
+            );
             let force = f[j] - a * flat_v[j] - eval.gradient[j];
             self.rhs[k] = (force - h * hv[j]) / h - hp[j];
             self.d[k] = m / (h * h) + a / h;

@@ -191,7 +191,11 @@ impl Model {
     /// The drag coefficient of node `i` (N s/m): the model's drag on a vertex, 0 on a director node.
     #[inline]
     pub fn node_drag(&self, i: usize) -> f64 {
-        if i < self.masses.len() { self.drag } else { 0.0 }
+        if i < self.masses.len() {
+            self.drag
+        } else {
+            0.0
+        }
     }
 
     /// The same model under uniform gravity `g` (m/s^2): the load `m_i g` on every vertex.

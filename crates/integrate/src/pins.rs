@@ -117,7 +117,10 @@ impl Components {
 
     /// The held coordinates as `"xyz"`, `"xz"`, ...
     pub fn names(self) -> String {
-        (0..3).filter(|&c| self.contains(c)).map(|c| ['x', 'y', 'z'][c]).collect()
+        (0..3)
+            .filter(|&c| self.contains(c))
+            .map(|c| ['x', 'y', 'z'][c])
+            .collect()
     }
 }
 

@@ -4,11 +4,12 @@ use std::path::Path;
 use std::sync::Arc;
 
 use drape_energy::{
-    BaraffWitkinMembrane, ClampedEdges, DsMembrane, HingeBending, NeoHookeanMembrane,
-    QuadraticBending, SpringEnergy, StvkMembrane, constant_masses, lumped_masses,
+    BaraffWitkinMembrane, ClampedEdges, DsMembrane, HingeBending, MidedgeBending,
+    NeoHookeanMembrane, QuadraticBending, SpringEnergy, StvkMembrane, constant_masses,
+    lumped_masses,
 };
 use drape_forces::{Ad, BuildError, Checkable, CheckableTerm, Energy, OneRingFd, ReducedAd};
-use drape_integrate::{Motion, Pin};
+use drape_integrate::{Components, Motion, Pin};
 use drape_mesh::{Grid, NO_FACE, Plane, TriMesh};
 use nalgebra::Vector3;
 
@@ -29,6 +30,7 @@ pub(crate) enum Term {
     BaraffWitkin(Arc<BaraffWitkinMembrane>),
     Hinge(Arc<HingeBending>),
     QuadraticBending(Arc<QuadraticBending>),
+    Midedge(Arc<MidedgeBending>),
     Springs(Arc<SpringEnergy>),
     Clamp(Arc<ClampedEdges>),
 }
@@ -65,6 +67,13 @@ impl Term {
                 ForcesMethod::Ad => Box::new(Ad::<_, 2>::new(Arc::clone(t))),
                 ForcesMethod::OneRingFd => Box::new(OneRingFd::<_, 2>::new(Arc::clone(t), rest)?),
             },
+            // The director nodes follow the vertices; their rest value is 0.
+            Term::Midedge(t) => match method {
+                ForcesMethod::Ad => Box::new(ReducedAd::<_, 9, 7>::new(Arc::clone(t))),
+                ForcesMethod::OneRingFd => {
+                    Box::new(OneRingFd::<_, 9>::new(Arc::clone(t), &t.rest_nodes(rest))?)
+                }
+            },
         })
     }
 
@@ -97,7 +106,19 @@ impl Term {
                     .with_hand(),
             ),
             Term::Springs(t) => Box::new(Checkable::new(Arc::clone(t), rest)?.with_hand()),
+            Term::Midedge(t) => {
+                Box::new(Checkable::new(Arc::clone(t), &t.rest_nodes(rest))?.with_reduced::<7>())
+            }
         })
+    }
+
+    /// The number of nodes the term's stencils reach: the vertices, plus one director node per edge for
+    /// a midedge shell.
+    pub fn num_nodes(&self, num_vertices: usize) -> usize {
+        match self {
+            Term::Midedge(t) => t.num_nodes(),
+            _ => num_vertices,
+        }
     }
 }
 
@@ -220,6 +241,13 @@ pub(crate) fn terms(
                     BendingStiffness::Explicit(k) => QuadraticBending::with_stiffness(mesh, k),
                 }
                 .map_err(|e| fail(e.to_string()))?,
+            )),
+            EnergySpec::MidedgeBending {
+                material,
+                formulation,
+            } => Term::Midedge(Arc::new(
+                MidedgeBending::new(mesh, *material, *formulation)
+                    .map_err(|e| fail(e.to_string()))?,
             )),
             EnergySpec::Springs { params } => {
                 let springs =
@@ -389,7 +417,8 @@ fn bounding_box(x: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// The pins of `[[pin]]` and `[[clamp]]`, one per vertex, with their release times. A vertex selected
-/// twice keeps its first pin if both have the same motion and release time; otherwise it is an error.
+/// twice keeps its first pin, holding the union of both pins' components, if both have the same motion
+/// and release time; otherwise it is an error.
 #[allow(clippy::type_complexity)]
 pub(crate) fn pins(
     doc: &Doc<'_>,
@@ -398,10 +427,12 @@ pub(crate) fn pins(
     grid: Option<&Grid>,
 ) -> Result<(Vec<Pin>, Vec<Option<f64>>, Vec<Vec<u32>>), SceneError> {
     let n = mesh.num_vertices();
-    let mut owner: Vec<Option<(usize, MotionSpec, Option<f64>)>> = vec![None; n];
-    let mut out = Vec::new();
+    // the first pin of each vertex: who, motion, release time, and its index in `out`
+    let mut owner: Vec<Option<(usize, MotionSpec, Option<f64>, usize)>> = vec![None; n];
+    let mut out: Vec<Pin> = Vec::new();
     let mut release = Vec::new();
     let mut add = |v: u32,
+                   components: Components,
                    motion: MotionSpec,
                    release_at: Option<f64>,
                    who: usize,
@@ -409,10 +440,11 @@ pub(crate) fn pins(
      -> Result<(), SceneError> {
         match owner[v as usize] {
             None => {
-                owner[v as usize] = Some((who, motion, release_at));
+                owner[v as usize] = Some((who, motion, release_at, out.len()));
                 release.push(release_at);
                 out.push(Pin {
                     vertex: v,
+                    components,
                     motion: match motion {
                         MotionSpec::Fixed => Motion::Fixed,
                         MotionSpec::Translate(velocity) => Motion::Translate { velocity },
@@ -429,7 +461,11 @@ pub(crate) fn pins(
                 });
                 Ok(())
             }
-            Some((_, m, r)) if m == motion && r == release_at => Ok(()),
+            // the same motion: the pins combine their components
+            Some((_, m, r, k)) if m == motion && r == release_at => {
+                out[k].components = out[k].components.union(components);
+                Ok(())
+            }
             Some((first, ..)) => Err(doc.error(
                 &sel.span,
                 SceneErrorKind::Conflict {
@@ -449,14 +485,21 @@ pub(crate) fn pins(
     };
     for (i, p) in spec.pins.iter().enumerate() {
         for v in select(doc, &p.selection, mesh, grid)? {
-            add(v, p.motion, p.release_at, i, &p.selection)?;
+            add(v, p.components, p.motion, p.release_at, i, &p.selection)?;
         }
     }
     let mut clamped = Vec::new();
     for (i, c) in spec.clamps.iter().enumerate() {
         let ids = select(doc, c, mesh, grid)?;
         for &v in &ids {
-            add(v, MotionSpec::Fixed, None, spec.pins.len() + i, c)?;
+            add(
+                v,
+                Components::ALL,
+                MotionSpec::Fixed,
+                None,
+                spec.pins.len() + i,
+                c,
+            )?;
         }
         clamped.push(ids);
     }
@@ -573,7 +616,8 @@ pub(crate) fn clamp_terms(
         Term::Hinge(h) => Some(h.stiffness()),
         _ => None,
     });
-    let has_quadratic = terms.iter().any(|t| matches!(t, Term::QuadraticBending(_)));
+    let has_quadratic = terms.iter().any(|t| matches!(t, Term::QuadraticBending(_)))
+        && !terms.iter().any(|t| matches!(t, Term::Midedge(_)));
     let mut out = Vec::new();
     for (c, ids) in spec.clamps.iter().zip(clamped) {
         // Every clamp must hold at least one boundary edge, whatever the energies.
@@ -626,6 +670,85 @@ pub(crate) fn clamp_terms(
             }
             // No bending energy: nothing resists rotation, the clamp is its pins.
             None => {}
+        }
+    }
+    Ok(out)
+}
+
+/// The boundary edges every `[[clamp]]` holds (both end vertices selected), ascending.
+fn clamped_boundary_edges(mesh: &TriMesh, clamped: &[Vec<u32>]) -> Vec<u32> {
+    let selected: std::collections::HashSet<u32> = clamped.iter().flatten().copied().collect();
+    mesh.edges()
+        .vertices()
+        .iter()
+        .zip(mesh.edges().faces())
+        .enumerate()
+        .filter(|(_, (e, f))| {
+            (f[0] == NO_FACE || f[1] == NO_FACE)
+                && selected.contains(&e[0])
+                && selected.contains(&e[1])
+        })
+        .map(|(k, _)| k as u32)
+        .collect()
+}
+
+/// Clamps on a midedge shell: each `midedge-bending` term is rebuilt with the clamped boundary edges (their
+/// angle measured against the fixed rest normal, drape-energy's `MidedgeBending::with_clamped_edges`),
+/// and the director nodes of those edges are returned, to be held in every coordinate (the director
+/// keeps its rest value 0, so the slope is held).
+pub(crate) fn midedge_clamps(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+    terms: &mut [Term],
+    clamped: &[Vec<u32>],
+) -> Result<Vec<u32>, SceneError> {
+    if spec.clamps.is_empty() {
+        return Ok(Vec::new());
+    }
+    let edges = clamped_boundary_edges(mesh, clamped);
+    let mut directors = Vec::new();
+    let mut energies = spec.energies.iter().filter_map(|e| match e {
+        EnergySpec::MidedgeBending {
+            material,
+            formulation,
+        } => Some((*material, *formulation)),
+        _ => None,
+    });
+    for t in terms.iter_mut() {
+        if let Term::Midedge(m) = t {
+            let (material, formulation) = energies.next().expect("one spec per midedge term");
+            let rebuilt = MidedgeBending::with_clamped_edges(mesh, material, formulation, &edges)
+                .map_err(|e| {
+                doc.error(
+                    &spec.clamps[0].span,
+                    SceneErrorKind::Term {
+                        key: spec.clamps[0].key.clone(),
+                        message: e.to_string(),
+                    },
+                )
+            })?;
+            if directors.is_empty() {
+                directors = edges.iter().map(|&e| m.director_node(e as usize)).collect();
+            }
+            *t = Term::Midedge(Arc::new(rebuilt));
+        }
+    }
+    Ok(directors)
+}
+
+/// The point loads of every `[[force]]`: `(vertex, force)` per selected vertex, in entry order (a vertex
+/// selected by two entries receives both forces).
+pub(crate) fn point_loads(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+    mesh: &TriMesh,
+    grid: Option<&Grid>,
+) -> Result<Vec<(u32, Vector3<f64>)>, SceneError> {
+    let mut out = Vec::new();
+    for f in &spec.point_forces {
+        for v in select(doc, &f.selection, mesh, grid)? {
+            out.push((v, f.force));
         }
     }
     Ok(out)

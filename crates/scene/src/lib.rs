@@ -49,7 +49,8 @@ use std::path::Path;
 
 use drape_forces::{CheckableTerm, Energy, Potential};
 use drape_integrate::{
-    Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, Integrator, Model, Pins, State,
+    Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, Integrator, Model, Pin, Pins,
+    PointLoads, State,
 };
 use drape_mesh::{Grid, TriMesh};
 use nalgebra::Vector3;
@@ -82,9 +83,9 @@ pub struct SceneInfo {
     pub triangles: usize,
     /// Interior edges of the mesh (the hinges a bending term would have), whether or not built.
     pub hinges: usize,
-    /// `3 x vertices`.
+    /// The unknowns: `3 x vertices`, plus one per edge director of a midedge shell.
     pub dofs: usize,
-    /// `3 x pinned vertices`.
+    /// The DOFs held by pins (components, clamped directors).
     pub pinned_dofs: usize,
     pub terms: Vec<TermInfo>,
     /// The force fields (wind) of the model, by name.
@@ -167,15 +168,23 @@ impl Scene {
         let (pins, release_at, clamped) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
         let mut terms = build::terms(&doc, &spec, &mesh)?;
         let clamps = build::clamp_terms(&doc, &spec, &mesh, &terms, &clamped)?;
+        let clamped_directors = build::midedge_clamps(&doc, &spec, &mesh, &mut terms, &clamped)?;
         terms.extend(clamps);
+        // the unknowns: the vertices, then a midedge shell's director nodes (docs/architecture.md)
+        let num_vertices = mesh.num_vertices();
+        let num_nodes = terms
+            .iter()
+            .map(|t| t.num_nodes(num_vertices))
+            .max()
+            .unwrap_or(num_vertices);
         let model_error = |message: String| doc.error_at(None, SceneErrorKind::Model { message });
         let energies: Vec<Box<dyn Energy>> = terms
             .iter()
             .map(|t| t.energy(spec.forces, mesh.positions()))
             .collect::<Result<_, _>>()
             .map_err(|e| model_error(e.to_string()))?;
-        let potential = Potential::new(mesh.num_vertices(), energies)
-            .map_err(|e| model_error(e.to_string()))?;
+        let potential =
+            Potential::new(num_nodes, energies).map_err(|e| model_error(e.to_string()))?;
         let mut model = Model::new(masses, potential).map_err(|e| model_error(e.to_string()))?;
         if let Some(g) = spec.load.gravity {
             model = model.with_gravity(g);
@@ -210,12 +219,26 @@ impl Scene {
             };
             model = model.with_field(field);
         }
+        let loads = build::point_loads(&doc, &spec, &mesh, grid.as_ref())?;
+        if !loads.is_empty() {
+            model = model.with_field(Box::new(
+                PointLoads::new(num_vertices, loads).map_err(|e| model_error(e.to_string()))?,
+            ));
+        }
         let mut initial = State::at_rest(&mesh);
-        let pins = Pins::new(mesh.num_vertices(), pins)
+        let (mut pins, mut release_at) = (pins, release_at);
+        for &d in &clamped_directors {
+            pins.push(Pin::fixed(d));
+            release_at.push(None);
+        }
+        let pins = Pins::new(num_nodes, pins)
             .and_then(|p| p.with_release_times(release_at))
             .map_err(|e| model_error(e.to_string()))?;
         initial.x = build::initial_positions(&doc, &spec, &mesh, &|v| pins.is_pinned(v))?;
-        for (v, vel) in initial.v.iter_mut().enumerate() {
+        // director nodes start at their rest value 0, at rest
+        initial.x.resize(num_nodes, Vector3::zeros());
+        initial.v.resize(num_nodes, Vector3::zeros());
+        for (v, vel) in initial.v.iter_mut().enumerate().take(num_vertices) {
             if !pins.is_pinned(v) {
                 *vel = spec.initial_velocity;
             }
@@ -340,13 +363,15 @@ impl Scene {
     pub fn describe(&self) -> SceneInfo {
         let edges = self.mesh.edges();
         let hinges = (0..edges.len()).filter(|&e| edges.is_interior(e)).count();
-        let pins = self.model.pins().len();
+        // the unknowns: three per vertex and one per midedge director (their unused slots are not DOFs)
+        let directors = self.model.num_nodes() - self.model.num_vertices();
+        let dofs = 3 * self.mesh.num_vertices() + directors;
         SceneInfo {
             vertices: self.mesh.num_vertices(),
             triangles: self.mesh.num_triangles(),
             hinges,
-            dofs: 3 * self.mesh.num_vertices(),
-            pinned_dofs: 3 * pins,
+            dofs,
+            pinned_dofs: dofs - self.model.free_dofs(),
             terms: self
                 .model
                 .potential()
@@ -442,6 +467,23 @@ impl Scene {
             return Err(unsupported(
                 "pin",
                 "the mass-spring baseline holds its pins for the whole run; remove `release_at`",
+            ));
+        }
+        if self
+            .spec
+            .pins
+            .iter()
+            .any(|p| p.components != drape_integrate::Components::ALL)
+        {
+            return Err(unsupported(
+                "pin.components",
+                "the mass-spring baseline pins whole vertices; remove `components` (hold x, y and z)",
+            ));
+        }
+        if !self.spec.point_forces.is_empty() {
+            return Err(unsupported(
+                "force",
+                "the mass-spring baseline has no point loads; remove [[force]] or use gravity",
             ));
         }
         if self.spec.initial_positions != spec::InitialPositions::Rest {

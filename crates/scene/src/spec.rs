@@ -5,7 +5,8 @@ use std::f64::consts::TAU;
 use std::ops::Range;
 use std::path::PathBuf;
 
-use drape_energy::{BaraffWitkin, PlaneStress, RestFrame};
+use drape_energy::{BaraffWitkin, MidedgeFormulation, PlaneStress, RestFrame};
+use drape_integrate::Components;
 use drape_mesh::{Cylinder, Diagonal, Grid, Plane, Sphere};
 use drape_springs::{FamilyParams, SpringParams};
 use nalgebra::Vector3;
@@ -99,6 +100,11 @@ pub enum EnergySpec {
     QuadraticBending {
         stiffness: BendingStiffness,
     },
+    /// `midedge-bending`: the midedge-director shell (`young`, `poisson`, `thickness`, `formulation`).
+    MidedgeBending {
+        material: PlaneStress,
+        formulation: MidedgeFormulation,
+    },
     Springs {
         params: SpringParams,
     },
@@ -114,6 +120,7 @@ impl EnergySpec {
             EnergySpec::BaraffWitkin { .. } => "baraff-witkin",
             EnergySpec::Hinge { .. } => "hinge",
             EnergySpec::QuadraticBending { .. } => "quadratic-bending",
+            EnergySpec::MidedgeBending { .. } => "midedge-bending",
             EnergySpec::Springs { .. } => "springs",
         }
     }
@@ -169,10 +176,20 @@ pub enum MotionSpec {
 #[derive(Clone, Debug, PartialEq)]
 pub struct PinSpec {
     pub selection: SelectionSpec,
+    /// `components = ["x", "y"]`: the coordinates held (all three by default).
+    pub components: Components,
     pub motion: MotionSpec,
     /// `release_at = T` (s): the pin lets go of its vertices at `T` (drape-integrate
     /// [`Pins::with_release_times`](drape_integrate::Pins::with_release_times)).
     pub release_at: Option<f64>,
+}
+
+/// One `[[force]]`: a dead load `force` (N) on each selected vertex, scaled with gravity by load stepping.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ForceSpec {
+    pub selection: SelectionSpec,
+    /// The force on each selected vertex (N).
+    pub force: Vector3<f64>,
 }
 
 /// A seeded random start of `[initial] random`.
@@ -346,6 +363,8 @@ pub struct SceneSpec {
     pub energies: Vec<EnergySpec>,
     pub pins: Vec<PinSpec>,
     pub clamps: Vec<SelectionSpec>,
+    /// `[[force]]`: point loads.
+    pub point_forces: Vec<ForceSpec>,
     pub load: LoadSpec,
     pub initial_velocity: Vector3<f64>,
     /// `[initial] positions` or `random`: the positions at `t = 0` (the rest mesh by default).
@@ -365,6 +384,7 @@ const TOP: &[&str] = &[
     "energy",
     "pin",
     "clamp",
+    "force",
     "load",
     "initial",
     "solve",
@@ -373,13 +393,14 @@ const TOP: &[&str] = &[
     "variant",
 ];
 
-pub(crate) const ENERGY_KINDS: [&str; 7] = [
+pub(crate) const ENERGY_KINDS: [&str; 8] = [
     "stvk",
     "neo-hookean",
     "ds-membrane",
     "baraff-witkin",
     "hinge",
     "quadratic-bending",
+    "midedge-bending",
     "springs",
 ];
 
@@ -439,6 +460,19 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
             clamps.push(parse_selection(&item)?);
         }
     }
+    let mut point_forces = Vec::new();
+    if let Some(v) = top.get("force") {
+        for item in array_of_tables(&v)? {
+            item.check_keys(&["where", "vertices", "corners", "edges", "force"])?;
+            let selection = parse_selection(&item)?;
+            let fv = item.req(
+                "force",
+                "the force on each selected vertex, e.g. force = [0, 0, -1] (N)",
+            )?;
+            let force = fv.vec3()?;
+            point_forces.push(ForceSpec { selection, force });
+        }
+    }
     let load = match top.get("load") {
         None => LoadSpec::default(),
         Some(v) => parse_load(&v.table()?)?,
@@ -455,6 +489,31 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         )?
         .table()?,
     )?;
+    let explicit = !solve.kind.is_implicit();
+    if explicit
+        && energies
+            .iter()
+            .any(|e| matches!(e, EnergySpec::MidedgeBending { .. }))
+    {
+        let kind_v = top
+            .get("solve")
+            .expect("parsed above")
+            .table()?
+            .get("kind")
+            .expect("parsed above");
+        return Err(doc.error(
+            &kind_v.span(),
+            SceneErrorKind::Unsupported {
+                key: kind_v.key.clone(),
+                why: format!(
+                    "`{}` with midedge-bending: the directors carry no mass, so an explicit step has no \
+                     acceleration for them; use backward-euler, bdf2 or baraff-witkin (they solve for the \
+                     directors with the positions), or hinge bending",
+                    solve.kind.name()
+                ),
+            },
+        ));
+    }
     let output = match top.get("output") {
         None => OutputSpec::default(),
         Some(v) => parse_output(&v.table()?)?,
@@ -468,6 +527,7 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         energies,
         pins,
         clamps,
+        point_forces,
         load,
         initial_velocity,
         initial_positions,
@@ -861,6 +921,7 @@ fn parse_energy(t: &Table<'_, '_>, mesh: &MeshSource) -> Result<EnergySpec, Scen
             "rest",
         ],
         "hinge" | "quadratic-bending" => &["kind", "young", "poisson", "thickness", "stiffness"],
+        "midedge-bending" => &["kind", "young", "poisson", "thickness", "formulation"],
         _ => &["kind", "structural", "shear", "bend"],
     };
     t.check_keys(keys)?;
@@ -949,6 +1010,26 @@ fn parse_energy(t: &Table<'_, '_>, mesh: &MeshSource) -> Result<EnergySpec, Scen
                 EnergySpec::Hinge { stiffness }
             } else {
                 EnergySpec::QuadraticBending { stiffness }
+            }
+        }
+        "midedge-bending" => {
+            let material = plate_or(t, kind, &[], 0.0)?.ok_or_else(|| {
+                need(
+                    "young",
+                    "midedge-bending takes young, poisson and thickness",
+                )
+            })?;
+            let formulation = match t.get("formulation") {
+                None => MidedgeFormulation::Tan,
+                Some(v) => match v.name("midedge formulation", &["tan", "sin", "angle"])? {
+                    "tan" => MidedgeFormulation::Tan,
+                    "sin" => MidedgeFormulation::Sin,
+                    _ => MidedgeFormulation::Angle,
+                },
+            };
+            EnergySpec::MidedgeBending {
+                material,
+                formulation,
             }
         }
         _ => {
@@ -1163,18 +1244,56 @@ fn parse_initial(
     Ok((velocity, positions))
 }
 
+/// `components = ["x", "z"]`: a non-empty list of distinct coordinate names.
+fn parse_components(t: &Table<'_, '_>) -> Result<Components, SceneError> {
+    let Some(v) = t.get("components") else {
+        return Ok(Components::ALL);
+    };
+    let items = v.array()?;
+    if items.is_empty() {
+        return Err(t.doc.error(
+            &v.span(),
+            SceneErrorKind::EmptySelection {
+                key: v.key.clone(),
+                what: "component",
+                hint: "list the coordinates the pin holds, e.g. components = [\"z\"], or drop the key to \
+                       hold all three"
+                    .to_string(),
+            },
+        ));
+    }
+    let mut held = [false; 3];
+    for i in &items {
+        let c = match i.name("pin component", &["x", "y", "z"])? {
+            "x" => 0,
+            "y" => 1,
+            _ => 2,
+        };
+        if held[c] {
+            return Err(i.out_of_range(
+                format!("\"{}\" twice", ["x", "y", "z"][c]),
+                "each of \"x\", \"y\", \"z\" at most once",
+            ));
+        }
+        held[c] = true;
+    }
+    Ok(Components::new(held[0], held[1], held[2]).expect("non-empty"))
+}
+
 fn parse_pin(t: &Table<'_, '_>) -> Result<PinSpec, SceneError> {
     t.check_keys(&[
         "where",
         "vertices",
         "corners",
         "edges",
+        "components",
         "velocity",
         "rotate",
         "release_at",
     ])?;
     let release_at = non_negative(t, "release_at", "s")?;
     let selection = parse_selection(t)?;
+    let components = parse_components(t)?;
     let motion = match t.one_of(
         &["velocity", "rotate"],
         "a pin moves one way: translate or rotate",
@@ -1208,6 +1327,7 @@ fn parse_pin(t: &Table<'_, '_>) -> Result<PinSpec, SceneError> {
     };
     Ok(PinSpec {
         selection,
+        components,
         motion,
         release_at,
     })

@@ -132,9 +132,14 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
         "s",
     )?;
 
+    // A midedge shell's directors carry no mass: no explicit step, no explicit critical time step.
+    let directors = base_scene.model().has_directors();
     let integrators = match &args.integrators {
         None => {
             let mut v = Scheme::ENERGY.to_vec();
+            if directors {
+                v.retain(|s| !s.is_explicit());
+            }
             if springs_only {
                 v.push(Scheme::Baseline);
             }
@@ -163,6 +168,14 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
             v
         }
     };
+    if directors && let Some(s) = integrators.iter().find(|s| s.is_explicit()) {
+        return Err(CliError::Input(format!(
+            "--integrators {}: {} has midedge-bending, whose directors carry no mass, so an explicit step \
+             is not defined; drop the explicit integrators (the default study does) or use hinge bending",
+            s.name(),
+            scene_path.display()
+        )));
+    }
     if integrators.contains(&Scheme::Baseline) && !springs_only {
         return Err(CliError::Input(format!(
             "--integrators baseline: {} is not springs-only, so it has no mass-spring baseline; drop \
@@ -223,6 +236,9 @@ pub fn stability(args: StabilityArgs) -> Result<ExitCode, CliError> {
                 cells.push(setup.run(k, dt, scheme, args.steps));
                 bar.inc(1);
             }
+        }
+        if directors {
+            continue; // no explicit integrator ran: nothing to compare with an explicit limit
         }
         let x0 = setup.scene.initial_state().x;
         let estimate = critical_time_step(setup.scene.model_mut(), &x0).map_err(|e| {
