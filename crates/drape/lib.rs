@@ -56,8 +56,9 @@ pub use num_dual;
 pub mod prelude {
     pub use drape_energy::{
         BaraffWitkinMembrane, DsMembrane, ElementEnergy, Gravity, HandDerived, HingeBending,
-        NeoHookeanMembrane, PlaneStress, QuadraticBending, ReducedEnergy, RestFrame, Scalar,
-        SpringEnergy, StvkMembrane, constant_masses, lumped_masses,
+        MidedgeBending, MidedgeFormulation, NeoHookeanMembrane, PlaneStress, QuadraticBending,
+        ReducedEnergy, RestFrame, Scalar, SpringEnergy, StvkMembrane, constant_masses,
+        lumped_masses,
     };
     pub use drape_forces::{
         Ad, CheckOptions, Checkable, CheckableTerm, Energy, Hand, Method, OneRingFd, Potential,

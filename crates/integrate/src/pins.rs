@@ -598,4 +598,56 @@ mod tests {
             q
         });
     }
+
+    #[test]
+    fn a_partial_pin_frees_the_other_components_and_moves_only_its_own() {
+        let roller = Pin {
+            vertex: 1,
+            components: Components::new(false, false, true).unwrap(),
+            motion: Motion::Translate {
+                velocity: Vector3::new(1.0, 2.0, 3.0),
+            },
+        };
+        let mut p = Pins::new(3, vec![Pin::fixed(0), roller]).unwrap();
+        assert_eq!(p.free_dofs(), &[3, 4, 6, 7, 8]);
+        assert!(p.is_pinned(1) && p.is_held(5) && !p.is_held(4));
+        assert_eq!(p.held_components(1).unwrap().names(), "z");
+        let x0: Vec<Vector3<f64>> = (0..3).map(|i| Vector3::repeat(i as f64)).collect();
+        p.set_anchors(&x0, 0.0).unwrap();
+        let (mut x, mut v) = (x0.clone(), vec![Vector3::repeat(-1.0); 3]);
+        p.apply(&mut x, &mut v, 0.5);
+        assert_eq!(
+            x[1],
+            Vector3::new(1.0, 1.0, 2.5),
+            "only z follows the motion"
+        );
+        assert_eq!(v[1], Vector3::new(-1.0, -1.0, 3.0));
+        assert_eq!(x[0], x0[0]);
+    }
+
+    #[test]
+    fn components_reject_the_empty_set_and_combine_by_union() {
+        assert!(Components::new(false, false, false).is_none());
+        let xz = Components::new(true, false, true).unwrap();
+        assert_eq!(xz.names(), "xz");
+        assert!(!xz.is_all() && xz.union(Components::YZ).is_all());
+        assert!(!xz.contains(3), "no fourth coordinate");
+    }
+
+    #[test]
+    fn extending_to_director_nodes_holds_their_unused_slots_and_is_idempotent() {
+        // 3 vertices, 2 director nodes; node 4 (a clamped edge's director) pinned by the caller
+        let p = Pins::new(5, vec![Pin::fixed(0), Pin::fixed(4)]).unwrap();
+        let e = p.extended(5, 3).unwrap();
+        assert_eq!(e.free_dofs(), &[3, 4, 5, 6, 7, 8, 9]);
+        assert_eq!(e.held_components(3).unwrap(), Components::YZ);
+        assert!(e.held_components(4).unwrap().is_all());
+        assert_eq!(e.extended(5, 3).unwrap().free_dofs(), e.free_dofs());
+        let from_vertices = Pins::fixed(3, &[0]).unwrap().extended(5, 3).unwrap();
+        assert_eq!(from_vertices.free_dofs(), &[3, 4, 5, 6, 7, 8, 9, 12]);
+        assert!(
+            Pins::none(4).extended(5, 3).is_err(),
+            "a pin set of another size"
+        );
+    }
 }
