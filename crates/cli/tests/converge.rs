@@ -211,6 +211,65 @@ fn free_fall_time_step_refinement_against_the_analytic_answer() {
 }
 
 #[test]
+fn the_midedge_plate_converges_at_order_two_and_the_hinge_plate_does_not() {
+    // validation/scenes/converge_plate.toml: the simply supported plate against Navier's series.
+    let out = temp_dir("converge-plate").join("study");
+    let o = run(drape()
+        .args([
+            "converge",
+            "--refine",
+            "8,16,32",
+            "--reference",
+            "analytic",
+            "-q",
+            "--out",
+        ])
+        .arg(&out)
+        .arg(converge_scene("converge_plate.toml")));
+    assert_exit(&o, 0);
+    let s = study(&out);
+    let w = 3.105262373820011e-5;
+    let rows = |name: &str| -> Vec<serde_json::Value> {
+        s["analysis"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|a| a["variant"] == name)
+            .unwrap_or_else(|| panic!("variant {name}"))["rows"]
+            .as_array()
+            .unwrap()
+            .clone()
+    };
+    let midedge = rows("midedge-bending");
+    for r in &midedge[1..] {
+        let p = r["order"].as_f64().unwrap();
+        assert!(p > 1.9, "midedge order {p}");
+    }
+    let finest = midedge.last().unwrap()["error"].as_f64().unwrap() / w;
+    assert!(finest < 4e-3, "midedge relative error at 32: {finest}");
+    let hinge = rows("hinge");
+    let h = hinge.last().unwrap()["error"].as_f64().unwrap() / w;
+    assert!(
+        h > 0.2,
+        "the hinge stalls near 25% on alternating grids: {h}"
+    );
+    // the DOFs column counts the directors: 3 per vertex + 1 per edge
+    let (v, e) = (33 * 33, 3 * 32 * 32 + 2 * 32);
+    let dofs = |name: &str| {
+        s["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["variant"] == name && p["cells"][0] == 32)
+            .map(|p| p["dofs"].as_u64().unwrap())
+            .next()
+            .unwrap()
+    };
+    assert_eq!(dofs("midedge-bending"), (3 * v + e) as u64);
+    assert_eq!(dofs("hinge"), 3 * v as u64);
+}
+
+#[test]
 fn two_shards_merged_equal_the_unsharded_study() {
     let root = temp_dir("converge-shards");
     let scene = converge_scene("converge_free_fall.toml");

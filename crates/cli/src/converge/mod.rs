@@ -576,7 +576,8 @@ fn run_once(
     base_dir: &Path,
 ) -> Result<(Vec<f64>, f64, usize, u64), CliError> {
     let mut scene = Scene::from_str(&job.text, &job.name, base_dir).map_err(CliError::input)?;
-    let dofs = 3 * scene.mesh().num_vertices();
+    // the unknowns: 3 per vertex, plus one per edge director of a midedge shell
+    let dofs = scene.describe().dofs;
     let mut state = scene.initial_state();
     let fail = |m: String| CliError::Failed(format!("{}: {m}", job.name));
     let newton = if let Some(params) = scene.static_params() {
