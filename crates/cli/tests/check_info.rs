@@ -118,3 +118,24 @@ fn term_names(info: &str) -> Vec<String> {
         .map(String::from)
         .collect()
 }
+
+#[test]
+fn check_and_info_cover_the_director_unknowns_of_a_midedge_shell() {
+    // cylinder_shell.toml: a curved, clamped midedge shell. `drape check` differentiates at every node
+    // (vertices and directors): reduced AD against plain AD, one-ring FD against both.
+    let o = run(drape()
+        .arg("check")
+        .arg(scene("cylinder_shell.toml"))
+        .args(["--max-vertices", "400"]));
+    assert_exit(&o, 0);
+    let out = stdout(&o);
+    assert!(out.contains("midedge-bending: "), "{out}");
+    assert!(out.contains("reduced-ad vs ad"), "{out}");
+    assert!(out.contains("PASSED"), "{out}");
+    let info = stdout(&run(drape().arg("info").arg(scene("cylinder_shell.toml"))));
+    // 16 x 12 cells of an open half-cylinder: 17 x 13 vertices, 3 x 16 x 12 + 16 + 12 edges
+    let (v, e) = (17 * 13, 3 * 16 * 12 + 16 + 12);
+    assert!(info.contains(&format!("director unknowns: {e}")), "{info}");
+    assert!(info.contains(&format!("DOFs: {}", 3 * v + e)), "{info}");
+    assert!(info.contains("critical time step: none"), "{info}");
+}

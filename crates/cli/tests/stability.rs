@@ -438,3 +438,50 @@ fn non_converged_newton_steps_make_a_failed_cell_with_its_residual() {
         assert!(c["newton_max"].as_u64().unwrap() <= 1, "{c}");
     }
 }
+
+#[test]
+fn a_midedge_shell_is_swept_by_the_implicit_integrators_only() {
+    let dir = temp_dir("stability-midedge");
+    let text = MEMBRANE.replace("kind = \"hinge\"", "kind = \"midedge-bending\"");
+    let scene = write_scene(&dir, "shell.toml", &text);
+    let out = dir.join("out");
+    let o = run(drape()
+        .arg("stability")
+        .arg(&scene)
+        .args([
+            "--young",
+            "1e4,1e6",
+            "--dt",
+            "1e-3,1e-1",
+            "--steps",
+            "20",
+            "-q",
+            "--out",
+        ])
+        .arg(&out));
+    assert_exit(&o, 0);
+    let s = study(&out);
+    let integrators: Vec<&str> = s["parameters"]["integrators"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(integrators, ["backward-euler", "baraff-witkin", "bdf2"]);
+    let all = s["cells"].as_array().unwrap();
+    assert_eq!(all.len(), 2 * 2 * 3);
+    for c in all {
+        assert_eq!(c["status"], "stable", "{c}");
+    }
+    assert!(s["critical"].as_array().is_none_or(|c| c.is_empty()));
+    // Asking for an explicit one is refused before anything is written.
+    let refused = dir.join("refused");
+    let o = run(drape()
+        .arg("stability")
+        .arg(&scene)
+        .args(["--integrators", "symplectic-euler,bdf2", "-q", "--out"])
+        .arg(&refused));
+    assert_exit(&o, 2);
+    assert!(stderr(&o).contains("midedge-bending"), "{}", stderr(&o));
+    assert!(!refused.exists());
+}
