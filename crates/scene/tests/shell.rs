@@ -341,3 +341,53 @@ steps = 1
         }
     }
 }
+
+#[test]
+fn the_tan_range_guard_makes_newton_backtrack_not_fail() {
+    // A cantilever strip under a tip load of K = P L^2 / (E I) = 18 in one load step: Newton's steps from
+    // the flat strip overshoot to rotations of higher (or, past tan's range, infinite) energy; the line
+    // search must cut them (it never accepts a non-finite energy) and still reach the equilibrium.
+    let text = r#"
+[mesh]
+grid = { size = [1.0, 0.1], cells = [20, 2], diagonal = "crossed" }
+[mass]
+density = 1.0
+[[energy]]
+kind = "stvk"
+young = 1.0e6
+poisson = 0.0
+thickness = 0.01
+[[energy]]
+kind = "midedge-bending"
+young = 1.0e6
+poisson = 0.0
+thickness = 0.01
+[[clamp]]
+where = "x <= 0"
+[[force]]
+where = "x >= 1"
+force = [0.0, 0.0, -0.05]
+[solve]
+kind = "static"
+load_steps = 1
+max_iterations = 200
+tolerance = 1e-9
+"#;
+    let mut s = scene(text);
+    let mut state = s.initial_state();
+    let p = s.static_params().unwrap();
+    let r = solve_static(s.model_mut(), &mut state, &p).unwrap();
+    assert!(r.converged, "{r:?}");
+    assert!(
+        r.line_search_backtracks > 0,
+        "the line search had to cut steps: {r:?}"
+    );
+    let e = s.model_mut().energies(&state).unwrap();
+    assert!(e.elastic.is_finite() && e.elastic > 0.0, "{e:?}");
+    // the tip went far down and back: a large rotation, not a small-deflection answer
+    let tip = state.x[..s.mesh().num_vertices()]
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::INFINITY, f64::min);
+    assert!(tip < -0.5, "tip deflection {tip}");
+}
