@@ -18,7 +18,15 @@
 //! **Pins are eliminated, not penalised.** The linear systems are over the free DOFs only: a reduced
 //! upper-CSC pattern is built once from the potential's Hessian pattern, with a map from each reduced
 //! entry to the Hessian value it copies, so a refill is a gather. A penalty would add stiffness
-//! `k_pin >> k` and wreck the conditioning; elimination is exact and makes the system smaller.
+//! `k_pin >> k` and wreck the conditioning; elimination is exact and makes the system smaller. It is DOF
+//! by DOF ([`Pins::free_dofs`]): a pin may hold any subset of x, y, z ([`Components`]: rollers, symmetry
+//! planes, rigid diaphragms).
+//!
+//! **Unknowns beyond positions are nodes too.** The potential's unknowns are nodes of three slots. A
+//! midedge shell adds one *director node* per edge after the vertices (its slot x the director angle, the
+//! other two held by structural pins): massless, so backward Euler, BDF2, Baraff-Witkin and statics solve
+//! for the directors in the same Newton system, and the explicit schemes refuse such a model by name. One
+//! code path for every kind of unknown (docs/architecture.md).
 //!
 //! **The factorisation's structure is paid for once.** faer's sparse Cholesky symbolic analysis (AMD
 //! ordering, supernodes) runs once per model and the numeric factor is written into a buffer reused across
