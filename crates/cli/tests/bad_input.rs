@@ -92,6 +92,13 @@ const OBJ_CASES: &[Case] = &[
 
 /// Scene files. `place` follows the scene file's name.
 const SCENE_CASES: &[Case] = &[
+    case(
+        "midedge_explicit.toml",
+        ":12:",
+        "use backward-euler, bdf2 or baraff-witkin",
+    ),
+    case("pin_components_repeated.toml", ":13:", "at most once"),
+    case("force_nan.toml", ":15:", "a finite number"),
     case("truncated_mid_table.toml", ":7:", "expected `]]`"),
     case("truncated_mid_string.toml", ":14:", "expected `\"`"),
     case("truncated_mid_number.toml", ":21:", "expected digits"),
