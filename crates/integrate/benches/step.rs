@@ -2,12 +2,17 @@
 //! corners and released, StVK membrane + hinge bending, gravity, drag, backward Euler at dt = 1/60 s with
 //! no projection (regularise-and-retry); the same constants) at 64^2, 128^2 and 256^2 cells: Newton iterations per
 //! step, the time split per step, the symbolic analysis (once), the ratio of the time per Newton iteration
-//! to one numeric Cholesky factorisation, and the peak RSS. Plain harness: `cargo bench -p drape-integrate`.
+//! to one numeric Cholesky factorisation, and the peak RSS (the process's high-water mark so far). The same
+//! cloth is then run with `midedge-bending` in place of the hinge: the larger system (one director unknown
+//! per edge, about 2.8 per vertex). Plain harness: `cargo bench -p drape-integrate`.
 
 use std::sync::Arc;
 use std::time::Instant;
 
-use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane, lumped_masses};
+use drape_energy::{
+    HingeBending, MidedgeBending, MidedgeFormulation, PlaneStress, RestFrame, StvkMembrane,
+    lumped_masses,
+};
 use drape_forces::{Energy, Potential, Projection, ReducedAd};
 use drape_integrate::{BackwardEuler, Integrator, Model, NewtonParams, Pins, State, StepReport};
 use drape_mesh::{Diagonal, Grid};
@@ -25,31 +30,49 @@ fn peak_rss_mb() -> f64 {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
-        "cells  dofs    symbolic  steps  newton/step  assembly/step  factor/step  solve/step  step      \
+        "bending  cells  dofs    symbolic  steps  newton/step  assembly/step  factor/step  solve/step  step      \
          per-newton  numeric-llt  ratio  regul.  peak-RSS"
     );
-    for (cells, steps) in [(64usize, 8usize), (128, 4), (256, 2)] {
+    for (bending, cells, steps) in [
+        ("hinge", 64usize, 8usize),
+        ("midedge", 64, 8),
+        ("hinge", 128, 4),
+        ("midedge", 128, 4),
+        ("hinge", 256, 2),
+        ("midedge", 256, 2),
+    ] {
         let grid = Grid::new([cells, cells], [1.0, 1.0]).diagonal(Diagonal::Alternating);
         let mesh = grid.build()?;
         let n = mesh.num_vertices();
         let material = PlaneStress::new("cloth", 5.0e5, 0.3, 1.0e-3)?;
-        let terms: Vec<Box<dyn Energy>> = vec![
-            Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+        let membrane: Box<dyn Energy> = Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+            &mesh,
+            material,
+            RestFrame::Flattened,
+        )?)));
+        let (bend, nodes): (Box<dyn Energy>, usize) = if bending == "hinge" {
+            (
+                Box::new(ReducedAd::new(Arc::new(HingeBending::new(
+                    &mesh, material,
+                )?))),
+                n,
+            )
+        } else {
+            let m = Arc::new(MidedgeBending::new(
                 &mesh,
                 material,
-                RestFrame::Flattened,
-            )?))),
-            Box::new(ReducedAd::new(Arc::new(HingeBending::new(
-                &mesh, material,
-            )?))),
-        ];
-        let potential = Potential::new(n, terms)?;
+                MidedgeFormulation::Tan,
+            )?);
+            let nodes = m.num_nodes();
+            (Box::new(ReducedAd::<_, 9, 7>::new(m)), nodes)
+        };
+        let potential = Potential::new(nodes, vec![membrane, bend])?;
         let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
         let mut model = Model::new(lumped_masses(&mesh, 0.2)?, potential)?
             .with_gravity(Vector3::new(0.0, 0.0, -9.81))
             .with_drag(0.002)?
             .with_pins(pins)?;
-        let mut state = State::at_rest(&mesh);
+        let mut state: State = model.state(mesh.positions().to_vec())?;
         let mut be = BackwardEuler::new(NewtonParams {
             projection: Projection::None,
             ..NewtonParams::default()
@@ -75,9 +98,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let llt = total.timings.factorization.as_secs_f64() / factorizations;
         let per_newton = wall / iterations;
         println!(
-            "{cells:>5}  {:>6}  {:>7.3}s  {steps:>5}  {:>11.2}  {:>12.3}s  {:>10.3}s  {:>9.3}s  {:>7.3}s  {:>9.3}s  \
+            "{bending:>7}  {cells:>5}  {:>6}  {:>7.3}s  {steps:>5}  {:>11.2}  {:>12.3}s  {:>10.3}s  {:>9.3}s  {:>7.3}s  {:>9.3}s  \
              {:>10.3}s  {:>5.2}  {:>6}  {:>6.0} MB",
-            3 * (n - 2),
+            model.free_dofs(),
             symbolic.as_secs_f64(),
             iterations / s,
             total.timings.assembly.as_secs_f64() / s,
