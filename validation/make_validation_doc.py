@@ -2,10 +2,12 @@
 
     validation/.venv/bin/python validation/make_validation_doc.py
 
-Imports `cases.case1` ... `cases.case9` where present and appends, in order, the markdown that each
-module's `section()` returns; a `section(figdir)` that takes a folder also saves its plots there
-(docs/validation/, each PNG checked to stay under 200 kB). A case's failure stops the generator with the
-case named and leaves the previous docs/validation.md in place (the file is written atomically at the end).
+Imports `cases.case1` ... `cases.case9` where present (`cases/caseN.py`, or else the one
+`cases/caseN_NAME.py`, such as `case8_midedge.py`) and appends, in order, the markdown that each module's
+`section()` returns (a module without one, such as case 7's stability study, which has its own page, is
+skipped); a `section(figdir)` that takes a folder also saves its plots there (docs/validation/, each PNG
+checked to stay under 200 kB). A case's failure stops the generator with the case named and leaves the
+previous docs/validation.md in place (the file is written atomically at the end).
 """
 
 from __future__ import annotations
@@ -48,11 +50,17 @@ Notebooks (jupytext percent format, open with `jupytext --to notebook` or in Jup
 
 
 def case_modules():
-    """`cases.caseN` for N = 1.. while present (gaps are skipped)."""
+    """`cases.caseN` (or the one `cases.caseN_NAME`) for N = 1..9 where present (gaps are skipped)."""
     for n in range(1, 10):
         name = f"cases.case{n}"
-        if importlib.util.find_spec(name) is not None:
-            yield n, importlib.import_module(name)
+        if importlib.util.find_spec(name) is None:
+            named = sorted((HERE / "cases").glob(f"case{n}_*.py"))
+            if len(named) > 1:
+                raise RuntimeError(f"make_validation_doc: more than one module for case {n}: {named}")
+            if not named:
+                continue
+            name = f"cases.{named[0].stem}"
+        yield n, importlib.import_module(name)
 
 
 def main() -> int:
