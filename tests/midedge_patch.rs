@@ -5,7 +5,8 @@
 //!   `D/2 k^2` per unit rest area over the interior faces (those with no vertex on the boundary), within
 //!   1 %, on every grid pattern, for bending axes at 0, 45, 90 and 135 degrees to the grid, in the tan, sin
 //!   and plain-angle variants. A wrong entry of `b` or a factor of 2 shows here as a ratio of 1.5, 2 or 4.
-//! * **Derivatives.** Plain AD (27 variables), reduced AD (7 reduced coordinates) and one-ring finite
+//! * **Derivatives.** Plain AD (27 variables), reduced AD (both reduced forms, R = 3 and 7, and the sparse
+//!   map) and one-ring finite
 //!   differences agree, gradient and Hessian, over positions *and* directors, on flat, curved and clamped
 //!   meshes, through drape-forces' `Checkable`.
 
@@ -13,7 +14,9 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use drape::energy::{ElementEnergy, MidedgeBending, MidedgeFormulation, PlaneStress};
-use drape::forces::{Ad, CheckOptions, Checkable, CheckableTerm, Energy, OneRingFd, ReducedAd};
+use drape::forces::{
+    Ad, CheckOptions, Checkable, CheckableTerm, Energy, OneRingFd, ReducedAd, SparseReducedAd,
+};
 use drape::mesh::{Cylinder, Diagonal, Grid, TriMesh};
 use drape::nalgebra::Vector3;
 
@@ -62,7 +65,7 @@ fn rolled(p: &Vector3<f64>, k: f64, axis: f64) -> Vector3<f64> {
 fn minimise_directors(term: &Arc<MidedgeBending>, nodes: &mut [Vector3<f64>]) -> usize {
     let n = term.num_vertices();
     let m = term.num_nodes() - n;
-    let reduced = ReducedAd::<_, 9, 7>::new(Arc::clone(term));
+    let reduced = SparseReducedAd::<_, 9, 3>::new(Arc::clone(term));
     for iteration in 1..=30 {
         let mut g = vec![0.0; m];
         let mut blocks = Vec::with_capacity(term.num_elements());
@@ -301,12 +304,20 @@ fn check(label: &str, term: MidedgeBending, reference: &[Vector3<f64>], nodes: &
     let term = Arc::new(term);
     let checkable = Checkable::new(Arc::clone(&term), reference)
         .unwrap()
-        .with_reduced::<7>();
+        .with_reduced::<3>()
+        .with_reduced::<7>()
+        .with_energy(Box::new(SparseReducedAd::<_, 9, 3>::new(Arc::clone(&term))));
     let report = checkable.check(nodes, &CheckOptions::default()).unwrap();
     println!("{label}\n{report}");
     assert!(report.passed(), "{label}\n{report}");
-    assert_eq!(report.agreements.len(), 1);
-    assert!(report.agreements[0].worst() <= 1e-12, "{label}\n{report}");
+    assert_eq!(
+        report.agreements.len(),
+        3,
+        "reduced AD in II (R = 3) and in (alpha, 2A, |e|) (R = 7), and sparse reduced AD"
+    );
+    for a in &report.agreements {
+        assert!(a.worst() <= 1e-12, "{label}\n{report}");
+    }
     // Directors are among the checked nodes.
     assert!(report.vertices_checked > term.num_vertices().min(200) / 2);
 }
@@ -380,11 +391,16 @@ fn unused_slots_have_exactly_zero_derivatives() {
     let term = Arc::new(MidedgeBending::new(&mesh, material(), MidedgeFormulation::Tan).unwrap());
     let nodes = perturbed(&term, mesh.positions(), 0.05, 3);
     let ad = Ad::new(Arc::clone(&term));
-    let reduced = ReducedAd::<_, 9, 7>::new(Arc::clone(&term));
+    let reduced = ReducedAd::<_, 9, 3>::new(Arc::clone(&term));
+    let sparse = SparseReducedAd::<_, 9, 3>::new(Arc::clone(&term));
     for f in 0..term.num_elements() {
         let v = term.element_vertices(f);
         let x = v.map(|v| nodes[v as usize]);
-        for d in [ad.element(f, &x), reduced.element(f, &x)] {
+        for d in [
+            ad.element(f, &x),
+            reduced.element(f, &x),
+            sparse.element(f, &x),
+        ] {
             for a in 6..9 {
                 assert_eq!((d.gradient[a].y, d.gradient[a].z), (0.0, 0.0));
                 for b in 0..9 {

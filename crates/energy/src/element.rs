@@ -109,3 +109,77 @@ pub trait HandDerived<const N: usize>: ElementEnergy<N> {
     /// Value, gradient and Hessian of element `e`.
     fn hand_hessian(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N>;
 }
+
+/// The most local nodes one [`SparseCoordinate`] can depend on.
+pub const SPARSE_SLOTS: usize = 5;
+
+/// One reduced coordinate `q_k` with the few local nodes it depends on: the compact form of one row of a
+/// [`ReducedMap`] for stencils where each coordinate touches few of the `N` nodes (midedge bending:
+/// `N = 9`, each coordinate 5 nodes).
+///
+/// `q_k` depends on local nodes `slots[..len]` (distinct), with `gradient[s] = dq_k / dx_{slots[s]}` and
+/// `hessian[s][t] = d^2 q_k / dx_{slots[s]} dx_{slots[t]}` for `s, t < len` (zero blocks where it is
+/// affine). Entries beyond `len` are ignored.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SparseCoordinate {
+    pub slots: [u8; SPARSE_SLOTS],
+    pub len: usize,
+    pub gradient: [Vector3<f64>; SPARSE_SLOTS],
+    pub hessian: [[Matrix3<f64>; SPARSE_SLOTS]; SPARSE_SLOTS],
+}
+
+impl SparseCoordinate {
+    /// A coordinate that depends on nothing (all derivatives zero).
+    pub fn empty() -> SparseCoordinate {
+        SparseCoordinate {
+            slots: [0; SPARSE_SLOTS],
+            len: 0,
+            gradient: [Vector3::zeros(); SPARSE_SLOTS],
+            hessian: [[Matrix3::zeros(); SPARSE_SLOTS]; SPARSE_SLOTS],
+        }
+    }
+}
+
+/// `q = phi(x)` with one [`SparseCoordinate`] per reduced coordinate: the same content as a
+/// [`ReducedMap`] without its `R x N x N` dense Hessian blocks (at `N = 9`: 81 blocks, 5.8 KB, per
+/// coordinate, against 25 here).
+#[derive(Clone, Debug)]
+pub struct SparseReducedMap<const R: usize> {
+    /// The reduced coordinates.
+    pub q: SVector<f64, R>,
+    /// Each coordinate's local derivatives.
+    pub coordinates: [SparseCoordinate; R],
+}
+
+impl<const R: usize> SparseReducedMap<R> {
+    /// The dense [`ReducedMap`] of the same map (for the generic reduced-AD path and for tests).
+    pub fn to_dense<const N: usize>(&self) -> ReducedMap<N, R> {
+        let mut jacobian = [[Vector3::zeros(); N]; R];
+        let mut hessian = Box::new([[[Matrix3::zeros(); N]; N]; R]);
+        for (k, c) in self.coordinates.iter().enumerate() {
+            for s in 0..c.len {
+                jacobian[k][c.slots[s] as usize] += c.gradient[s];
+            }
+            for s in 0..c.len {
+                for t in 0..c.len {
+                    hessian[k][c.slots[s] as usize][c.slots[t] as usize] += c.hessian[s][t];
+                }
+            }
+        }
+        ReducedMap {
+            q: self.q,
+            jacobian,
+            hessian: Some(hessian),
+        }
+    }
+}
+
+/// A [`ReducedEnergy`] whose map is sparse: each reduced coordinate depends on a few of the element's
+/// nodes. [`sparse_reduced_map`](SparseReducedEnergy::sparse_reduced_map) must describe the same map as
+/// [`reduced_map`](ReducedEnergy::reduced_map) (implement one through the other, e.g.
+/// `reduced_map = sparse_reduced_map(..).to_dense()`); drape-forces' `SparseReducedAd` chains it without
+/// forming dense blocks.
+pub trait SparseReducedEnergy<const N: usize, const R: usize>: ReducedEnergy<N, R> {
+    /// `phi` and its local derivatives at `x`, in `f64`.
+    fn sparse_reduced_map(&self, e: usize, x: &[Vector3<f64>; N]) -> SparseReducedMap<R>;
+}

@@ -107,6 +107,6 @@ pub use pattern::{
 };
 pub use potential::{Evaluation, Potential, TermValue};
 pub use projection::{Projection, hessian_eigenvalues, project_derivatives, project_hessian};
-pub use reduced::ReducedAd;
+pub use reduced::{ReducedAd, SparseReducedAd};
 pub use rng::SplitMix64;
 pub use stencil::{CERTIFY_SHIFT, Stencil, SupportedStencil};

@@ -1,9 +1,12 @@
-//! [`ReducedAd`]: AD in a term's reduced coordinates, chained with their closed-form map.
+//! [`ReducedAd`]: AD in a term's reduced coordinates, chained with their closed-form map; and
+//! [`SparseReducedAd`], the same for a map whose coordinates each touch few nodes.
 
 use std::marker::PhantomData;
 use std::sync::Arc;
 
-use drape_energy::{ElementDerivatives, ReducedEnergy, ReducedMap};
+use drape_energy::{
+    ElementDerivatives, ReducedEnergy, ReducedMap, SparseReducedEnergy, SparseReducedMap,
+};
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Dual2SVec64, DualSVec64};
 
@@ -146,6 +149,160 @@ where
 }
 
 impl<E: ReducedEnergy<N, R>, const N: usize, const R: usize> Energy for ReducedAd<E, N, R>
+where
+    Stencil<N>: SupportedStencil<N>,
+{
+    element_local_energy!(Method::ReducedAd);
+}
+
+/// [`ReducedAd`] for a term whose map is sparse ([`SparseReducedEnergy`]): the same AD of `psi` in the
+/// `R` reduced coordinates, chained through each coordinate's few local nodes instead of dense
+/// `R x N x N` blocks:
+///
+/// ```text
+/// grad_x E = sum_k g_k J_k,     H_x = sum_l W_l J_l^T + sum_k g_k Hess(q_k),     W_l = sum_k H_q[k, l] J_k,
+/// ```
+///
+/// where `J_k` has at most [`SPARSE_SLOTS`](drape_energy::SPARSE_SLOTS) non-zero blocks and `Hess(q_k)` at
+/// most `SPARSE_SLOTS^2`. Only the blocks `a <= b` are formed; the lower ones are their transposes. Same
+/// function as [`Ad`](crate::Ad) and [`ReducedAd`], so the same numbers to round-off (compared in the tests),
+/// without the dense map (at `N = 9` it is 5.8 KB per reduced coordinate and element).
+pub struct SparseReducedAd<E, const N: usize, const R: usize> {
+    base: Base<E, N>,
+    _reduced: PhantomData<[(); R]>,
+}
+
+impl<E: SparseReducedEnergy<N, R>, const N: usize, const R: usize> SparseReducedAd<E, N, R>
+where
+    Stencil<N>: SupportedStencil<N>,
+{
+    /// Wraps `term`.
+    pub fn new(term: Arc<E>) -> SparseReducedAd<E, N, R> {
+        SparseReducedAd {
+            base: Base::new(term),
+            _reduced: PhantomData,
+        }
+    }
+
+    /// The wrapped term.
+    pub fn term(&self) -> &Arc<E> {
+        &self.base.term
+    }
+
+    /// Energy, gradient and Hessian of element `e` at local positions `x`, unchecked.
+    pub fn element(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N> {
+        let term = &*self.base.term;
+        let map = term.sparse_reduced_map(e, x);
+        let (value, g, hq) = num_dual::hessian(
+            |q: SVector<Dual2SVec64<R>, R>| term.reduced_energy(e, &q),
+            &map.q,
+        );
+        let mut d = ElementDerivatives {
+            value,
+            gradient: sparse_gradient::<N, R>(&map, &g),
+            hessian: [[Matrix3::zeros(); N]; N],
+        };
+        sparse_hessian(&map, &g, &hq, &mut d.hessian);
+        d
+    }
+
+    /// Energy and gradient of element `e` at local positions `x`, unchecked.
+    pub fn element_gradient(&self, e: usize, x: &[Vector3<f64>; N]) -> (f64, [Vector3<f64>; N]) {
+        let term = &*self.base.term;
+        let map = term.sparse_reduced_map(e, x);
+        let (value, g) = num_dual::gradient(
+            |q: SVector<DualSVec64<R>, R>| term.reduced_energy(e, &q),
+            &map.q,
+        );
+        (value, sparse_gradient::<N, R>(&map, &g))
+    }
+}
+
+/// `grad_x[a] = sum_k g_k J_k[a]` over each coordinate's slots.
+#[inline]
+fn sparse_gradient<const N: usize, const R: usize>(
+    map: &SparseReducedMap<R>,
+    g: &SVector<f64, R>,
+) -> [Vector3<f64>; N] {
+    let mut out = [Vector3::zeros(); N];
+    for (k, c) in map.coordinates.iter().enumerate() {
+        for s in 0..c.len {
+            out[c.slots[s] as usize] += c.gradient[s] * g[k];
+        }
+    }
+    out
+}
+
+/// `h = sum_l W_l J_l^T + sum_k g_k Hess(q_k)`, `W_l = sum_k H_q[k, l] J_k`: upper blocks formed, lower
+/// blocks mirrored. `h` must be zero on entry.
+#[inline]
+fn sparse_hessian<const N: usize, const R: usize>(
+    map: &SparseReducedMap<R>,
+    g: &SVector<f64, R>,
+    hq: &SMatrix<f64, R, R>,
+    h: &mut [[Matrix3<f64>; N]; N],
+) {
+    // W_l as dense columns over the N nodes.
+    let mut w = [[Vector3::zeros(); N]; R];
+    for (k, ck) in map.coordinates.iter().enumerate() {
+        for s in 0..ck.len {
+            let a = ck.slots[s] as usize;
+            for l in 0..R {
+                w[l][a] += ck.gradient[s] * hq[(k, l)];
+            }
+        }
+    }
+    for (l, cl) in map.coordinates.iter().enumerate() {
+        for t in 0..cl.len {
+            let b = cl.slots[t] as usize;
+            let jt = cl.gradient[t].transpose();
+            // Block (a, b) of W_l J_l^T for a <= b: the sum over l is J^T H_q J, symmetric, so its
+            // upper blocks are all that is needed.
+            for a in 0..=b {
+                h[a][b] += w[l][a] * jt;
+            }
+        }
+        for s in 0..cl.len {
+            let a = cl.slots[s] as usize;
+            for t in 0..cl.len {
+                let b = cl.slots[t] as usize;
+                if a <= b {
+                    h[a][b] += cl.hessian[s][t] * g[l];
+                }
+            }
+        }
+    }
+    for a in 0..N {
+        for b in 0..a {
+            h[a][b] = h[b][a].transpose();
+        }
+    }
+}
+
+impl<E: SparseReducedEnergy<N, R>, const N: usize, const R: usize> Kernel<N>
+    for SparseReducedAd<E, N, R>
+where
+    Stencil<N>: SupportedStencil<N>,
+{
+    type Term = E;
+
+    fn base(&self) -> &Base<E, N> {
+        &self.base
+    }
+
+    #[inline]
+    fn gradient(&self, e: usize, x: &[Vector3<f64>; N]) -> (f64, [Vector3<f64>; N]) {
+        self.element_gradient(e, x)
+    }
+
+    #[inline]
+    fn hessian(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N> {
+        self.element(e, x)
+    }
+}
+
+impl<E: SparseReducedEnergy<N, R>, const N: usize, const R: usize> Energy
+    for SparseReducedAd<E, N, R>
 where
     Stencil<N>: SupportedStencil<N>,
 {

@@ -8,7 +8,10 @@ use nalgebra::{ComplexField, Matrix2, Matrix3, SVector, Vector3};
 use num_dual::{Dual2SVec64, hessian};
 
 use super::dihedral::{atan2_smooth, dihedral_angle, dihedral_angle_derivatives};
-use crate::element::{ElementEnergy, ReducedEnergy, ReducedMap};
+use crate::element::{
+    ElementEnergy, ReducedEnergy, ReducedMap, SparseCoordinate, SparseReducedEnergy,
+    SparseReducedMap,
+};
 use crate::error::EnergyError;
 use crate::material::PlaneStress;
 use crate::scalar::{Scalar, constant, re};
@@ -57,6 +60,23 @@ impl MidedgeFormulation {
         match self {
             MidedgeFormulation::Tan => Some(TAN_ALPHA_BOUND),
             MidedgeFormulation::Sin | MidedgeFormulation::Angle => None,
+        }
+    }
+
+    /// `(f, f', f'')` at `alpha`, in closed form.
+    #[inline]
+    pub fn derivatives(self, alpha: f64) -> (f64, f64, f64) {
+        match self {
+            MidedgeFormulation::Tan => {
+                let t = alpha.tan();
+                let sec2 = 1.0 + t * t;
+                (t, sec2, 2.0 * t * sec2)
+            }
+            MidedgeFormulation::Sin => {
+                let (s, c) = alpha.sin_cos();
+                (s, c, -s)
+            }
+            MidedgeFormulation::Angle => (alpha, 1.0, 0.0),
         }
     }
 
@@ -172,11 +192,13 @@ pub struct MidedgeRest {
 /// NaN. The branch is taken on real parts ([`re`]) and never differentiated. `theta_i` lies in `(-pi, pi]`:
 /// a fold through `pi` jumps (the tan variant is `+inf` long before).
 ///
-/// **Reduced form** ([`ReducedEnergy<9, 7>`]): `q = (alpha_0, alpha_1, alpha_2, 2A, |e_0|, |e_1|, |e_2|)`,
-/// `psi(q) = d^T Q d`, `d_i = 2 (2A / |e_i|) f(alpha_i) - IIbar_i`. `alpha_i` has the dihedral angle's
-/// closed-form derivatives halved ([`dihedral_angle_derivatives`]) plus the affine director; a clamped
-/// edge's `beta` is differentiated by num-dual in the face's 9 coordinates (boundary faces only);
-/// `2A = |N|` and `|e_i|` have the closed forms of [`MidedgeBending::reduced_map`].
+/// **Reduced form** ([`ReducedEnergy<9, 3>`], [`SparseReducedEnergy<9, 3>`]): the energy is a quadratic
+/// form in `q = (II_0, II_1, II_2)`, so those are the reduced coordinates: `psi(q) = (q - IIbar)^T Q
+/// (q - IIbar)` and AD runs in 3 variables. Each `II_i` depends on 5 nodes (`v_{i+1}, v_{i+2}, v_i, o_i,
+/// d_i`), and its closed-form gradient and Hessian ([`MidedgeBending::sparse_reduced_map`]) come from the
+/// product rule on `2A`, `1 / |e_i|` and `f(alpha_i)`, with the dihedral angle's closed-form derivatives
+/// ([`dihedral_angle_derivatives`]) halved; a clamped edge's `beta` is differentiated by num-dual in the
+/// face's 9 coordinates (boundary faces only).
 ///
 /// References: H.-Y. Chen, A. Sastry, W. M. van Rees, E. Vouga, "Physical simulation of environmentally
 /// induced thin shell deformation", ACM TOG 37(4) 2018 (libshell); E. Grinspun, Y. Gingold, J. Reisman,
@@ -319,7 +341,7 @@ impl MidedgeBending {
                     Vector3::zeros()
                 }
             });
-            let q = term.reduced_coordinates::<f64>(f, &x9);
+            let q = term.edge_quantities::<f64>(f, &x9);
             let ii = second_form(formulation, &q);
             let e1 = xf[1] - xf[0];
             let e2 = xf[2] - xf[0];
@@ -482,9 +504,13 @@ impl ElementEnergy<9> for MidedgeBending {
         self.elements[f]
     }
 
-    /// `reduced_energy(reduced_coordinates(x))`: `(II - IIbar)^T Q (II - IIbar)`.
+    /// `reduced_energy(reduced_coordinates(x))`: `(II - IIbar)^T Q (II - IIbar)`, `+inf` where undefined.
     fn element_energy<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> T {
-        self.reduced_energy(f, &self.reduced_coordinates(f, x))
+        <Self as ReducedEnergy<9, 3>>::reduced_energy(
+            self,
+            f,
+            &<Self as ReducedEnergy<9, 3>>::reduced_coordinates(self, f, x),
+        )
     }
 
     /// A clamped edge's rest normal is fixed in the world frame: rotating the sheet changes the energy.
@@ -493,9 +519,11 @@ impl ElementEnergy<9> for MidedgeBending {
     }
 }
 
-impl ReducedEnergy<9, 7> for MidedgeBending {
-    /// `q = (alpha_0, alpha_1, alpha_2, 2A, |e_0|, |e_1|, |e_2|)`, `alpha_i = theta_i / 2 + s_i phi_i`.
-    fn reduced_coordinates<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> SVector<T, 7> {
+impl MidedgeBending {
+    /// `(alpha_0, alpha_1, alpha_2, 2A, |e_0|, |e_1|, |e_2|)` at the local nodes `x`: the quantities the
+    /// second fundamental form is built from, `alpha_i = theta_i / 2 + s_i phi_i`.
+    #[inline]
+    fn edge_quantities<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> SVector<T, 7> {
         let signs = self.rest[f].signs;
         let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
         let mut q = SVector::<T, 7>::zeros();
@@ -507,121 +535,336 @@ impl ReducedEnergy<9, 7> for MidedgeBending {
         q
     }
 
-    /// `psi(q) = d^T Q d`, `d = II(q) - IIbar`; `+inf` (a constant) outside the valid range.
-    fn reduced_energy<T: Scalar>(&self, f: usize, q: &SVector<T, 7>) -> T {
-        let inf = constant(f64::INFINITY);
+    /// Whether the quantities of [`MidedgeBending::edge_quantities`] (real parts) admit an energy: finite,
+    /// positive area and edge lengths, `|alpha_i|` below the formulation's bound.
+    #[inline]
+    fn valid(&self, alpha: [f64; 3], twice_area: f64, lengths: [f64; 3]) -> bool {
         let bound = self.formulation.alpha_bound().unwrap_or(f64::INFINITY);
-        for i in 0..3 {
-            let a = re(q[i]);
-            if !(a.abs() < bound) || !a.is_finite() {
-                return inf;
-            }
-            if !(re(q[4 + i]) > 0.0) {
-                return inf;
-            }
+        alpha.iter().all(|a| a.is_finite() && a.abs() < bound)
+            && twice_area.is_finite()
+            && twice_area > 0.0
+            && lengths.iter().all(|l| l.is_finite() && *l > 0.0)
+    }
+}
+
+impl ReducedEnergy<9, 3> for MidedgeBending {
+    /// `q = (II_0, II_1, II_2)`, `II_i = 2 h_i f(alpha_i)` (m), `h_i = 2A / |e_i|`: the discrete second
+    /// fundamental form's edge coefficients. NaN (every entry) where the configuration has no energy (a
+    /// degenerate face, a non-finite input, `|alpha_i|` at or beyond the tan bound).
+    fn reduced_coordinates<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> SVector<T, 3> {
+        let e = self.edge_quantities(f, x);
+        if !self.valid(
+            [re(e[0]), re(e[1]), re(e[2])],
+            re(e[3]),
+            [re(e[4]), re(e[5]), re(e[6])],
+        ) {
+            return SVector::repeat(constant(f64::NAN));
         }
-        if !(re(q[3]) > 0.0 && re(q[3]).is_finite()) {
-            return inf;
+        second_form(self.formulation, &e)
+    }
+
+    /// `psi(q) = (q - IIbar)^T Q (q - IIbar)` (J); `+inf` (a constant) for a non-finite `q`.
+    fn reduced_energy<T: Scalar>(&self, f: usize, q: &SVector<T, 3>) -> T {
+        if !q.iter().all(|c| re(*c).is_finite()) {
+            return constant(f64::INFINITY);
         }
         let rest = &self.rest[f];
-        let ii = second_form(self.formulation, q);
-        let d: [T; 3] = std::array::from_fn(|i| ii[i] - rest.second_form[i]);
+        let d: [T; 3] = std::array::from_fn(|i| q[i] - rest.second_form[i]);
         let w = &rest.weights;
         let energy = d[0]
             * (d[0] * w[(0, 0)] + d[1] * (2.0 * w[(0, 1)]) + d[2] * (2.0 * w[(0, 2)]))
             + d[1] * (d[1] * w[(1, 1)] + d[2] * (2.0 * w[(1, 2)]))
             + d[2] * d[2] * w[(2, 2)];
-        if re(energy).is_finite() { energy } else { inf }
+        if re(energy).is_finite() {
+            energy
+        } else {
+            constant(f64::INFINITY)
+        }
     }
 
-    /// `q` with its Jacobian and Hessians: `alpha_i` from [`dihedral_angle_derivatives`] halved (interior)
-    /// or num-dual of [`clamp_angle`] (clamped) plus `s_i` on the director's `.x`;
-    /// `2A = |N|` with `grad_j |N| = n x E_j` (`E_j = x_{j+2} - x_{j+1}`) and
-    /// `d^2 |N| / dx_j dx_k = -[E_j]x (I - n n^T) [E_k]x / |N| + [n]x (delta_{k, j+2} - delta_{k, j+1})`;
-    /// `|e_i|` with `+-t_i` and `+-(I - t_i t_i^T) / |e_i|`.
-    fn reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> ReducedMap<9, 7> {
-        let rest = &self.rest[f];
-        let mut q = SVector::<f64, 7>::zeros();
-        let mut jacobian = [[Vector3::zeros(); 9]; 7];
-        let mut hess = Box::new([[[Matrix3::zeros(); 9]; 9]; 7]);
-        for i in 0..3 {
-            let slots = [(i + 1) % 3, (i + 2) % 3, i, 3 + i];
-            let half_theta = match rest.sides[i] {
-                MidedgeSide::Interior => {
-                    let hinge = slots.map(|s| x[s]);
-                    let (theta, g, h) = dihedral_angle_derivatives(&hinge);
-                    for a in 0..4 {
-                        jacobian[i][slots[a]] = g[a] * 0.5;
-                        for b in 0..4 {
-                            hess[i][slots[a]][slots[b]] = h[a][b] * 0.5;
-                        }
-                    }
-                    theta * 0.5
-                }
-                MidedgeSide::Free => 0.0,
-                MidedgeSide::Clamped { rest_normal } => {
-                    let y = SVector::<f64, 9>::from_fn(|k, _| x[slots[k / 3]][k % 3]);
-                    let (beta, g, h) = hessian(
-                        |y: SVector<Dual2SVec64<9>, 9>| {
-                            let v = |a: usize| Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2]);
-                            clamp_angle(&v(0), &v(1), &v(2), &rest_normal)
-                        },
-                        &y,
-                    );
-                    for a in 0..3 {
-                        jacobian[i][slots[a]] = Vector3::new(g[3 * a], g[3 * a + 1], g[3 * a + 2]);
-                        for b in 0..3 {
-                            hess[i][slots[a]][slots[b]] =
-                                h.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
-                        }
-                    }
-                    // theta / 2 = beta.
-                    beta
-                }
-            };
-            q[i] = half_theta + x[6 + i].x * rest.signs[i];
-            jacobian[i][6 + i] = Vector3::new(rest.signs[i], 0.0, 0.0);
+    /// The dense form of [`SparseReducedEnergy::sparse_reduced_map`] (one definition).
+    fn reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> ReducedMap<9, 3> {
+        self.sparse_reduced_map(f, x).to_dense()
+    }
+}
+
+/// Value, gradient and Hessian of one scalar on the 5 local slots of an edge coefficient
+/// `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]`.
+struct Local {
+    value: f64,
+    gradient: [Vector3<f64>; 5],
+    hessian: [[Matrix3<f64>; 5]; 5],
+}
+
+impl Local {
+    fn zero(value: f64) -> Local {
+        Local {
+            value,
+            gradient: [Vector3::zeros(); 5],
+            hessian: [[Matrix3::zeros(); 5]; 5],
         }
-        // 2A = |N|.
+    }
+}
+
+impl SparseReducedEnergy<9, 3> for MidedgeBending {
+    /// `II_i = 2 u v w` with `u = 2A`, `v = 1 / |e_i|`, `w = f(alpha_i)`, differentiated by the product
+    /// rule on the 5 nodes `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]` (the far vertex `o_i` only on an interior
+    /// edge), from the closed forms of its factors:
+    ///
+    /// * `alpha_i` (interior edge): [`dihedral_angle_derivatives`] of the hinge `[x_{i+1}, x_{i+2}, x_i,
+    ///   o_i]` halved, plus `s_i` on the director's `.x`; clamped edge: num-dual of [`clamp_angle`] on the
+    ///   face's 3 vertices (boundary faces only), plus the director; free edge: the director only;
+    ///   `w' = f'(alpha) grad alpha`, `w'' = f'(alpha) Hess alpha + f''(alpha) grad alpha grad alpha^T`;
+    /// * `2A = |N|`, `N = (x1 - x0) x (x2 - x0)`: `grad_j |N| = n x E_j` (`E_j = x_{j+2} - x_{j+1}`, the
+    ///   edge opposite `v_j`) and `d^2 |N| / dx_j dx_k = -[E_j]x (I - n n^T) [E_k]x / |N| + [n]x (delta_{k,
+    ///   j+2} - delta_{k, j+1})` (`[a]x` the cross-product matrix);
+    /// * `1 / |e_i|`, `e_i = x_{i+2} - x_{i+1}`, `t_i = e_i / |e_i|`: gradient `-+t_i / |e_i|^2`, Hessian
+    ///   `(3 t t^T - I) / |e_i|^3` on the diagonal blocks and its negative off them.
+    ///
+    /// Tested against second-order AD of [`ReducedEnergy::reduced_coordinates`].
+    fn sparse_reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
+        let mut q = SVector::<f64, 3>::zeros();
+        let mut coordinates = [SparseCoordinate::empty(); 3];
+        let Some(factors) = self.factors(f, x) else {
+            q.fill(f64::NAN);
+            return SparseReducedMap { q, coordinates };
+        };
+        let e = &factors.quantities;
+        for (i, c) in coordinates.iter_mut().enumerate() {
+            // Local slots: 0 = v_{i+1}, 1 = v_{i+2}, 2 = v_i, 3 = o_i, 4 = d_i.
+            let face = [(i + 1) % 3, (i + 2) % 3, i];
+            let mut u = Local::zero(e[3]);
+            for a in 0..3 {
+                u.gradient[a] = factors.area_gradient[face[a]];
+                for b in 0..3 {
+                    u.hessian[a][b] = factors.area_hessian[face[a]][face[b]];
+                }
+            }
+            // v = 1 / |e_i| on slots 0, 1.
+            let len = e[4 + i];
+            let t = factors.opposite[i] / len;
+            let mut v = Local::zero(1.0 / len);
+            v.gradient[0] = t / (len * len);
+            v.gradient[1] = -t / (len * len);
+            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) / (len * len * len);
+            v.hessian[0][0] = hv;
+            v.hessian[1][1] = hv;
+            v.hessian[0][1] = -hv;
+            v.hessian[1][0] = -hv;
+            // w = f(alpha): w' = f' alpha', w'' = f' alpha'' + f'' alpha' alpha'^T.
+            let alpha = &factors.alpha[i];
+            let (f0, f1, f2) = self.formulation.derivatives(alpha.value);
+            let mut w = Local::zero(f0);
+            for a in 0..5 {
+                w.gradient[a] = alpha.gradient[a] * f1;
+                for b in 0..5 {
+                    w.hessian[a][b] = alpha.hessian[a][b] * f1
+                        + alpha.gradient[a] * (alpha.gradient[b] * f2).transpose();
+                }
+            }
+            // II = 2 u v w.
+            let (uu, vv, ww) = (u.value, v.value, w.value);
+            q[i] = 2.0 * uu * vv * ww;
+            let slots = [face[0], face[1], face[2], 3 + i, 6 + i];
+            let used: &[usize] = if factors.far[i] {
+                &[0, 1, 2, 3, 4]
+            } else {
+                &[0, 1, 2, 4]
+            };
+            for (s, &a) in used.iter().enumerate() {
+                c.slots[s] = slots[a] as u8;
+                c.gradient[s] = (u.gradient[a] * (vv * ww)
+                    + v.gradient[a] * (uu * ww)
+                    + w.gradient[a] * (uu * vv))
+                    * 2.0;
+                for (t, &b) in used.iter().enumerate() {
+                    let outer = |p: &Local, r: &Local| {
+                        p.gradient[a] * r.gradient[b].transpose()
+                            + r.gradient[a] * p.gradient[b].transpose()
+                    };
+                    c.hessian[s][t] = (u.hessian[a][b] * (vv * ww)
+                        + v.hessian[a][b] * (uu * ww)
+                        + w.hessian[a][b] * (uu * vv)
+                        + outer(&u, &v) * ww
+                        + outer(&u, &w) * vv
+                        + outer(&v, &w) * uu)
+                        * 2.0;
+                }
+            }
+            c.len = used.len();
+        }
+        SparseReducedMap { q, coordinates }
+    }
+}
+
+/// The closed-form derivatives of the quantities `II` is built from, shared by both reduced forms.
+struct Factors {
+    /// `(alpha_0..2, 2A, |e_0..2|)`.
+    quantities: SVector<f64, 7>,
+    /// `alpha_i` on the slots `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]`.
+    alpha: [Local; 3],
+    /// Whether `alpha_i` reads `o_i` (an interior edge).
+    far: [bool; 3],
+    /// `grad_j 2A`, `j` the face's local vertices.
+    area_gradient: [Vector3<f64>; 3],
+    /// `d^2 2A / dx_j dx_k`.
+    area_hessian: [[Matrix3<f64>; 3]; 3],
+    /// `E_j = x_{j+2} - x_{j+1}`.
+    opposite: [Vector3<f64>; 3],
+}
+
+impl MidedgeBending {
+    /// The factors at `x`, or `None` where the energy is undefined.
+    fn factors(&self, f: usize, x: &[Vector3<f64>; 9]) -> Option<Factors> {
+        let rest = &self.rest[f];
+        let e = self.edge_quantities::<f64>(f, x);
+        if !self.valid([e[0], e[1], e[2]], e[3], [e[4], e[5], e[6]]) {
+            return None;
+        }
         let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
-        let twice_area = big_n.norm();
+        let twice_area = e[3];
         let n = big_n / twice_area;
         let proj = Matrix3::identity() - n * n.transpose();
         let opposite: [Vector3<f64>; 3] = std::array::from_fn(|j| x[(j + 2) % 3] - x[(j + 1) % 3]);
         let cross: [Matrix3<f64>; 3] = opposite.map(|e| e.cross_matrix());
         let n_cross = n.cross_matrix();
-        q[3] = twice_area;
+        let area_gradient: [Vector3<f64>; 3] = std::array::from_fn(|j| n.cross(&opposite[j]));
+        let mut area_hessian = [[Matrix3::zeros(); 3]; 3];
         for j in 0..3 {
-            jacobian[3][j] = n.cross(&opposite[j]);
-            for k in 0..3 {
-                let mut block = -(cross[j] * proj * cross[k]) / twice_area;
+            let left = cross[j] * proj / twice_area;
+            for k in j..3 {
+                let mut block = -(left * cross[k]);
                 if k == (j + 2) % 3 {
                     block += n_cross;
                 } else if k == (j + 1) % 3 {
                     block -= n_cross;
                 }
-                hess[3][j][k] = block;
+                area_hessian[j][k] = block;
+                area_hessian[k][j] = block.transpose();
             }
         }
-        // |e_i|, e_i = x_{i+2} - x_{i+1}.
+        let mut far = [false; 3];
+        let alpha: [Local; 3] = std::array::from_fn(|i| {
+            let face = [(i + 1) % 3, (i + 2) % 3, i];
+            let mut alpha = Local::zero(e[i]);
+            match rest.sides[i] {
+                MidedgeSide::Interior => {
+                    let hinge = [x[face[0]], x[face[1]], x[face[2]], x[3 + i]];
+                    let (_, g, h) = dihedral_angle_derivatives(&hinge);
+                    for a in 0..4 {
+                        alpha.gradient[a] = g[a] * 0.5;
+                        for b in 0..4 {
+                            alpha.hessian[a][b] = h[a][b] * 0.5;
+                        }
+                    }
+                    far[i] = true;
+                }
+                MidedgeSide::Free => {}
+                MidedgeSide::Clamped { rest_normal } => {
+                    let y = SVector::<f64, 9>::from_fn(|k, _| x[face[k / 3]][k % 3]);
+                    let (_, g, h) = hessian(
+                        |y: SVector<Dual2SVec64<9>, 9>| {
+                            let p = |a: usize| Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2]);
+                            clamp_angle(&p(0), &p(1), &p(2), &rest_normal)
+                        },
+                        &y,
+                    );
+                    // theta / 2 = beta.
+                    for a in 0..3 {
+                        alpha.gradient[a] = Vector3::new(g[3 * a], g[3 * a + 1], g[3 * a + 2]);
+                        for b in 0..3 {
+                            alpha.hessian[a][b] = h.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
+                        }
+                    }
+                }
+            }
+            alpha.gradient[4] = Vector3::new(rest.signs[i], 0.0, 0.0);
+            alpha
+        });
+        Some(Factors {
+            quantities: e,
+            alpha,
+            far,
+            area_gradient,
+            area_hessian,
+            opposite,
+        })
+    }
+}
+
+/// The second reduced form, `q = (alpha_0, alpha_1, alpha_2, 2A, |e_0|, |e_1|, |e_2|)` (`R = 7`): AD of
+/// `psi` in 7 variables instead of 3, the map made of the factors themselves. Kept for callers that
+/// name `ReducedAd::<_, 9, 7>`; [`ReducedEnergy<9, 3>`] (with drape-forces' `SparseReducedAd`) is the
+/// fast one.
+impl ReducedEnergy<9, 7> for MidedgeBending {
+    /// [`MidedgeBending::edge_quantities`].
+    fn reduced_coordinates<T: Scalar>(&self, f: usize, x: &[Vector3<T>; 9]) -> SVector<T, 7> {
+        self.edge_quantities(f, x)
+    }
+
+    /// `(II(q) - IIbar)^T Q (II(q) - IIbar)`; `+inf` where the quantities admit no energy.
+    fn reduced_energy<T: Scalar>(&self, f: usize, q: &SVector<T, 7>) -> T {
+        let r = q.map(re);
+        if !self.valid([r[0], r[1], r[2]], r[3], [r[4], r[5], r[6]]) {
+            return constant(f64::INFINITY);
+        }
+        <Self as ReducedEnergy<9, 3>>::reduced_energy(self, f, &second_form(self.formulation, q))
+    }
+
+    /// `alpha_i` on its 5 (or 4) nodes, `2A` on the face, `|e_i|` with `+-t_i` and
+    /// `+-(I - t_i t_i^T) / |e_i|`.
+    fn reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> ReducedMap<9, 7> {
+        let mut coordinates = [SparseCoordinate::empty(); 7];
+        let Some(factors) = self.factors(f, x) else {
+            return SparseReducedMap {
+                q: SVector::repeat(f64::NAN),
+                coordinates,
+            }
+            .to_dense();
+        };
         for i in 0..3 {
-            let (a, b) = ((i + 1) % 3, (i + 2) % 3);
-            let len = opposite[i].norm();
-            let t = opposite[i] / len;
+            let c = &mut coordinates[i];
+            let slots = [(i + 1) % 3, (i + 2) % 3, i, 3 + i, 6 + i];
+            let used: &[usize] = if factors.far[i] {
+                &[0, 1, 2, 3, 4]
+            } else {
+                &[0, 1, 2, 4]
+            };
+            for (s, &a) in used.iter().enumerate() {
+                c.slots[s] = slots[a] as u8;
+                c.gradient[s] = factors.alpha[i].gradient[a];
+                for (t, &b) in used.iter().enumerate() {
+                    c.hessian[s][t] = factors.alpha[i].hessian[a][b];
+                }
+            }
+            c.len = used.len();
+            let len = factors.quantities[4 + i];
+            let t = factors.opposite[i] / len;
             let h = (Matrix3::identity() - t * t.transpose()) / len;
-            q[4 + i] = len;
-            jacobian[4 + i][b] = t;
-            jacobian[4 + i][a] = -t;
-            hess[4 + i][a][a] = h;
-            hess[4 + i][b][b] = h;
-            hess[4 + i][a][b] = -h;
-            hess[4 + i][b][a] = -h;
+            let c = &mut coordinates[4 + i];
+            c.slots[..2].copy_from_slice(&[((i + 1) % 3) as u8, ((i + 2) % 3) as u8]);
+            c.gradient[0] = -t;
+            c.gradient[1] = t;
+            c.hessian[0][0] = h;
+            c.hessian[1][1] = h;
+            c.hessian[0][1] = -h;
+            c.hessian[1][0] = -h;
+            c.len = 2;
         }
-        ReducedMap {
-            q,
-            jacobian,
-            hessian: Some(hess),
+        let c = &mut coordinates[3];
+        for j in 0..3 {
+            c.slots[j] = j as u8;
+            c.gradient[j] = factors.area_gradient[j];
+            for k in 0..3 {
+                c.hessian[j][k] = factors.area_hessian[j][k];
+            }
         }
+        c.len = 3;
+        SparseReducedMap {
+            q: factors.quantities,
+            coordinates,
+        }
+        .to_dense()
     }
 }
 
@@ -1036,7 +1279,7 @@ mod tests {
             // Exactly the clamped faces' alpha moved, by beta (the sheet tilts up, away from... either way
             // |alpha| = beta).
             for f in 0..held.num_elements() {
-                let q = held.reduced_coordinates::<f64>(f, &local(&held, &nodes, f));
+                let q = held.edge_quantities::<f64>(f, &local(&held, &nodes, f));
                 for i in 0..3 {
                     let edge = held.element_vertices(f)[6 + i] as usize - mesh.num_vertices();
                     let expect = if clamped.contains(&(edge as u32)) {
@@ -1054,10 +1297,52 @@ mod tests {
         }
     }
 
-    /// The closed-form Jacobian and Hessians of `reduced_map` against second-order AD of the generic
-    /// `reduced_coordinates`, on perturbed interior, free-boundary and clamped faces.
+    /// The closed-form Jacobian and Hessians of `reduced_map` (both forms, R = 3 and R = 7) against
+    /// second-order AD of the generic `reduced_coordinates`, on perturbed interior, free-boundary and
+    /// clamped faces, for every formulation.
     #[test]
     fn reduced_map_matches_ad_of_the_reduced_coordinates() {
+        fn worst_error<const R: usize>(term: &MidedgeBending, nodes: &[Vector3<f64>]) -> f64
+        where
+            MidedgeBending: ReducedEnergy<9, R>,
+        {
+            let mut worst: f64 = 0.0;
+            for f in 0..term.num_elements() {
+                let x = local(term, nodes, f);
+                let map = <MidedgeBending as ReducedEnergy<9, R>>::reduced_map(term, f, &x);
+                let hess = map.hessian.as_ref().unwrap();
+                let flat = SVector::<f64, 27>::from_fn(|k, _| x[k / 3][k % 3]);
+                for k in 0..R {
+                    let (v, g, h) = num_dual::hessian(
+                        |y: SVector<Dual2SVec64<27>, 27>| {
+                            let xs = std::array::from_fn(|a| {
+                                Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
+                            });
+                            <MidedgeBending as ReducedEnergy<9, R>>::reduced_coordinates(
+                                term, f, &xs,
+                            )[k]
+                        },
+                        &flat,
+                    );
+                    assert!(
+                        (v - map.q[k]).abs() <= 1e-14 * (1.0 + v.abs()),
+                        "R = {R} face {f} q{k}"
+                    );
+                    let gm = SVector::<f64, 27>::from_fn(|i, _| map.jacobian[k][i / 3][i % 3]);
+                    let hm = SMatrix::<f64, 27, 27>::from_fn(|i, j| {
+                        hess[k][i / 3][j / 3][(i % 3, j % 3)]
+                    });
+                    let eg = (gm - g).norm() / g.norm().max(1e-300);
+                    let eh = (hm - h).norm() / h.norm().max(1e-300);
+                    assert!(
+                        eg < 1e-12 && eh < 1e-12,
+                        "R = {R} face {f} q{k}: gradient {eg:e}, Hessian {eh:e}"
+                    );
+                    worst = worst.max(eg).max(eh);
+                }
+            }
+            worst
+        }
         let mesh = Grid::new([3, 3], [1.0, 1.0])
             .diagonal(Diagonal::Alternating)
             .build()
@@ -1066,46 +1351,17 @@ mod tests {
             .filter(|&e| !mesh.edges().is_interior(e as usize))
             .step_by(2)
             .collect();
-        let term = MidedgeBending::with_clamped_edges(
-            &mesh,
-            material(),
-            MidedgeFormulation::Tan,
-            &clamped,
-        )
-        .unwrap();
-        let nodes = perturbed(&term, &mesh, 0.08, 5);
-        let mut worst: f64 = 0.0;
-        for f in 0..term.num_elements() {
-            let x = local(&term, &nodes, f);
-            let map = term.reduced_map(f, &x);
-            let hess = map.hessian.as_ref().unwrap();
-            let flat = SVector::<f64, 27>::from_fn(|k, _| x[k / 3][k % 3]);
-            for k in 0..7 {
-                let (v, g, h) = num_dual::hessian(
-                    |y: SVector<Dual2SVec64<27>, 27>| {
-                        let xs = std::array::from_fn(|a| {
-                            Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
-                        });
-                        term.reduced_coordinates(f, &xs)[k]
-                    },
-                    &flat,
-                );
-                assert!(
-                    (v - map.q[k]).abs() <= 1e-14 * (1.0 + v.abs()),
-                    "face {f} q{k}"
-                );
-                let gm = SVector::<f64, 27>::from_fn(|i, _| map.jacobian[k][i / 3][i % 3]);
-                let hm =
-                    SMatrix::<f64, 27, 27>::from_fn(|i, j| hess[k][i / 3][j / 3][(i % 3, j % 3)]);
-                let eg = (gm - g).norm() / g.norm().max(1e-300);
-                let eh = (hm - h).norm() / h.norm().max(1e-300);
-                assert!(
-                    eg < 1e-12 && eh < 1e-12,
-                    "face {f} q{k}: gradient {eg:e}, Hessian {eh:e}"
-                );
-                worst = worst.max(eg).max(eh);
-            }
+        for formulation in ALL {
+            let term = MidedgeBending::with_clamped_edges(&mesh, material(), formulation, &clamped)
+                .unwrap();
+            let nodes = perturbed(&term, &mesh, 0.08, 5);
+            let (w3, w7) = (
+                worst_error::<3>(&term, &nodes),
+                worst_error::<7>(&term, &nodes),
+            );
+            eprintln!(
+                "{formulation:?}: reduced map vs AD, worst relative error R = 3 {w3:.1e}, R = 7 {w7:.1e}"
+            );
         }
-        eprintln!("reduced map vs AD: worst relative error {worst:.1e}");
     }
 }
