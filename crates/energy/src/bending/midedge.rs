@@ -588,12 +588,12 @@ impl ReducedEnergy<9, 3> for MidedgeBending {
     }
 }
 
-/// Value, gradient and Hessian of one scalar on the 5 local slots of an edge coefficient
-/// `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]`.
+/// `alpha_i` with its gradient on the 5 local slots `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]` and its Hessian
+/// on the first 4 (it is affine in the director).
 struct Local {
     value: f64,
     gradient: [Vector3<f64>; 5],
-    hessian: [[Matrix3<f64>; 5]; 5],
+    hessian: [[Matrix3<f64>; 4]; 4],
 }
 
 impl Local {
@@ -601,7 +601,7 @@ impl Local {
         Local {
             value,
             gradient: [Vector3::zeros(); 5],
-            hessian: [[Matrix3::zeros(); 5]; 5],
+            hessian: [[Matrix3::zeros(); 4]; 4],
         }
     }
 }
@@ -630,65 +630,70 @@ impl SparseReducedEnergy<9, 3> for MidedgeBending {
             return SparseReducedMap { q, coordinates };
         };
         let e = &factors.quantities;
+        let u = e[3];
         for (i, c) in coordinates.iter_mut().enumerate() {
             // Local slots: 0 = v_{i+1}, 1 = v_{i+2}, 2 = v_i, 3 = o_i, 4 = d_i.
             let face = [(i + 1) % 3, (i + 2) % 3, i];
-            let mut u = Local::zero(e[3]);
+            // h = u v, u = 2A, v = 1 / |e_i|, on slots 0..3 (v on 0, 1 only).
+            let len = e[4 + i];
+            let v = 1.0 / len;
+            let t = factors.opposite[i] * v;
+            let gv = t * (v * v);
+            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) * (v * v * v);
+            let gu = face.map(|j| factors.area_gradient[j]);
+            let h = u * v;
+            let gh = [gu[0] * v + gv * u, gu[1] * v - gv * u, gu[2] * v];
+            let mut hh = [[Matrix3::zeros(); 3]; 3];
             for a in 0..3 {
-                u.gradient[a] = factors.area_gradient[face[a]];
-                for b in 0..3 {
-                    u.hessian[a][b] = factors.area_hessian[face[a]][face[b]];
+                for b in a..3 {
+                    let mut block = factors.area_hessian[face[a]][face[b]] * v;
+                    // Hess v: +hv on (0, 0), (1, 1), -hv on (0, 1); grad v: +gv on 0, -gv on 1.
+                    let sv = |k: usize| match k {
+                        0 => 1.0,
+                        1 => -1.0,
+                        _ => 0.0,
+                    };
+                    if a < 2 && b < 2 {
+                        block += hv * (sv(a) * sv(b) * u);
+                    }
+                    if sv(b) != 0.0 {
+                        block += gu[a] * (gv * sv(b)).transpose();
+                    }
+                    if sv(a) != 0.0 {
+                        block += (gv * sv(a)) * gu[b].transpose();
+                    }
+                    hh[a][b] = block;
                 }
             }
-            // v = 1 / |e_i| on slots 0, 1.
-            let len = e[4 + i];
-            let t = factors.opposite[i] / len;
-            let mut v = Local::zero(1.0 / len);
-            v.gradient[0] = t / (len * len);
-            v.gradient[1] = -t / (len * len);
-            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) / (len * len * len);
-            v.hessian[0][0] = hv;
-            v.hessian[1][1] = hv;
-            v.hessian[0][1] = -hv;
-            v.hessian[1][0] = -hv;
             // w = f(alpha): w' = f' alpha', w'' = f' alpha'' + f'' alpha' alpha'^T.
             let alpha = &factors.alpha[i];
             let (f0, f1, f2) = self.formulation.derivatives(alpha.value);
-            let mut w = Local::zero(f0);
-            for a in 0..5 {
-                w.gradient[a] = alpha.gradient[a] * f1;
-                for b in 0..5 {
-                    w.hessian[a][b] = alpha.hessian[a][b] * f1
-                        + alpha.gradient[a] * (alpha.gradient[b] * f2).transpose();
-                }
-            }
-            // II = 2 u v w.
-            let (uu, vv, ww) = (u.value, v.value, w.value);
-            q[i] = 2.0 * uu * vv * ww;
+            let gw = alpha.gradient.map(|g| g * f1);
+            // II = 2 h w: gradient 2 (w gh + h gw), Hessian
+            // 2 (w Hh + h f' Hess alpha + h f'' ga ga^T + gh gw^T + gw gh^T).
+            q[i] = 2.0 * h * f0;
             let slots = [face[0], face[1], face[2], 3 + i, 6 + i];
             let used: &[usize] = if factors.far[i] {
                 &[0, 1, 2, 3, 4]
             } else {
                 &[0, 1, 2, 4]
             };
+            let ghz = |a: usize| if a < 3 { gh[a] } else { Vector3::zeros() };
             for (s, &a) in used.iter().enumerate() {
                 c.slots[s] = slots[a] as u8;
-                c.gradient[s] = (u.gradient[a] * (vv * ww)
-                    + v.gradient[a] * (uu * ww)
-                    + w.gradient[a] * (uu * vv))
-                    * 2.0;
-                for (t, &b) in used.iter().enumerate() {
-                    let outer = |p: &Local, r: &Local| {
-                        p.gradient[a] * r.gradient[b].transpose()
-                            + r.gradient[a] * p.gradient[b].transpose()
-                    };
-                    c.hessian[s][t] = (u.hessian[a][b] * (vv * ww)
-                        + v.hessian[a][b] * (uu * ww)
-                        + w.hessian[a][b] * (uu * vv)
-                        + outer(&u, &v) * ww
-                        + outer(&u, &w) * vv
-                        + outer(&v, &w) * uu)
-                        * 2.0;
+                c.gradient[s] = (ghz(a) * f0 + gw[a] * h) * 2.0;
+                for (t, &b) in used.iter().enumerate().skip(s) {
+                    let mut block = alpha.gradient[a] * (alpha.gradient[b] * (h * f2)).transpose()
+                        + ghz(a) * gw[b].transpose()
+                        + gw[a] * ghz(b).transpose();
+                    if a < 3 && b < 3 {
+                        block += hh[a][b] * f0;
+                    }
+                    if a < 4 && b < 4 {
+                        block += alpha.hessian[a][b] * (h * f1);
+                    }
+                    c.hessian[s][t] = block * 2.0;
+                    c.hessian[t][s] = c.hessian[s][t].transpose();
                 }
             }
             c.len = used.len();
@@ -834,7 +839,9 @@ impl ReducedEnergy<9, 7> for MidedgeBending {
                 c.slots[s] = slots[a] as u8;
                 c.gradient[s] = factors.alpha[i].gradient[a];
                 for (t, &b) in used.iter().enumerate() {
-                    c.hessian[s][t] = factors.alpha[i].hessian[a][b];
+                    if a < 4 && b < 4 {
+                        c.hessian[s][t] = factors.alpha[i].hessian[a][b];
+                    }
                 }
             }
             c.len = used.len();
