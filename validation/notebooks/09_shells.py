@@ -133,7 +133,7 @@ print(c9.sweep_table(c9.thickness_sweep("cylinder", (8, 16))))
 #   against the smooth surface rather than the facets (Quaglino 2012, "Membrane locking in discrete shell
 #   theories").
 # * **Geometric nonlinearity** at the published loads: none measurable on the cylinder (u = 6e-6 t), and
-#   under 1% on the hemisphere (the outward point moves 0.6-0.9% less than linear, the inward one 0.5% more).
+#   under 1% on the hemisphere (the outward point moves 0.6-0.7% less than linear, the inward one 0.5% more).
 # * **What drape could not do**: represent a symmetry plane of a midedge shell (above), and reach a
 #   relative force balance below about 1e-6 .. 2e-5 at the cylinder's unit load (round-off in the stiff
 #   membrane forces: E t = 9e6 N/m against loads of 1 N), so the linearisation runs at 1000 x the load and

@@ -79,8 +79,8 @@ def test_series_reproduces_the_published_cylinder_value_to_the_shell_theory_diff
 
 
 def test_cylinder_converges_from_above_towards_the_published_value(drape):
-    # Measured: 1.2606 (n = 16), 1.1131 (n = 32); order 1.20 against 1.8248e-5 (docs/shells.md: 1.04 at
-    # n = 64, 1.02 at n = 96; Richardson limit 1.000).
+    # Measured: 1.2606 (n = 16), 1.1131 (n = 32); order 1.20 against 1.8248e-5 (docs/shells.md: 1.0621 at
+    # n = 48, 1.0213 at n = 96; Richardson limit of n = 24, 48, 96: 0.995).
     levels = (16, 32)
     r = [ratio("cylinder", n) for n in levels]
     assert all(x > 1 for x in r), f"from above: {r}"
