@@ -272,9 +272,10 @@ fn sparse_hessian<const N: usize, const R: usize>(
             }
         }
     }
-    for a in 0..N {
-        for b in 0..a {
-            h[a][b] = h[b][a].transpose();
+    for a in 1..N {
+        let (upper, lower) = h.split_at_mut(a);
+        for (b, row) in upper.iter().enumerate() {
+            lower[0][b] = row[a].transpose();
         }
     }
 }

@@ -758,9 +758,7 @@ impl MidedgeBending {
                     let (_, g, h) = dihedral_angle_derivatives(&hinge);
                     for a in 0..4 {
                         alpha.gradient[a] = g[a] * 0.5;
-                        for b in 0..4 {
-                            alpha.hessian[a][b] = h[a][b] * 0.5;
-                        }
+                        alpha.hessian[a] = h[a].map(|block| block * 0.5);
                     }
                     far[i] = true;
                 }
