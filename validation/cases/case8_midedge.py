@@ -7,7 +7,7 @@ a flat plate it is the Morley element (vertex deflections plus one normal slope 
 converge to the Kirchhoff plate at order 2 on any mesh, which no hinge energy does (case 2). Three claims:
 
 * **Convergence.** Case 2's plates, linearised as case 2 does it (h = 0.01 m, q = 7e-4 N/m^2 as gravity
-  on an areal density of 1 kg/m^2, one static load step: w_max about 0.3% of h, nonlinear terms ~1e-5
+  on an areal density of 1 kg/m^2, one static load step: w_max about 0.3% of h, nonlinear terms ~2e-5
   relative), on the `ij`, `alternating` and `crossed` grids and on the `ij` grid with its interior vertices
   jittered by up to 25% of the cell size (seeded, the centre vertex kept; written as an OBJ that the scene
   reads with `mesh.obj`), n = 8 .. 64: simply supported (Navier), clamped (0.00126532 q a^4 / D) and
@@ -412,6 +412,10 @@ def findings(res):
         h = max(hinge, key=lambda r: r["err"][-1])
         out.append(f"- The hinge on the same scenes is off by up to {h['err'][-1]:.1%} at n = {h['levels'][-1]} "
                    f"({h['pattern']}, {h['support'].replace('_', ' ')}) and does not converge to the plate (case 2).")
+    diff = max(abs(r["ratio"] / r["morley_ratio"] - 1).max() for r in mid)
+    out.append(f"- At case 2's load drape's centre deflection and Morley's on the same mesh differ by at most "
+               f"{diff:.1e} (every pattern, support and n): the geometric nonlinearity of that load, which the "
+               "identity's load, q / 100, removes.")
     ident = res["identity"]
     worst = max(ident, key=lambda r: r["rel"])
     ok = worst["rel"] <= IDENTITY_TOLERANCE

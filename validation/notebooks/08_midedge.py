@@ -15,12 +15,8 @@
 # opposite edges supported with nu = 0) on the `ij`, `alternating`, `crossed` and jittered `ij` meshes;
 # the Morley identity (drape's vertex deflections against scikit-fem's `ElementTriMorley` on drape's own
 # mesh with drape's lumped load); case 3's cantilever against Euler-Bernoulli and the elastica.
-# Computation in `validation/cases/case8_midedge.py`.
-#
-# The midedge term costs about 1 ms per face and Newton iteration to assemble today, so this notebook
-# runs a lighter study than docs/validation.md (n = 8 .. 32 instead of 64, the strip at 40 x 4 instead of
-# 80 x 8) to keep every cell within the notebook test's two minutes; set `LEVELS` and `STRIP_CELLS` to
-# the doc's values (`c8.LEVELS`, `c8.STRIP_CELLS`) for the full study.
+# Computation in `validation/cases/case8_midedge.py`; the same study as docs/validation.md (about 1.5
+# minutes in all).
 
 # %%
 import sys
@@ -37,8 +33,8 @@ import numpy as np  # noqa: E402
 import drapeval  # noqa: E402
 from cases import case8_midedge as c8  # noqa: E402
 
-LEVELS = (8, 16, 32)
-STRIP_CELLS = (40, 4)
+LEVELS = c8.LEVELS  # n = 8, 16, 32, 64
+STRIP_CELLS = c8.STRIP_CELLS  # 80 x 8
 
 drapeval.FIGURES.mkdir(exist_ok=True)
 p, t = c8.jittered_mesh(16)

@@ -11,9 +11,8 @@ What holds, and is asserted:
   the check is sharp enough to see a 1e-5 change of D or the consistent instead of the lumped load, and
   its load is in the linear regime;
 * convergence: observed order >= 1.8 between n = 8, 16, 32 on every pattern and support, and the centre
-  deflection within 1% of the plate (at n = 64 clamped, at n = 32 otherwise: see ONE_PERCENT_LEVEL);
-* the cantilever at 80 x 8 (`ij`, `crossed`) within 1% of Euler-Bernoulli, and of the elastica at K = 1
-  and 10 (checked at 40 x 4: see STRIP_TEST_CELLS).
+  deflection within 1% of the plate at n = 64;
+* the cantilever at 80 x 8 (`ij`, `crossed`): Euler-Bernoulli and the elastica at K = 1 and 10 within 1%.
 """
 
 import functools
@@ -125,19 +124,11 @@ def test_observed_order_is_at_least_1_8(drape, support, pattern):
     assert np.all(order >= c8.GOAL_ORDER), f"observed orders {order} (errors {err})"
 
 
-ONE_PERCENT_LEVEL = {"simply_supported": 32, "clamped": 64, "two_edges": 32}
-"""Where the 1% goal (set for n = 64) is checked. A run at n = 64 costs 14-28 s (midedge assembly), so the
-simply supported and two-edge plates are checked at n = 32, which is stronger: their error is below 1%
-there already, and test_observed_order_is_at_least_1_8 shows it falls by ~4x per level. The clamped
-plates are 1.1-2.5% off at n = 32 and are checked at 64."""
-
-
 @pytest.mark.parametrize("pattern", c8.PATTERNS)
 @pytest.mark.parametrize("support", c8.SUPPORTS)
-def test_centre_deflection_within_one_percent(drape, support, pattern):
-    n = ONE_PERCENT_LEVEL[support]
-    e = rel_error(n, pattern, support)
-    assert e <= c8.GOAL_ERROR, f"n = {n}: centre deflection off by {e:.3%}"
+def test_centre_deflection_within_one_percent_at_64(drape, support, pattern):
+    e = rel_error(64, pattern, support)
+    assert e <= c8.GOAL_ERROR, f"n = 64: centre deflection off by {e:.3%}"
 
 
 # --- the cantilever -----------------------------------------------------------------------------------------
@@ -148,14 +139,9 @@ def test_cantilever_small_load_is_euler_bernoulli(drape, pattern):
     assert abs(w / case3.euler_bernoulli(case3.Q_SMALL) - 1) <= 1e-2, w / case3.euler_bernoulli(case3.Q_SMALL)
 
 
-STRIP_TEST_CELLS = (40, 4)
-"""The elastica claim (1% at 80 x 8) is checked at 40 x 4, which is stronger (the error falls under
-refinement: 0.11% / 0.027% at K = 1, 0.034% / 0.012% at K = 10, ij) and 4x cheaper (K = 10 at 80 x 8:
-94 Newton iterations, 73 s); `crossed` (twice the faces) only at K = 1."""
-
-
-@pytest.mark.parametrize("pattern,K", [("ij", 1.0), ("ij", 10.0), ("crossed", 1.0)])
+@pytest.mark.parametrize("K", c8.STRIP_LOADS)
+@pytest.mark.parametrize("pattern", c8.STRIP_PATTERNS)
 def test_cantilever_large_deflection_is_the_elastica(drape, pattern, K):
-    w, r = c8.strip_tip(*STRIP_TEST_CELLS, pattern, K * case3.D / case3.L**3, c8.STRIP_LOAD_STEPS[K])
+    w, r = c8.strip_tip(*c8.STRIP_CELLS, pattern, K * case3.D / case3.L**3, c8.STRIP_LOAD_STEPS[K])
     ref = -case3.elastica(K) * case3.L
     assert abs(w / ref - 1) <= 1e-2, f"tip {w:.6f} m, elastica {ref:.6f} m"
