@@ -7,8 +7,10 @@
 //!   and plain-angle variants. A wrong entry of `b` or a factor of 2 shows here as a ratio of 1.5, 2 or 4.
 //! * **Derivatives.** Plain AD (27 variables), reduced AD (both reduced forms, R = 3 and 7, and the sparse
 //!   map) and one-ring finite
-//!   differences agree, gradient and Hessian, over positions *and* directors, on flat, curved and clamped
-//!   meshes, through drape-forces' `Checkable`.
+//!   differences agree, gradient and Hessian, over positions *and* directors, on flat, curved, clamped
+//!   and symmetric-edge meshes, through drape-forces' `Checkable`.
+//! * **Symmetry plane.** The half of a mirror-symmetric sheet with its `x = 0` edges on the plane stores
+//!   half the energy of the explicitly mirrored whole, directors at 0 and minimised.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -63,8 +65,21 @@ fn rolled(p: &Vector3<f64>, k: f64, axis: f64) -> Vector3<f64> {
 /// system solved by conjugate gradients on the assembled director Hessian (face blocks of 3 x 3).
 /// Returns the number of Newton iterations.
 fn minimise_directors(term: &Arc<MidedgeBending>, nodes: &mut [Vector3<f64>]) -> usize {
+    minimise_directors_holding(term, nodes, &[])
+}
+
+/// [`minimise_directors`] with the directors of the mesh edges `held` kept at their values in `nodes`.
+fn minimise_directors_holding(
+    term: &Arc<MidedgeBending>,
+    nodes: &mut [Vector3<f64>],
+    held: &[u32],
+) -> usize {
     let n = term.num_vertices();
     let m = term.num_nodes() - n;
+    let mut free = vec![true; m];
+    for &e in held {
+        free[e as usize] = false;
+    }
     let reduced = SparseReducedAd::<_, 9, 3>::new(Arc::clone(term));
     for iteration in 1..=30 {
         let mut g = vec![0.0; m];
@@ -80,11 +95,20 @@ fn minimise_directors(term: &Arc<MidedgeBending>, nodes: &mut [Vector3<f64>]) ->
             let h = [0, 1, 2].map(|a| [0, 1, 2].map(|b| d.hessian[6 + a][6 + b][(0, 0)]));
             blocks.push((edges, h));
         }
+        for (e, g) in g.iter_mut().enumerate() {
+            if !free[e] {
+                *g = 0.0;
+            }
+        }
+        // The Hessian restricted to the free directors (zero rows and columns on the held ones).
         let apply = |x: &[f64], y: &mut [f64]| {
             y.iter_mut().for_each(|c| *c = 0.0);
+            let z = |e: usize| if free[e] { x[e] } else { 0.0 };
             for (e, h) in &blocks {
                 for a in 0..3 {
-                    y[e[a]] += h[a][0] * x[e[0]] + h[a][1] * x[e[1]] + h[a][2] * x[e[2]];
+                    if free[e[a]] {
+                        y[e[a]] += h[a][0] * z(e[0]) + h[a][1] * z(e[1]) + h[a][2] * z(e[2]);
+                    }
                 }
             }
         };
@@ -380,6 +404,228 @@ fn ad_reduced_ad_and_finite_differences_agree_on_a_curved_rest_mesh_with_clamped
             &reference,
             &nodes,
         );
+    }
+}
+
+/// The boundary edges of `mesh` whose two vertices satisfy `on`.
+fn edges_where(mesh: &TriMesh, on: impl Fn(&Vector3<f64>) -> bool) -> Vec<u32> {
+    (0..mesh.edges().len() as u32)
+        .filter(|&e| {
+            let [a, b] = mesh.edges().vertices()[e as usize];
+            !mesh.edges().is_interior(e as usize)
+                && on(&mesh.positions()[a as usize])
+                && on(&mesh.positions()[b as usize])
+        })
+        .collect()
+}
+
+#[test]
+fn ad_reduced_ad_and_finite_differences_agree_with_symmetric_edges() {
+    // A flat grid on [0, 1] x [0, 0.75]: x = 0 on the plane x = 0, y = 0 on a plane through it tilted
+    // out of perpendicular, x = 1 on a tilted plane too (rest angles nonzero); rolled and jittered.
+    let mesh = Grid::new([4, 3], [1.0, 0.75])
+        .diagonal(Diagonal::Crossed)
+        .build()
+        .unwrap();
+    let mut symmetric: Vec<(u32, Vector3<f64>)> = Vec::new();
+    for (on, normal) in [
+        (0.0, Vector3::new(1.0, 0.0, 0.0)),
+        (1.0, Vector3::new(-1.0, 0.0, 0.2)),
+    ] {
+        let edges = edges_where(&mesh, |p| p.x == on);
+        symmetric.extend(edges.iter().map(|&e| (e, normal)));
+    }
+    let bottom = edges_where(&mesh, |p| p.y == 0.0);
+    symmetric.extend(bottom.iter().map(|&e| (e, Vector3::new(0.0, 1.0, 0.4))));
+    assert_eq!(symmetric.len(), 3 + 3 + 4);
+    for formulation in FORMULATIONS {
+        let term =
+            MidedgeBending::with_boundary_edges(&mesh, material(), formulation, &[], &symmetric)
+                .unwrap();
+        assert!(!term.is_internal());
+        assert_eq!(term.symmetric_edges().len(), 10);
+        let reference = term.rest_nodes(mesh.positions());
+        let mut nodes = perturbed(&term, mesh.positions(), 0.03, 29);
+        for p in nodes.iter_mut().take(mesh.num_vertices()) {
+            *p = rolled(p, 1.5, 0.3);
+        }
+        check(
+            &format!("flat grid {formulation:?}, symmetric edges, rolled and jittered"),
+            term,
+            &reference,
+            &nodes,
+        );
+    }
+    // A curved rest mesh (the grid rolled about the x axis): x = 0 in the plane x = 0, y = 0 on a plane
+    // through the x axis tilted from the true symmetry plane y = 0, x = 1 clamped; jittered.
+    let flat = Grid::new([4, 3], [1.0, 0.75]).build().unwrap();
+    let left = edges_where(&flat, |p| p.x == 0.0);
+    let bottom = edges_where(&flat, |p| p.y == 0.0);
+    let right = edges_where(&flat, |p| p.x == 1.0);
+    let curved = TriMesh::new(
+        flat.positions()
+            .iter()
+            .map(|p| rolled(p, 1.2, 0.0))
+            .collect(),
+        flat.triangles().to_vec(),
+    )
+    .unwrap();
+    let symmetric: Vec<(u32, Vector3<f64>)> = left
+        .iter()
+        .map(|&e| (e, Vector3::x()))
+        .chain(bottom.iter().map(|&e| (e, Vector3::new(0.0, 1.0, 0.5))))
+        .collect();
+    for formulation in FORMULATIONS {
+        let term = MidedgeBending::with_boundary_edges(
+            &curved,
+            material(),
+            formulation,
+            &right,
+            &symmetric,
+        )
+        .unwrap();
+        let reference = term.rest_nodes(curved.positions());
+        let nodes = perturbed(&term, curved.positions(), 0.04, 31);
+        check(
+            &format!("rolled rest grid {formulation:?}, symmetric and clamped edges, jittered"),
+            term,
+            &reference,
+            &nodes,
+        );
+    }
+}
+
+/// The half `x >= 0` of a mirror-symmetric sheet, its `x = 0` edges on the symmetry plane, and the whole
+/// sheet built explicitly (the half plus its mirror image, triangles reversed to keep the orientation),
+/// under a mirror-symmetric deformation (`z = f(x^2, y)`, `x -> x g(x^2, y)`, plus a jitter mirrored onto
+/// the other half). Every face of the whole is a face of the half or its mirror image with the same
+/// angles once the directors are mirror symmetric, so `E(half) = E(whole) / 2`:
+///
+/// * with every director at 0, to round-off (a symmetry edge treated as free, or its angle's sign flipped,
+///   shows here);
+/// * with the directors minimised (the half's symmetry-edge directors held at 0, the whole's all free),
+///   to the Newton tolerance, and the whole's directors on the symmetry edges come out 0.
+#[test]
+fn a_mirror_symmetric_half_stores_half_the_energy_of_the_whole() {
+    for (name, diagonal) in PATTERNS {
+        let half = Grid::new([4, 3], [1.0, 0.75])
+            .diagonal(diagonal)
+            .build()
+            .unwrap();
+        let n = half.num_vertices();
+        let on_plane: Vec<bool> = half.positions().iter().map(|p| p.x == 0.0).collect();
+        let mut image = vec![0u32; n];
+        let mut count = n as u32;
+        for v in 0..n {
+            image[v] = if on_plane[v] {
+                v as u32
+            } else {
+                count += 1;
+                count - 1
+            };
+        }
+        let mirror = |p: &Vector3<f64>| Vector3::new(-p.x, p.y, p.z);
+        let whole_of = |x: &[Vector3<f64>]| -> Vec<Vector3<f64>> {
+            let mut out = x.to_vec();
+            out.extend((0..n).filter(|&v| !on_plane[v]).map(|v| mirror(&x[v])));
+            out
+        };
+        let mut triangles = half.triangles().to_vec();
+        triangles.extend(half.triangles().iter().map(|t| {
+            [
+                image[t[0] as usize],
+                image[t[2] as usize],
+                image[t[1] as usize],
+            ]
+        }));
+        let whole = TriMesh::new(whole_of(half.positions()), triangles).unwrap();
+        let plane_edges = edges_where(&half, |p| p.x == 0.0);
+        assert_eq!(plane_edges.len(), 3);
+        let symmetric: Vec<(u32, Vector3<f64>)> =
+            plane_edges.iter().map(|&e| (e, Vector3::x())).collect();
+        // The deformation, on the half.
+        let mut rng = drape::forces::SplitMix64::new(41);
+        let deformed: Vec<Vector3<f64>> = half
+            .positions()
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                let (x, y) = (p.x, p.y);
+                let jitter = Vector3::new(
+                    if on_plane[v] { 0.0 } else { rng.symmetric() },
+                    rng.symmetric(),
+                    rng.symmetric(),
+                ) * 0.02;
+                Vector3::new(
+                    x * (1.0 + 0.1 * y + 0.05 * x * x),
+                    y + 0.05 * x * x,
+                    0.4 * x * x + 0.3 * x * x * y - 0.2 * y * y + 0.1 * y * y * y,
+                ) + jitter
+            })
+            .collect();
+        let whole_deformed = whole_of(&deformed);
+        for formulation in FORMULATIONS {
+            let sym = Arc::new(
+                MidedgeBending::with_boundary_edges(
+                    &half,
+                    material(),
+                    formulation,
+                    &[],
+                    &symmetric,
+                )
+                .unwrap(),
+            );
+            let free = MidedgeBending::new(&half, material(), formulation).unwrap();
+            let full = Arc::new(MidedgeBending::new(&whole, material(), formulation).unwrap());
+            let total = |term: &MidedgeBending, nodes: &[Vector3<f64>]| -> f64 {
+                (0..term.num_elements())
+                    .map(|f| {
+                        let x = term.element_vertices(f).map(|v| nodes[v as usize]);
+                        term.element_energy::<f64>(f, &x)
+                    })
+                    .sum()
+            };
+            let mut half_nodes = sym.rest_nodes(&deformed);
+            let mut whole_nodes = full.rest_nodes(&whole_deformed);
+            let (e_half, e_whole) = (total(&sym, &half_nodes), total(&full, &whole_nodes));
+            let e_free = total(&free, &half_nodes);
+            let zero_error = (e_half - e_whole / 2.0).abs() / e_half;
+            // The whole mesh's edges on the plane.
+            let whole_plane: Vec<u32> = (0..whole.edges().len() as u32)
+                .filter(|&e| {
+                    let [a, b] = whole.edges().vertices()[e as usize];
+                    whole.positions()[a as usize].x == 0.0 && whole.positions()[b as usize].x == 0.0
+                })
+                .collect();
+            assert_eq!(whole_plane.len(), 3);
+            minimise_directors_holding(&sym, &mut half_nodes, &plane_edges);
+            minimise_directors(&full, &mut whole_nodes);
+            let (m_half, m_whole) = (total(&sym, &half_nodes), total(&full, &whole_nodes));
+            let min_error = (m_half - m_whole / 2.0).abs() / m_half;
+            let plane_director = whole_plane
+                .iter()
+                .map(|&e| whole_nodes[full.director_node(e as usize) as usize].x.abs())
+                .fold(0.0f64, f64::max);
+            println!(
+                "{name} {formulation:?}: directors 0: E(half) = {e_half:.6e} J, E(whole)/2 = {:.6e} J, \
+                 rel. diff {zero_error:.1e} (free x = 0 edge: {e_free:.6e} J); directors minimised: \
+                 {m_half:.6e} vs {:.6e} J, rel. diff {min_error:.1e}, whole's plane directors <= \
+                 {plane_director:.1e} rad",
+                e_whole / 2.0,
+                m_whole / 2.0
+            );
+            assert!(
+                zero_error <= 1e-13,
+                "{name} {formulation:?}: {zero_error:e}"
+            );
+            assert!(
+                (e_free - e_half).abs() > 1e-2 * e_half,
+                "{name} {formulation:?}: the test must see the symmetry edge"
+            );
+            assert!(min_error <= 1e-10, "{name} {formulation:?}: {min_error:e}");
+            assert!(plane_director <= 1e-10, "{name} {formulation:?}");
+            assert!(m_half < e_half);
+        }
     }
 }
 

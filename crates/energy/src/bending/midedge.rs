@@ -104,6 +104,15 @@ pub enum MidedgeSide {
         /// The face's rest unit normal.
         rest_normal: Vector3<f64>,
     },
+    /// A boundary edge on a symmetry plane (fixed in the world frame): `theta` is the dihedral angle
+    /// with the face's mirror image, [`dihedral_angle`] of the hinge `[x_{i+1}, x_{i+2}, x_i, R(x_i)]`,
+    /// `R(p) = p - 2 ((p - point) . normal) normal`; the director is held at 0 by the integrator.
+    Symmetric {
+        /// A point of the plane: the rest position of the edge's first vertex (`edges().vertices()[e][0]`).
+        point: Vector3<f64>,
+        /// The plane's unit normal.
+        normal: Vector3<f64>,
+    },
 }
 
 /// Rest data of one face, computed once from the rest positions (directors at 0).
@@ -177,6 +186,18 @@ pub struct MidedgeRest {
 /// three vertices enter. Clamping makes the energy depend on the world frame, so
 /// [`ElementEnergy::is_internal`] is `false` for a term with clamped edges.
 ///
+/// A *symmetric* edge ([`MidedgeBending::with_boundary_edges`], [`MidedgeSide::Symmetric`]) lies on a
+/// symmetry plane fixed in the world frame (unit normal `n`, through the edge's rest position `p0`): the
+/// surface continues as its mirror image, so the rotation about the edge is zero. `theta_i` is the
+/// dihedral angle with the face's mirror image, [`dihedral_angle`] of the hinge `[x_{i+1}, x_{i+2}, x_i,
+/// R(x_i)]`, `R(p) = p - 2 ((p - p0) . n) n` (the same function as an interior edge, the ghost in the far
+/// vertex's place), and the director is held at 0 by the integrator (by symmetry the midedge normal is the
+/// mean of the face's and its mirror's, in the plane). `R` is affine, so again only the face's own three
+/// vertices enter (`o_i` stays `v_i`, unread). The rest data use the same rule, so a rest mesh that is not
+/// perpendicular to its plane is stress free too; a symmetric edge also makes `is_internal` `false`.
+/// With mirror-symmetric positions the energy of the half equals half the energy of the mirrored whole
+/// (tested, `tests/midedge_patch.rs`).
+///
 /// **Nodes.** The unknowns are *nodes* (`Vector3<f64>` each): nodes `0..n` are the mesh vertices
 /// (positions, m), node `n + e` is the director node of mesh edge `e`, whose `.x` is `phi_e` (radians) and
 /// whose `.y`, `.z` are never read (their derivatives are exactly zero). [`MidedgeBending::rest_nodes`]
@@ -198,7 +219,8 @@ pub struct MidedgeRest {
 /// d_i`), and its closed-form gradient and Hessian ([`MidedgeBending::sparse_reduced_map`]) come from the
 /// product rule on `2A`, `1 / |e_i|` and `f(alpha_i)`, with the dihedral angle's closed-form derivatives
 /// ([`dihedral_angle_derivatives`]) halved; a clamped edge's `beta` is differentiated by num-dual in the
-/// face's 9 coordinates (boundary faces only).
+/// face's 9 coordinates (boundary faces only); a symmetric edge uses the same closed form on the hinge with
+/// the ghost `R(x_i)`, whose blocks are chained onto `x_i` through the reflection `I - 2 n n^T`.
 ///
 /// References: H.-Y. Chen, A. Sastry, W. M. van Rees, E. Vouga, "Physical simulation of environmentally
 /// induced thin shell deformation", ACM TOG 37(4) 2018 (libshell); E. Grinspun, Y. Gingold, J. Reisman,
@@ -212,6 +234,7 @@ pub struct MidedgeBending {
     elements: Vec<[u32; 9]>,
     rest: Vec<MidedgeRest>,
     clamped: Vec<u32>,
+    symmetric: Vec<u32>,
 }
 
 impl MidedgeBending {
@@ -228,18 +251,40 @@ impl MidedgeBending {
     }
 
     /// Midedge bending of `mesh` with the boundary edges `clamped` (ids into `mesh.edges()`, any order,
-    /// repeats allowed) clamped: see the type's documentation.
+    /// repeats allowed) clamped: [`MidedgeBending::with_boundary_edges`] with no symmetric edge.
     ///
     /// # Errors
-    /// [`EnergyError::InvalidParameter`] if `D` is not finite and `> 0` (a `PlaneStress` not made by
-    /// [`PlaneStress::new`]); [`EnergyError::InvalidRest`] naming the entry of `clamped` that is not an
-    /// edge or not a boundary edge (`element` is its position in `clamped`), or the first face whose rest
-    /// state has no finite energy (a tan rest fold with `|theta| / 2 >= `[`TAN_ALPHA_BOUND`]).
+    /// As [`MidedgeBending::with_boundary_edges`].
     pub fn with_clamped_edges(
         mesh: &TriMesh,
         material: PlaneStress,
         formulation: MidedgeFormulation,
         clamped: &[u32],
+    ) -> Result<MidedgeBending, EnergyError> {
+        Self::with_boundary_edges(mesh, material, formulation, clamped, &[])
+    }
+
+    /// Midedge bending of `mesh` with the boundary edges `clamped` clamped and the boundary edges of
+    /// `symmetric` on symmetry planes: `(edge, normal)`, `normal` the plane's normal (normalised here), the
+    /// plane through the edge's rest position ([`MidedgeSide::Symmetric`]). Edge ids index
+    /// `mesh.edges()`, any order; repeats are allowed (a symmetric edge repeated with the same normal up to
+    /// scale). See the type's documentation. The integrator must hold the director nodes of both kinds at
+    /// 0 ([`MidedgeBending::clamped_edges`], [`MidedgeBending::symmetric_edges`]).
+    ///
+    /// # Errors
+    /// [`EnergyError::InvalidParameter`] if `D` is not finite and `> 0` (a `PlaneStress` not made by
+    /// [`PlaneStress::new`]); [`EnergyError::InvalidRest`] naming the edge (`element` is its position in
+    /// `clamped`, or in `symmetric` for the symmetric checks) that is not an edge or not a boundary edge;
+    /// a symmetric edge whose normal is zero or not finite, that is also clamped, that is given twice with
+    /// different normals, or that does not lie in its plane at rest (`|(x_b - x_a) . n| > 1e-9 |x_b -
+    /// x_a|`); or the first face whose rest state has no finite energy (a tan rest fold with `|theta| / 2
+    /// >= `[`TAN_ALPHA_BOUND`]).
+    pub fn with_boundary_edges(
+        mesh: &TriMesh,
+        material: PlaneStress,
+        formulation: MidedgeFormulation,
+        clamped: &[u32],
+        symmetric: &[(u32, Vector3<f64>)],
     ) -> Result<MidedgeBending, EnergyError> {
         let d = material.bending_modulus();
         if !(d.is_finite() && d > 0.0) {
@@ -281,6 +326,68 @@ impl MidedgeBending {
             is_clamped[e as usize] = true;
         }
         let x = mesh.positions();
+        // The symmetry plane of each edge: (point, unit normal).
+        let mut plane: Vec<Option<(Vector3<f64>, Vector3<f64>)>> = vec![None; edges.len()];
+        for (k, &(e, raw)) in symmetric.iter().enumerate() {
+            let fail = |why: String| EnergyError::InvalidRest {
+                term: NAME,
+                element: k,
+                why,
+            };
+            if e as usize >= edges.len() {
+                return Err(fail(format!(
+                    "symmetric edge {e} is not an edge of the mesh (ids 0..{}); give ids into \
+                     mesh.edges()",
+                    edges.len()
+                )));
+            }
+            let [a, b] = edges.vertices()[e as usize];
+            if edges.is_interior(e as usize) {
+                let [f0, f1] = edges.faces()[e as usize];
+                return Err(fail(format!(
+                    "symmetric edge {e} ([{a}, {b}]) is interior (triangles {f0} and {f1}); only \
+                     boundary edges can lie on a symmetry plane: remove it from the list"
+                )));
+            }
+            let length = raw.norm();
+            if !(length.is_finite() && length > 0.0) {
+                return Err(fail(format!(
+                    "symmetric edge {e} ([{a}, {b}]) has the plane normal [{}, {}, {}]: it must be \
+                     finite and nonzero",
+                    raw.x, raw.y, raw.z
+                )));
+            }
+            let normal = raw / length;
+            if is_clamped[e as usize] {
+                return Err(fail(format!(
+                    "symmetric edge {e} ([{a}, {b}]) is also clamped; an edge is either clamped or on \
+                     a symmetry plane: remove it from one list"
+                )));
+            }
+            let (xa, xb) = (x[a as usize], x[b as usize]);
+            let off = (xb - xa).dot(&normal);
+            if off.is_nan() || off.abs() > 1e-9 * (xb - xa).norm() {
+                return Err(fail(format!(
+                    "symmetric edge {e} ([{a}, {b}]) does not lie in its plane at rest (normal \
+                     [{:.6}, {:.6}, {:.6}]; (x_b - x_a) . n = {off:e} m, length {:e} m); give a \
+                     normal perpendicular to the edge",
+                    normal.x,
+                    normal.y,
+                    normal.z,
+                    (xb - xa).norm()
+                )));
+            }
+            if let Some((_, previous)) = plane[e as usize]
+                && (previous - normal).norm() > 1e-12
+            {
+                return Err(fail(format!(
+                    "symmetric edge {e} ([{a}, {b}]) is given twice with different normals \
+                     ([{:.6}, {:.6}, {:.6}] and [{:.6}, {:.6}, {:.6}])",
+                    previous.x, previous.y, previous.z, normal.x, normal.y, normal.z
+                )));
+            }
+            plane[e as usize] = Some((xa, normal));
+        }
         let mut term = MidedgeBending {
             formulation,
             num_vertices: n,
@@ -289,6 +396,9 @@ impl MidedgeBending {
             rest: Vec::with_capacity(mesh.num_triangles()),
             clamped: (0..edges.len() as u32)
                 .filter(|&e| is_clamped[e as usize])
+                .collect(),
+            symmetric: (0..edges.len() as u32)
+                .filter(|&e| plane[e as usize].is_some())
                 .collect(),
         };
         for (f, tri) in mesh.triangles().iter().enumerate() {
@@ -315,6 +425,8 @@ impl MidedgeBending {
                         sides[i] = MidedgeSide::Clamped {
                             rest_normal: big_n.normalize(),
                         };
+                    } else if let Some((point, normal)) = plane[e as usize] {
+                        sides[i] = MidedgeSide::Symmetric { point, normal };
                     }
                 } else {
                     let (p, q) = (tri[(i + 1) % 3], tri[(i + 2) % 3]);
@@ -431,6 +543,12 @@ impl MidedgeBending {
         &self.clamped
     }
 
+    /// The edges on symmetry planes, ascending, without repeats. The integrator must hold their director
+    /// nodes at 0.
+    pub fn symmetric_edges(&self) -> &[u32] {
+        &self.symmetric
+    }
+
     /// Rest data of every face.
     pub fn rest(&self) -> &[MidedgeRest] {
         &self.rest
@@ -444,8 +562,25 @@ impl MidedgeBending {
             MidedgeSide::Interior => dihedral_angle(&[p, q, w, x[3 + i]]),
             MidedgeSide::Free => constant(0.0),
             MidedgeSide::Clamped { rest_normal } => clamp_angle(&p, &q, &w, &rest_normal) * 2.0,
+            MidedgeSide::Symmetric { point, normal } => {
+                dihedral_angle(&[p, q, w, mirror_point(&w, &point, &normal)])
+            }
         }
     }
+}
+
+/// `R(w) = w - 2 ((w - point) . normal) normal`: the mirror image of `w` through the plane through `point`
+/// with unit normal `normal`.
+#[inline]
+pub fn mirror_point<T: Scalar>(
+    w: &Vector3<T>,
+    point: &Vector3<f64>,
+    normal: &Vector3<f64>,
+) -> Vector3<T> {
+    let lift = |v: &Vector3<f64>| Vector3::new(constant::<T>(v.x), constant(v.y), constant(v.z));
+    let (point, normal) = (lift(point), lift(normal));
+    let height = (w - point).dot(&normal);
+    w - normal * (height * 2.0)
 }
 
 /// `Q_kl = Abar D/2 [nu tr(M_k) tr(M_l) + (1 - nu) tr(M_k M_l)]`, `M_k = abar^-1 B_k`.
@@ -513,9 +648,10 @@ impl ElementEnergy<9> for MidedgeBending {
         )
     }
 
-    /// A clamped edge's rest normal is fixed in the world frame: rotating the sheet changes the energy.
+    /// A clamped edge's rest normal and a symmetry plane are fixed in the world frame: rotating the sheet
+    /// changes the energy.
     fn is_internal(&self) -> bool {
-        self.clamped.is_empty()
+        self.clamped.is_empty() && self.symmetric.is_empty()
     }
 }
 
@@ -613,7 +749,10 @@ impl SparseReducedEnergy<9, 3> for MidedgeBending {
     ///
     /// * `alpha_i` (interior edge): [`dihedral_angle_derivatives`] of the hinge `[x_{i+1}, x_{i+2}, x_i,
     ///   o_i]` halved, plus `s_i` on the director's `.x`; clamped edge: num-dual of [`clamp_angle`] on the
-    ///   face's 3 vertices (boundary faces only), plus the director; free edge: the director only;
+    ///   face's 3 vertices (boundary faces only), plus the director; symmetric edge: the hinge `[x_{i+1},
+    ///   x_{i+2}, x_i, R(x_i)]`'s closed form with the ghost's blocks chained onto `x_i` by `M = I - 2 n
+    ///   n^T` (`g_w + M g_R`, `H_ww + H_wR M + M H_Rw + M H_RR M`), plus the director; free edge: the
+    ///   director only;
     ///   `w' = f'(alpha) grad alpha`, `w'' = f'(alpha) Hess alpha + f''(alpha) grad alpha grad alpha^T`;
     /// * `2A = |N|`, `N = (x1 - x0) x (x2 - x0)`: `grad_j |N| = n x E_j` (`E_j = x_{j+2} - x_{j+1}`, the
     ///   edge opposite `v_j`) and `d^2 |N| / dx_j dx_k = -[E_j]x (I - n n^T) [E_k]x / |N| + [n]x (delta_{k,
@@ -777,6 +916,31 @@ impl MidedgeBending {
                         alpha.gradient[a] = Vector3::new(g[3 * a], g[3 * a + 1], g[3 * a + 2]);
                         for b in 0..3 {
                             alpha.hessian[a][b] = h.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
+                        }
+                    }
+                }
+                MidedgeSide::Symmetric { point, normal } => {
+                    // theta of the hinge [p, q, w, R(w)], R affine with Jacobian M = I - 2 n n^T
+                    // (symmetric): the ghost's gradient and Hessian blocks chain onto w's.
+                    let w = x[face[2]];
+                    let hinge = [x[face[0]], x[face[1]], w, mirror_point(&w, &point, &normal)];
+                    let (_, g, h) = dihedral_angle_derivatives(&hinge);
+                    let m = Matrix3::identity() - normal * normal.transpose() * 2.0;
+                    // d R(w) / d slot a: M on w (slot 2), zero on p, q.
+                    let jacobian = |a: usize| if a == 2 { m } else { Matrix3::zeros() };
+                    for (a, (grad, row)) in alpha
+                        .gradient
+                        .iter_mut()
+                        .zip(alpha.hessian.iter_mut())
+                        .take(3)
+                        .enumerate()
+                    {
+                        let ja = jacobian(a);
+                        *grad = (g[a] + ja * g[3]) * 0.5;
+                        for (b, block) in row.iter_mut().take(3).enumerate() {
+                            let jb = jacobian(b);
+                            *block =
+                                (h[a][b] + h[a][3] * jb + ja * h[3][b] + ja * h[3][3] * jb) * 0.5;
                         }
                     }
                 }
@@ -1302,9 +1466,174 @@ mod tests {
         }
     }
 
-    /// The closed-form Jacobian and Hessians of `reduced_map` (both forms, R = 3 and R = 7) against
-    /// second-order AD of the generic `reduced_coordinates`, on perturbed interior, free-boundary and
-    /// clamped faces, for every formulation.
+    /// Every second entry of `edges` (boundary edges of a flat xy mesh) with a plane through it whose
+    /// normal is perpendicular to the edge, tilted out of the xy plane's normal by varying amounts.
+    fn tilted_planes(mesh: &TriMesh, edges: &[u32]) -> Vec<(u32, Vector3<f64>)> {
+        edges
+            .iter()
+            .step_by(2)
+            .enumerate()
+            .map(|(k, &e)| {
+                let [a, b] = mesh.edges().vertices()[e as usize];
+                let t = mesh.positions()[b as usize] - mesh.positions()[a as usize];
+                let side = t.cross(&Vector3::z()).normalize();
+                (e, (side + Vector3::z() * (0.3 * k as f64 - 0.4)) * 2.5)
+            })
+            .collect()
+    }
+
+    /// A symmetric edge's angle is the dihedral angle with the face's mirror image: the strip's `x = 0`
+    /// edge rotated about it by `beta` makes the face and its mirror meet at `2 beta`, so `alpha = beta`;
+    /// on the flat rest mesh `alpha = 0`. Rotating about the plane's normal instead (in the plane of the
+    /// sheet) keeps the sheet perpendicular to the plane: `alpha = 0`.
+    #[test]
+    fn a_symmetric_edge_sees_the_mirror_image() {
+        let mesh = Grid::new([4, 2], [1.0, 0.5]).build().unwrap();
+        let symmetric: Vec<(u32, Vector3<f64>)> = (0..mesh.edges().len() as u32)
+            .filter(|&e| {
+                let [a, b] = mesh.edges().vertices()[e as usize];
+                mesh.positions()[a as usize].x == 0.0 && mesh.positions()[b as usize].x == 0.0
+            })
+            .map(|e| (e, Vector3::new(-3.0, 0.0, 0.0)))
+            .collect();
+        assert_eq!(symmetric.len(), 2);
+        let beta = 0.2;
+        for formulation in ALL {
+            let term = MidedgeBending::with_boundary_edges(
+                &mesh,
+                material(),
+                formulation,
+                &[],
+                &symmetric,
+            )
+            .unwrap();
+            assert_eq!(term.symmetric_edges().len(), 2);
+            assert!(!term.is_internal());
+            let rest = term.rest_nodes(mesh.positions());
+            assert_eq!(total(&term, &rest), 0.0);
+            for (axis, expect) in [(Vector3::y_axis(), beta), (Vector3::z_axis(), 0.0)] {
+                let rot = Rotation3::from_axis_angle(&axis, -beta);
+                let mut nodes = rest.clone();
+                for p in nodes.iter_mut().take(mesh.num_vertices()) {
+                    *p = rot * *p;
+                }
+                for f in 0..term.num_elements() {
+                    let q = term.edge_quantities::<f64>(f, &local(&term, &nodes, f));
+                    for i in 0..3 {
+                        let edge = term.element_vertices(f)[6 + i] as usize - mesh.num_vertices();
+                        let want = if symmetric.iter().any(|s| s.0 as usize == edge) {
+                            expect
+                        } else {
+                            0.0
+                        };
+                        assert!(
+                            (q[i].abs() - want).abs() < 1e-12,
+                            "{formulation:?} face {f} edge {i}: {} vs {want}",
+                            q[i]
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_symmetric_edges_are_errors_naming_them() {
+        let mesh = Grid::new([2, 2], [1.0, 1.0]).build().unwrap();
+        let edges = mesh.edges();
+        let interior = (0..edges.len()).find(|&e| edges.is_interior(e)).unwrap() as u32;
+        // A boundary edge on x = 0 (along y).
+        let left = (0..edges.len() as u32)
+            .find(|&e| {
+                let [a, b] = edges.vertices()[e as usize];
+                mesh.positions()[a as usize].x == 0.0 && mesh.positions()[b as usize].x == 0.0
+            })
+            .unwrap();
+        let x = Vector3::x();
+        let build = |clamped: &[u32], symmetric: &[(u32, Vector3<f64>)]| {
+            MidedgeBending::with_boundary_edges(
+                &mesh,
+                material(),
+                MidedgeFormulation::Tan,
+                clamped,
+                symmetric,
+            )
+        };
+        // (clamped, symmetric, the entry of `symmetric` named, what the message says)
+        type Case = (Vec<u32>, Vec<(u32, Vector3<f64>)>, usize, &'static str);
+        let cases: Vec<Case> = vec![
+            (
+                vec![],
+                vec![(left, x), (999, x)],
+                1,
+                "symmetric edge 999 is not an edge",
+            ),
+            (vec![], vec![(interior, x)], 0, "is interior"),
+            (
+                vec![],
+                vec![(left, Vector3::zeros())],
+                0,
+                "finite and nonzero",
+            ),
+            (
+                vec![],
+                vec![(left, Vector3::new(f64::NAN, 0.0, 0.0))],
+                0,
+                "finite and nonzero",
+            ),
+            (vec![left], vec![(left, x)], 0, "is also clamped"),
+            (
+                vec![],
+                vec![(left, Vector3::y())],
+                0,
+                "does not lie in its plane",
+            ),
+            (
+                vec![],
+                vec![(left, Vector3::new(1.0, 1e-6, 0.0))],
+                0,
+                "does not lie in its plane",
+            ),
+            (
+                vec![],
+                vec![(left, x), (left, x * 7.0), (left, Vector3::z())],
+                2,
+                "given twice",
+            ),
+        ];
+        for (clamped, symmetric, at, what) in cases {
+            match build(&clamped, &symmetric).unwrap_err() {
+                EnergyError::InvalidRest { element, why, .. } => {
+                    assert_eq!(element, at, "{why}");
+                    assert!(why.contains(what), "{why}");
+                    let e = symmetric[at].0;
+                    assert!(why.contains(&format!("symmetric edge {e} ")), "{why}");
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        // Repeats with the same normal up to scale are fine; so is a normal off perpendicular by round-off.
+        let ok = build(&[], &[(left, x), (left, x * 7.0)]).unwrap();
+        assert_eq!(ok.symmetric_edges(), &[left]);
+        assert!(ok.clamped_edges().is_empty());
+        let ok = build(&[], &[(left, Vector3::new(1.0, 1e-12, 0.3))]).unwrap();
+        let sides: Vec<_> = ok
+            .rest()
+            .iter()
+            .flat_map(|r| r.sides)
+            .filter_map(|s| match s {
+                MidedgeSide::Symmetric { point, normal } => Some((point, normal)),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(sides.len(), 1);
+        assert!((sides[0].1.norm() - 1.0).abs() < 1e-15);
+        assert_eq!(sides[0].0.x, 0.0);
+    }
+
+    /// The closed-form Jacobian and Hessians of `reduced_map` (both forms, R = 3 and R = 7), against
+    /// second-order AD of the generic `reduced_coordinates`, on perturbed interior, free-boundary,
+    /// clamped and symmetric faces, for every formulation.
     #[test]
     fn reduced_map_matches_ad_of_the_reduced_coordinates() {
         fn worst_error<const R: usize>(term: &MidedgeBending, nodes: &[Vector3<f64>]) -> f64
@@ -1352,13 +1681,28 @@ mod tests {
             .diagonal(Diagonal::Alternating)
             .build()
             .unwrap();
-        let clamped: Vec<u32> = (0..mesh.edges().len() as u32)
+        let boundary: Vec<u32> = (0..mesh.edges().len() as u32)
             .filter(|&e| !mesh.edges().is_interior(e as usize))
-            .step_by(2)
             .collect();
+        let clamped: Vec<u32> = boundary.iter().copied().step_by(2).collect();
+        // The others on symmetry planes, tilted out of perpendicular (nonzero rest angle).
+        let symmetric = tilted_planes(&mesh, &boundary[1..]);
         for formulation in ALL {
-            let term = MidedgeBending::with_clamped_edges(&mesh, material(), formulation, &clamped)
-                .unwrap();
+            let term = MidedgeBending::with_boundary_edges(
+                &mesh,
+                material(),
+                formulation,
+                &clamped,
+                &symmetric,
+            )
+            .unwrap();
+            assert!(!term.is_internal());
+            assert!(
+                term.rest()
+                    .iter()
+                    .flat_map(|r| r.sides)
+                    .any(|s| matches!(s, MidedgeSide::Symmetric { .. }))
+            );
             let nodes = perturbed(&term, &mesh, 0.08, 5);
             let (w3, w7) = (
                 worst_error::<3>(&term, &nodes),

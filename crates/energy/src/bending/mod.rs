@@ -95,5 +95,6 @@ pub use dihedral::{
 pub use hinge::{HingeBending, HingeRest};
 pub use midedge::{
     MidedgeBending, MidedgeFormulation, MidedgeRest, MidedgeSide, TAN_ALPHA_BOUND, clamp_angle,
+    mirror_point,
 };
 pub use quadratic::{FLATNESS_TOLERANCE, QuadraticBending, QuadraticRest, cotangent_stencil};
