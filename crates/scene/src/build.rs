@@ -8,7 +8,9 @@ use drape_energy::{
     NeoHookeanMembrane, QuadraticBending, SpringEnergy, StvkMembrane, constant_masses,
     lumped_masses,
 };
-use drape_forces::{Ad, BuildError, Checkable, CheckableTerm, Energy, OneRingFd, ReducedAd};
+use drape_forces::{
+    Ad, BuildError, Checkable, CheckableTerm, Energy, OneRingFd, ReducedAd, SparseReducedAd,
+};
 use drape_integrate::{Components, Motion, Pin};
 use drape_mesh::{Grid, NO_FACE, Plane, TriMesh};
 use nalgebra::Vector3;
@@ -69,7 +71,8 @@ impl Term {
             },
             // The director nodes follow the vertices; their rest value is 0.
             Term::Midedge(t) => match method {
-                ForcesMethod::Ad => Box::new(ReducedAd::<_, 9, 7>::new(Arc::clone(t))),
+                // AD in q = (II_0, II_1, II_2) with the map's sparse closed form (docs/bending.md)
+                ForcesMethod::Ad => Box::new(SparseReducedAd::<_, 9, 3>::new(Arc::clone(t))),
                 ForcesMethod::OneRingFd => {
                     Box::new(OneRingFd::<_, 9>::new(Arc::clone(t), &t.rest_nodes(rest))?)
                 }
@@ -425,7 +428,7 @@ pub(crate) fn pins(
     spec: &SceneSpec,
     mesh: &TriMesh,
     grid: Option<&Grid>,
-) -> Result<(Vec<Pin>, Vec<Option<f64>>, Vec<Vec<u32>>), SceneError> {
+) -> Result<(Vec<Pin>, Vec<Option<f64>>, Vec<Vec<u32>>, Vec<Vec<u32>>), SceneError> {
     let n = mesh.num_vertices();
     // the first pin of each vertex: who, motion, release time, and its index in `out`
     let mut owner: Vec<Option<(usize, MotionSpec, Option<f64>, usize)>> = vec![None; n];
@@ -472,8 +475,10 @@ pub(crate) fn pins(
                     key: sel.key.clone(),
                     other: if first < spec.pins.len() {
                         format!("pin[{first}]")
-                    } else {
+                    } else if first < spec.pins.len() + spec.clamps.len() {
                         format!("clamp[{}]", first - spec.pins.len())
+                    } else {
+                        format!("symmetry[{}]", first - spec.pins.len() - spec.clamps.len())
                     },
                     hint: format!(
                         "vertex {v} is selected by both with different motions or release times; a \
@@ -503,7 +508,24 @@ pub(crate) fn pins(
         }
         clamped.push(ids);
     }
-    Ok((out, release, clamped))
+    // A mirror plane holds its normal coordinate (at its rest value).
+    let mut mirrored = Vec::new();
+    for (i, m) in spec.symmetries.iter().enumerate() {
+        let ids = select(doc, &m.selection, mesh, grid)?;
+        let normal = Components::new(m.axis == 0, m.axis == 1, m.axis == 2).expect("one axis");
+        for &v in &ids {
+            add(
+                v,
+                normal,
+                MotionSpec::Fixed,
+                None,
+                spec.pins.len() + spec.clamps.len() + i,
+                &m.selection,
+            )?;
+        }
+        mirrored.push(ids);
+    }
+    Ok((out, release, clamped, mirrored))
 }
 
 /// The positions at `t = 0` of `[initial]`: the rest mesh, an OBJ file's vertices (same vertex count and
@@ -675,9 +697,9 @@ pub(crate) fn clamp_terms(
     Ok(out)
 }
 
-/// The boundary edges every `[[clamp]]` holds (both end vertices selected), ascending.
-fn clamped_boundary_edges(mesh: &TriMesh, clamped: &[Vec<u32>]) -> Vec<u32> {
-    let selected: std::collections::HashSet<u32> = clamped.iter().flatten().copied().collect();
+/// The boundary edges whose two end vertices are both in `selected`, ascending.
+fn boundary_edges_within(mesh: &TriMesh, selected: &[u32]) -> Vec<u32> {
+    let selected: std::collections::HashSet<u32> = selected.iter().copied().collect();
     mesh.edges()
         .vertices()
         .iter()
@@ -692,21 +714,69 @@ fn clamped_boundary_edges(mesh: &TriMesh, clamped: &[Vec<u32>]) -> Vec<u32> {
         .collect()
 }
 
-/// Clamps on a midedge shell: each `midedge-bending` term is rebuilt with the clamped boundary edges (their
-/// angle measured against the fixed rest normal, drape-energy's `MidedgeBending::with_clamped_edges`),
-/// and the director nodes of those edges are returned, to be held in every coordinate (the director
-/// keeps its rest value 0, so the slope is held).
-pub(crate) fn midedge_clamps(
+/// Clamps and mirror planes on a midedge shell: each `midedge-bending` term is rebuilt with the clamped
+/// boundary edges (their angle measured against the fixed rest normal) and the symmetric ones (their angle
+/// measured against the face's mirror image), drape-energy's `MidedgeBending::with_boundary_edges`; the
+/// director nodes of those edges are returned, to be held in every coordinate (the director keeps its rest
+/// value 0: the slope is held, or the surface continues as its mirror image).
+///
+/// With `hinge` or `quadratic-bending` a `[[symmetry]]` is refused: holding the normal coordinate alone
+/// leaves the edge free to rotate, a hinge where the mirror image needs none.
+pub(crate) fn midedge_boundaries(
     doc: &Doc<'_>,
     spec: &SceneSpec,
     mesh: &TriMesh,
     terms: &mut [Term],
     clamped: &[Vec<u32>],
+    mirrored: &[Vec<u32>],
 ) -> Result<Vec<u32>, SceneError> {
-    if spec.clamps.is_empty() {
+    if let Some(m) = spec.symmetries.first()
+        && terms
+            .iter()
+            .any(|t| matches!(t, Term::Hinge(_) | Term::QuadraticBending(_)))
+    {
+        return Err(doc.error(
+            &m.selection.span,
+            SceneErrorKind::Unsupported {
+                key: m.selection.key.clone(),
+                why: "a mirror plane with `hinge` or `quadratic-bending`: holding the normal coordinate \
+                      leaves the boundary free to rotate (a hinge, where the mirror image has none); use \
+                      midedge-bending, whose symmetric edges continue as their mirror image, or model the \
+                      whole structure"
+                    .into(),
+            },
+        ));
+    }
+    if spec.clamps.is_empty() && spec.symmetries.is_empty() {
         return Ok(Vec::new());
     }
-    let edges = clamped_boundary_edges(mesh, clamped);
+    let all: Vec<u32> = clamped.iter().flatten().copied().collect();
+    let clamped_edges = boundary_edges_within(mesh, &all);
+    let mut symmetric: Vec<(u32, Vector3<f64>)> = Vec::new();
+    for (m, ids) in spec.symmetries.iter().zip(mirrored) {
+        let mut normal = Vector3::zeros();
+        normal[m.axis] = 1.0;
+        let edges = boundary_edges_within(mesh, ids);
+        if edges.is_empty() && terms.iter().any(|t| matches!(t, Term::Midedge(_))) {
+            return Err(doc.error(
+                &m.selection.span,
+                SceneErrorKind::EmptySelection {
+                    key: m.selection.key.clone(),
+                    what: "boundary edge",
+                    hint: "a mirror plane holds the boundary edges whose two end vertices it selects; \
+                           select the run of boundary vertices on the plane"
+                        .into(),
+                },
+            ));
+        }
+        symmetric.extend(edges.into_iter().map(|e| (e, normal)));
+    }
+    let key_span = spec
+        .symmetries
+        .first()
+        .map(|m| (&m.selection.key, &m.selection.span))
+        .or_else(|| spec.clamps.first().map(|c| (&c.key, &c.span)))
+        .expect("a clamp or a symmetry");
     let mut directors = Vec::new();
     let mut energies = spec.energies.iter().filter_map(|e| match e {
         EnergySpec::MidedgeBending {
@@ -718,18 +788,31 @@ pub(crate) fn midedge_clamps(
     for t in terms.iter_mut() {
         if let Term::Midedge(m) = t {
             let (material, formulation) = energies.next().expect("one spec per midedge term");
-            let rebuilt = MidedgeBending::with_clamped_edges(mesh, material, formulation, &edges)
-                .map_err(|e| {
+            let rebuilt = MidedgeBending::with_boundary_edges(
+                mesh,
+                material,
+                formulation,
+                &clamped_edges,
+                &symmetric,
+            )
+            .map_err(|e| {
                 doc.error(
-                    &spec.clamps[0].span,
+                    key_span.1,
                     SceneErrorKind::Term {
-                        key: spec.clamps[0].key.clone(),
+                        key: key_span.0.clone(),
                         message: e.to_string(),
                     },
                 )
             })?;
             if directors.is_empty() {
-                directors = edges.iter().map(|&e| m.director_node(e as usize)).collect();
+                directors = clamped_edges
+                    .iter()
+                    .copied()
+                    .chain(symmetric.iter().map(|&(e, _)| e))
+                    .map(|e| m.director_node(e as usize))
+                    .collect();
+                directors.sort_unstable();
+                directors.dedup();
             }
             *t = Term::Midedge(Arc::new(rebuilt));
         }

@@ -165,10 +165,11 @@ impl Scene {
             _ => None,
         };
         let masses = build::masses(&doc, &spec, &mesh)?;
-        let (pins, release_at, clamped) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
+        let (pins, release_at, clamped, mirrored) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
         let mut terms = build::terms(&doc, &spec, &mesh)?;
         let clamps = build::clamp_terms(&doc, &spec, &mesh, &terms, &clamped)?;
-        let clamped_directors = build::midedge_clamps(&doc, &spec, &mesh, &mut terms, &clamped)?;
+        let clamped_directors =
+            build::midedge_boundaries(&doc, &spec, &mesh, &mut terms, &clamped, &mirrored)?;
         terms.extend(clamps);
         // the unknowns: the vertices, then a midedge shell's director nodes (docs/architecture.md)
         let num_vertices = mesh.num_vertices();
@@ -478,6 +479,12 @@ impl Scene {
             return Err(unsupported(
                 "pin.components",
                 "the mass-spring baseline pins whole vertices; remove `components` (hold x, y and z)",
+            ));
+        }
+        if !self.spec.symmetries.is_empty() {
+            return Err(unsupported(
+                "symmetry",
+                "the mass-spring baseline has no mirror planes; model the whole cloth",
             ));
         }
         if !self.spec.point_forces.is_empty() {

@@ -184,6 +184,15 @@ pub struct PinSpec {
     pub release_at: Option<f64>,
 }
 
+/// One `[[symmetry]]`: the selected vertices lie on a mirror plane normal to coordinate axis `axis`
+/// (0, 1, 2 for x, y, z); they are held in that coordinate, and a midedge shell's boundary edges on the
+/// plane continue as their mirror image (no rotation about them).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SymmetrySpec {
+    pub selection: SelectionSpec,
+    pub axis: usize,
+}
+
 /// One `[[force]]`: a dead load `force` (N) on each selected vertex, scaled with gravity by load stepping.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ForceSpec {
@@ -363,6 +372,8 @@ pub struct SceneSpec {
     pub energies: Vec<EnergySpec>,
     pub pins: Vec<PinSpec>,
     pub clamps: Vec<SelectionSpec>,
+    /// `[[symmetry]]`: mirror planes normal to a coordinate axis.
+    pub symmetries: Vec<SymmetrySpec>,
     /// `[[force]]`: point loads.
     pub point_forces: Vec<ForceSpec>,
     pub load: LoadSpec,
@@ -384,6 +395,7 @@ const TOP: &[&str] = &[
     "energy",
     "pin",
     "clamp",
+    "symmetry",
     "force",
     "load",
     "initial",
@@ -460,6 +472,25 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
             clamps.push(parse_selection(&item)?);
         }
     }
+    let mut symmetries = Vec::new();
+    if let Some(v) = top.get("symmetry") {
+        for item in array_of_tables(&v)? {
+            item.check_keys(&["where", "vertices", "corners", "edges", "normal"])?;
+            let selection = parse_selection(&item)?;
+            let axis = match item
+                .req(
+                    "normal",
+                    "the mirror plane's normal axis: normal = \"x\", \"y\" or \"z\"",
+                )?
+                .name("symmetry normal", &["x", "y", "z"])?
+            {
+                "x" => 0,
+                "y" => 1,
+                _ => 2,
+            };
+            symmetries.push(SymmetrySpec { selection, axis });
+        }
+    }
     let mut point_forces = Vec::new();
     if let Some(v) = top.get("force") {
         for item in array_of_tables(&v)? {
@@ -527,6 +558,7 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         energies,
         pins,
         clamps,
+        symmetries,
         point_forces,
         load,
         initial_velocity,

@@ -304,7 +304,7 @@ fn a_force_without_a_force_key_or_with_nan_is_an_error() {
 }
 
 #[test]
-fn the_baseline_refuses_component_pins_and_point_loads() {
+fn the_baseline_refuses_component_pins_point_loads_and_mirror_planes() {
     let springs = |extra: &str| {
         format!(
             r#"
@@ -329,6 +329,10 @@ steps = 1
             "pin.components",
         ),
         ("[[force]]\nvertices = [0]\nforce = [0, 0, 1]", "force"),
+        (
+            "[[symmetry]]\nwhere = \"x <= 0\"\nnormal = \"x\"",
+            "symmetry",
+        ),
     ] {
         let s = scene(&springs(extra));
         let e = s
@@ -390,4 +394,80 @@ tolerance = 1e-9
         .map(|p| p.z)
         .fold(f64::INFINITY, f64::min);
     assert!(tip < -0.5, "tip deflection {tip}");
+}
+
+#[test]
+fn a_quarter_plate_with_two_mirror_planes_equals_the_whole_plate() {
+    // The alternating pattern is mirror symmetric about every grid line, so the 8 x 8 quarter of the
+    // 16 x 16 simply supported plate, with [[symmetry]] on x = 1/2 and y = 1/2, is the same discrete
+    // problem: the same centre deflection, to the solver's tolerance. With component pins alone the
+    // symmetry edges would be hinges (docs/shells.md measured 2.2-2.8x on the pinched cylinder).
+    let support = "[[pin]]\nwhere = \"x <= 0 or x >= 1 or y <= 0 or y >= 1\"\n";
+    let whole = centre_coefficient(scene(
+        &(plate(16, "alternating", "midedge-bending", support) + STATIC),
+    ));
+    let quarter = |mirror: &str| {
+        let text = plate(8, "alternating", "midedge-bending", mirror)
+            .replace("size = [1.0, 1.0]", "size = [0.5, 0.5]")
+            + STATIC;
+        let mut s = scene(&text);
+        let mut state = s.initial_state();
+        let params = s.static_params().unwrap();
+        let r = solve_static(s.model_mut(), &mut state, &params).unwrap();
+        assert!(r.converged, "{r:?}");
+        let corner = s
+            .mesh()
+            .positions()
+            .iter()
+            .position(|p| (p - Vector3::new(0.5, 0.5, 0.0)).norm() < 1e-9)
+            .unwrap();
+        (-state.x[corner].z * D / Q, s)
+    };
+    let (q, s) = quarter(
+        "[[pin]]\nwhere = \"x <= 0 or y <= 0\"\n\
+         [[symmetry]]\nwhere = \"x >= 0.5\"\nnormal = \"x\"\n\
+         [[symmetry]]\nwhere = \"y >= 0.5\"\nnormal = \"y\"\n",
+    );
+    assert!(
+        (q / whole - 1.0).abs() < 1e-6,
+        "quarter {q} vs whole {whole}"
+    );
+    // the mirror planes hold their normal coordinate only; the corner vertex both
+    let corner = (0..81).find(|&v| s.mesh().positions()[v] == Vector3::new(0.5, 0.5, 0.0));
+    assert_eq!(
+        s.model()
+            .pins()
+            .held_components(corner.unwrap())
+            .map(|c| c.names()),
+        Some("xy".to_string())
+    );
+    // component pins alone: the symmetry edges are hinges, and the plate is far too soft
+    let (hinged, _) = quarter(
+        "[[pin]]\nwhere = \"x <= 0 or y <= 0\"\n\
+         [[pin]]\nwhere = \"x >= 0.5\"\ncomponents = [\"x\"]\n\
+         [[pin]]\nwhere = \"y >= 0.5\"\ncomponents = [\"y\"]\n",
+    );
+    assert!(hinged > 1.5 * whole, "hinged {hinged} vs whole {whole}");
+}
+
+#[test]
+fn a_mirror_plane_with_hinge_bending_or_without_a_normal_is_refused() {
+    let mirror = "[[symmetry]]\nwhere = \"x >= 1\"\nnormal = \"x\"\n[[pin]]\nwhere = \"x <= 0\"\n";
+    let e = error(&(plate(4, "ij", "hinge", mirror) + STATIC));
+    match e.kind() {
+        SceneErrorKind::Unsupported { key, why } => {
+            assert_eq!(key, "symmetry[0].where");
+            assert!(why.contains("midedge-bending"), "{why}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let e = error(
+        &(plate(
+            4,
+            "ij",
+            "midedge-bending",
+            "[[symmetry]]\nwhere = \"x >= 1\"\n",
+        ) + STATIC),
+    );
+    assert!(e.to_string().contains("normal"), "{e}");
 }
