@@ -15,8 +15,7 @@ membrane (each rest triangle flattened) for stretching, both with the problem's 
 
 **Whole models, not octants.** The literature solves an octant of the cylinder and a quarter of the
 hemisphere with symmetry planes. A symmetry plane of a *shell* holds the displacement normal to the plane
-and the rotation about the plane's boundary edges. drape's `[[pin]] components` hold the first; nothing in
-a scene can hold the second with `midedge-bending`: the director of a boundary edge is always free (its
+and the rotation about the plane's boundary edges. drape's `[[pin]] components` hold the first; component pins\1cannot hold the second with `midedge-bending` (`[[symmetry]]`, added since, can: see below the octant table): the director of a boundary edge is always free (its
 natural condition is zero moment across the edge), and `[[clamp]]`, the one way to hold it, pins all three
 coordinates of its vertices. An octant with component pins is therefore a shell hinged along its symmetry
 edges (`octant_study` measures it: 2.2-2.8 x the reference for the cylinder). So the meshes here are the
@@ -224,7 +223,8 @@ class Run:
 def drape_run(model: str, n: int, load: float, thickness: float | None = None, load_steps: int = 1,
               tolerance: float = LINEAR_TOLERANCE) -> Run:
     """Runs one scene of `validation/scenes/shells/`: `model` is `"cylinder"`, `"hemisphere"` (whole
-    structures) or `"cylinder_octant"`, `"hemisphere_quarter"` (symmetry planes as component pins).
+    structures), `"cylinder_octant"`, `"hemisphere_quarter"` (symmetry planes as component pins: hinged)
+    or `"cylinder_octant_symmetry"`, `"hemisphere_quarter_symmetry"` (symmetry planes as `[[symmetry]]`).
     `load` is each point load of the whole structure (N, with its sign: positive is the published
     direction); an octant carries a quarter of it, a quarter model half."""
     problem = HEMISPHERE if model.startswith("hemisphere") else CYLINDER
@@ -233,15 +233,15 @@ def drape_run(model: str, n: int, load: float, thickness: float | None = None, l
     if model == "cylinder":
         (p, tris), scene, probe = cylinder_mesh(n), "pinched_cylinder.toml", (4 * n * n, 0, -1.0)
         fill.update(load=repr(float(load)), minus_load=repr(-float(load)), plus=4 * n * n, minus=4 * n * n + 2 * n)
-    elif model == "cylinder_octant":
-        (p, tris), scene, probe = cylinder_octant_mesh(n), "pinched_cylinder_octant.toml", (0, 0, -1.0)
+    elif model in ("cylinder_octant", "cylinder_octant_symmetry"):
+        (p, tris), scene, probe = cylinder_octant_mesh(n), f"pinched_{model}.toml", (0, 0, -1.0)
         fill.update(load=repr(-float(load) / 4))
     elif model == "hemisphere":
         (p, tris), scene, probe = hemisphere_mesh(n), "pinched_hemisphere.toml", (0, 0, 1.0)
         fill.update(load=repr(float(load)), minus_load=repr(-float(load)), xplus=0, yplus=n, xminus=2 * n,
                     yminus=3 * n, zpin=n // 2)
-    elif model == "hemisphere_quarter":
-        (p, tris), scene, probe = hemisphere_quarter_mesh(n), "pinched_hemisphere_quarter.toml", (0, 0, 1.0)
+    elif model in ("hemisphere_quarter", "hemisphere_quarter_symmetry"):
+        (p, tris), scene, probe = hemisphere_quarter_mesh(n), f"pinched_{model}.toml", (0, 0, 1.0)
         fill.update(load=repr(float(load) / 2), minus_load=repr(-float(load) / 2), yload=n, zpin=n // 2)
     else:
         raise ValueError(f"unknown model {model!r}; one of cylinder, hemisphere, cylinder_octant, hemisphere_quarter")
@@ -314,6 +314,19 @@ def richardson(rows):
     q = rows[-1]["n"] / rows[-2]["n"]
     p = np.log(abs(u1 - u0) / abs(u2 - u1)) / np.log(q)
     return u2 - (u1 - u2) / (q**p - 1), p
+
+
+SYMMETRY_NOTE = (
+    "**With `[[symmetry]]`** (added after this study found the gap; docs/scene-format.md): each mirror plane "
+    "holds its normal coordinate and, with midedge-bending, the rotation about its edges (the faces there "
+    "continue as their mirror image, the directors held at 0). The same octant and quarter "
+    "(`pinched_cylinder_octant_symmetry.toml`, `pinched_hemisphere_quarter_symmetry.toml`) then equal the "
+    "whole structures: linearised / published at n = 4, 8, 16, cylinder octant 0.711264 / 1.290239 / "
+    "1.260565 against the whole tube's 0.711264 / 1.290239 / 1.260565 (differences 4e-12 .. 3e-9 relative), "
+    "hemisphere quarter 1.133426 / 1.064197 / 1.024885 against 1.133426 / 1.064197 / 1.024885 (1e-13), "
+    "measured 2026-12-17; `test_symmetry_planes_as_symmetry_equal_the_whole` checks it at n = 8. The tables "
+    "above keep the whole structures, which need no symmetry at all."
+)
 
 
 def octant_study(levels=(4, 8, 16)) -> list[dict]:
@@ -502,6 +515,8 @@ def page(levels=None, octant_levels=(4, 8, 16), sweep_levels=None) -> str:
         "the same grid (linearised, / published value):",
         "",
         octant_table(octant),
+        "",
+        SYMMETRY_NOTE,
         "",
         "## Thickness sweep (membrane locking)",
         "",

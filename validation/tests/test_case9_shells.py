@@ -136,6 +136,15 @@ def test_symmetry_planes_as_component_pins_are_hinges(drape):
     assert quarter > 1.1 * hemisphere, (quarter, hemisphere)
 
 
+def test_symmetry_planes_as_symmetry_equal_the_whole(drape):
+    # [[symmetry]] holds the rotation about the mirror planes' edges as well: the octant and the quarter are
+    # then the whole structures' discrete problems. Measured at n = 8: 3e-9 (cylinder), 1e-13 (hemisphere).
+    n = 8
+    for part, whole in (("cylinder_octant_symmetry", "cylinder"), ("hemisphere_quarter_symmetry", "hemisphere")):
+        a, b = ratio(part, n), ratio(whole, n)
+        assert abs(a / b - 1) < 1e-6, (part, a, b)
+
+
 def test_hemisphere_membrane_does_not_lock_over_a_decade_of_thickness(drape):
     # Measured at n = 8, load scaled by t^3: u (t/t0)^3 / 0.0924 = 1.0642 (t = 0.04) and 1.0639 (t = 0.004).
     rows = c9.thickness_sweep("hemisphere", (8,), thicknesses=(0.04, 0.004))
