@@ -5,8 +5,8 @@ mod common;
 use common::*;
 use drape_energy::{constant_masses, lumped_masses};
 use drape_integrate::{
-    BackwardEuler, Components, ForwardEuler, IntegrateError, Integrator, Model, Motion, Pin, Pins, State,
-    critical_time_step,
+    BackwardEuler, Components, ForwardEuler, IntegrateError, Integrator, Model, Motion, Pin, Pins,
+    State, critical_time_step,
 };
 use drape_mesh::Plane;
 use nalgebra::{Rotation3, Unit, Vector3};
