@@ -326,6 +326,7 @@ SYMMETRY_NOTE = (
     "hemisphere quarter 1.133426 / 1.064197 / 1.024885 against 1.133426 / 1.064197 / 1.024885 (1e-13), "
     "measured 2026-12-17; `test_symmetry_planes_as_symmetry_equal_the_whole` checks it at n = 8. The tables "
     "above keep the whole structures, which need no symmetry at all."
+    " With the octant the finer levels are affordable: at n = 192 (73,728 faces, the whole tube's 589,824; Newton tolerance 1e-6) the cylinder gives 1.0078 x the published value (order 1.45 from n = 96, 1.0213), within 1% of it, in 28 s."
 )
 
 
