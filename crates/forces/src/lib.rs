@@ -24,7 +24,11 @@
 //!
 //! **`3N` without `generic_const_exprs`.** Plain AD and the eigen-decomposition of element Hessians need
 //! `3N` as a type. [`SupportedStencil`] is implemented by a macro for `N = 1..=4` (vertex, edge, triangle,
-//! hinge); users write `Ad::new(term)` and never name `3N`.
+//! hinge) and `N = 9` (the midedge shell's face, its three neighbours and its three director nodes); users
+//! write `Ad::new(term)` and never name `3N`.
+//!
+//! **Nodes, not only vertices.** A "vertex" of this crate is a node of three slots: a mesh vertex, or a
+//! midedge shell's director node (docs/architecture.md). Every method differentiates nodes alike.
 //!
 //! **The Hessian pattern is built once, and refilled in place.** [`HessianPattern::build`] takes the union
 //! of every term's stencils, from unique vertex pairs (never a triplet list with duplicates), as 3 x 3
