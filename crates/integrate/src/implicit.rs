@@ -438,7 +438,6 @@ impl Integrator for BaraffWitkin {
         let mut timings = Timings::default();
         let t0 = Instant::now();
         let n = model.num_nodes();
-        let a = model.drag();
         let t = state.t + h;
         let mut f = vec![0.0; 3 * n];
         model.external_force(&state.x, &state.v, state.t, 1.0, &mut f);
@@ -455,7 +454,10 @@ impl Integrator for BaraffWitkin {
                 dv_p[3 * i + k] = dvi[k];
             }
         }
-        let masses = model.masses().to_vec();
+        // per node: a director node has neither mass nor drag
+        let (masses, drags): (Vec<f64>, Vec<f64>) = (0..n)
+            .map(|i| (model.node_mass(i), model.node_drag(i)))
+            .unzip();
         let (system, potential, pins, _) = model.system_and_potential();
         let eval = potential
             .gradient_hessian(&state.x, p.projection)
@@ -475,11 +477,7 @@ impl Integrator for BaraffWitkin {
         self.d.resize(dim, 0.0);
         for (k, &d) in free.iter().enumerate() {
             let (j, i) = (d as usize, d as usize / 3);
-            // a director node (i >= masses.len()) has neither mass nor drag
-            let (m, a) = (
-                masses.get(i).copied().unwrap_or(0.0),
-                if i < masses.len() { a } else { 0.0 },
-            );
+            let (m, a) = (masses[i], drags[i]);
             let force = f[j] - a * flat_v[j] - eval.gradient[j];
             self.rhs[k] = (force - h * hv[j]) / h - hp[j];
             self.d[k] = m / (h * h) + a / h;

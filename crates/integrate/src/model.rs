@@ -138,16 +138,8 @@ impl Model {
     /// components held. A pin the caller put on a director node (a clamped edge) gains `y` and `z`.
     fn with_structural_pins(&self, pins: Pins) -> Result<Pins, IntegrateError> {
         let (n, nodes) = (self.masses.len(), self.num_nodes());
-        if pins.num_vertices() == nodes && n == nodes {
-            return Ok(pins);
-        }
-        if pins.num_vertices() != n && pins.num_vertices() != nodes {
-            return Err(IntegrateError::SizeMismatch {
-                what: "pins' mesh",
-                found: pins.num_vertices(),
-                expected: n,
-                fix: "build the pins with the model's vertex count",
-            });
+        if nodes == n && pins.num_vertices() == n {
+            return Ok(pins); // no director nodes: the pins as given, anchors included
         }
         pins.extended(nodes, n)
     }

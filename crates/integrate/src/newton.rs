@@ -483,22 +483,20 @@ pub(crate) fn minimise(
 /// mean square per DOF).
 pub(crate) fn rms_velocity(model: &Model, v: &[Vector3<f64>]) -> f64 {
     let n = model.num_vertices();
-    let free: Vec<u32> = model
+    let (mut sum, mut count) = (0.0, 0usize);
+    for &d in model
         .pins()
         .free_dofs()
         .iter()
-        .copied()
-        .filter(|&d| (d as usize) < 3 * n)
-        .collect();
-    if free.is_empty() {
+        .filter(|&&d| (d as usize) < 3 * n)
+    {
+        sum += v[d as usize / 3][d as usize % 3].powi(2);
+        count += 1;
+    }
+    if count == 0 {
         return 0.0;
     }
-    (3.0 * free
-        .iter()
-        .map(|&d| v[d as usize / 3][d as usize % 3].powi(2))
-        .sum::<f64>()
-        / free.len() as f64)
-        .sqrt()
+    (3.0 * sum / count as f64).sqrt()
 }
 
 /// The diagonal of the bounding box of `x` (m): the length scale drape's scale-free tolerances and

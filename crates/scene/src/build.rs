@@ -643,18 +643,7 @@ pub(crate) fn clamp_terms(
     let mut out = Vec::new();
     for (c, ids) in spec.clamps.iter().zip(clamped) {
         // Every clamp must hold at least one boundary edge, whatever the energies.
-        let selected: std::collections::HashSet<u32> = ids.iter().copied().collect();
-        let holds_edge = mesh
-            .edges()
-            .vertices()
-            .iter()
-            .zip(mesh.edges().faces())
-            .any(|(e, f)| {
-                (f[0] == NO_FACE || f[1] == NO_FACE)
-                    && selected.contains(&e[0])
-                    && selected.contains(&e[1])
-            });
-        if !holds_edge {
+        if boundary_edges_within(mesh, ids).is_empty() {
             return Err(doc.error(
                 &c.span,
                 SceneErrorKind::EmptySelection {
