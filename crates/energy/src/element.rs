@@ -113,19 +113,24 @@ pub trait HandDerived<const N: usize>: ElementEnergy<N> {
 /// The most local nodes one [`SparseCoordinate`] can depend on.
 pub const SPARSE_SLOTS: usize = 5;
 
+/// The number of slot pairs `s <= t` of a [`SparseCoordinate`]: its stored Hessian blocks.
+pub const SPARSE_PAIRS: usize = SPARSE_SLOTS * (SPARSE_SLOTS + 1) / 2;
+
 /// One reduced coordinate `q_k` with the few local nodes it depends on: the compact form of one row of a
 /// [`ReducedMap`] for stencils where each coordinate touches few of the `N` nodes (midedge bending:
 /// `N = 9`, each coordinate 5 nodes).
 ///
 /// `q_k` depends on local nodes `slots[..len]` (distinct), with `gradient[s] = dq_k / dx_{slots[s]}` and
-/// `hessian[s][t] = d^2 q_k / dx_{slots[s]} dx_{slots[t]}` for `s, t < len` (zero blocks where it is
-/// affine). Entries beyond `len` are ignored.
+/// the Hessian blocks `d^2 q_k / dx_{slots[s]} dx_{slots[t]}` for `s <= t < len` stored once
+/// ([`SparseCoordinate::hessian`], [`SparseCoordinate::set_hessian`]; the block `(t, s)` is the
+/// transpose; zero blocks where it is affine). Entries beyond `len` are ignored.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SparseCoordinate {
     pub slots: [u8; SPARSE_SLOTS],
     pub len: usize,
     pub gradient: [Vector3<f64>; SPARSE_SLOTS],
-    pub hessian: [[Matrix3<f64>; SPARSE_SLOTS]; SPARSE_SLOTS],
+    /// The blocks `s <= t`, row by row: `(0, 0), (0, 1), .., (0, 4), (1, 1), ..`.
+    pub upper: [Matrix3<f64>; SPARSE_PAIRS],
 }
 
 impl SparseCoordinate {
@@ -135,14 +140,40 @@ impl SparseCoordinate {
             slots: [0; SPARSE_SLOTS],
             len: 0,
             gradient: [Vector3::zeros(); SPARSE_SLOTS],
-            hessian: [[Matrix3::zeros(); SPARSE_SLOTS]; SPARSE_SLOTS],
+            upper: [Matrix3::zeros(); SPARSE_PAIRS],
+        }
+    }
+
+    /// The index in [`SparseCoordinate::upper`] of the pair `s <= t`.
+    #[inline]
+    pub const fn pair(s: usize, t: usize) -> usize {
+        s * SPARSE_SLOTS - s * (s + 1) / 2 + t
+    }
+
+    /// The Hessian block `d^2 q / dx_{slots[s]} dx_{slots[t]}`, either order.
+    #[inline]
+    pub fn hessian(&self, s: usize, t: usize) -> Matrix3<f64> {
+        if s <= t {
+            self.upper[Self::pair(s, t)]
+        } else {
+            self.upper[Self::pair(t, s)].transpose()
+        }
+    }
+
+    /// Sets the Hessian block `(s, t)` (and so its transpose `(t, s)`).
+    #[inline]
+    pub fn set_hessian(&mut self, s: usize, t: usize, block: Matrix3<f64>) {
+        if s <= t {
+            self.upper[Self::pair(s, t)] = block;
+        } else {
+            self.upper[Self::pair(t, s)] = block.transpose();
         }
     }
 }
 
 /// `q = phi(x)` with one [`SparseCoordinate`] per reduced coordinate: the same content as a
 /// [`ReducedMap`] without its `R x N x N` dense Hessian blocks (at `N = 9`: 81 blocks, 5.8 KB, per
-/// coordinate, against 25 here).
+/// coordinate, against 15 here).
 #[derive(Clone, Debug)]
 pub struct SparseReducedMap<const R: usize> {
     /// The reduced coordinates.
@@ -162,7 +193,7 @@ impl<const R: usize> SparseReducedMap<R> {
             }
             for s in 0..c.len {
                 for t in 0..c.len {
-                    hessian[k][c.slots[s] as usize][c.slots[t] as usize] += c.hessian[s][t];
+                    hessian[k][c.slots[s] as usize][c.slots[t] as usize] += c.hessian(s, t);
                 }
             }
         }

@@ -42,7 +42,7 @@ pub mod springs;
 pub use bending::*;
 pub use element::{
     ElementDerivatives, ElementEnergy, HandDerived, MapHessians, ReducedEnergy, ReducedMap,
-    SPARSE_SLOTS, SparseCoordinate, SparseReducedEnergy, SparseReducedMap,
+    SPARSE_PAIRS, SPARSE_SLOTS, SparseCoordinate, SparseReducedEnergy, SparseReducedMap,
 };
 pub use error::EnergyError;
 pub use gravity::*;

@@ -41,6 +41,13 @@ pub(crate) trait Kernel<const N: usize>: Sync {
     fn gradient(&self, e: usize, x: &[Vector3<f64>; N]) -> (f64, [Vector3<f64>; N]);
 
     fn hessian(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N>;
+
+    /// [`Kernel::hessian`] written into `out` (every field overwritten). Kernels whose derivatives are
+    /// large (`N = 9`: 6 KB) override it to build them in place instead of moving them.
+    #[inline]
+    fn hessian_into(&self, e: usize, x: &[Vector3<f64>; N], out: &mut ElementDerivatives<N>) {
+        *out = self.hessian(e, x);
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -346,7 +353,8 @@ where
         &base.hess_scratch,
         empty,
         |e, slot| {
-            let mut d = kernel.hessian(e, &gather(x, &term.element_vertices(e)));
+            let d = &mut slot.d;
+            kernel.hessian_into(e, &gather(x, &term.element_vertices(e)), d);
             let bad = if !d.value.is_finite() {
                 Some(Quantity::Energy)
             } else if !all_finite(&d.gradient) {
@@ -356,13 +364,9 @@ where
             } else {
                 None
             };
-            let changed = bad.is_none()
+            slot.projected = bad.is_none()
                 && <Stencil<N> as SupportedStencil<N>>::project(&mut d.hessian, projection);
-            *slot = HessSlot {
-                d,
-                bad,
-                projected: changed,
-            };
+            slot.bad = bad;
         },
         |e, slot| {
             if let Some(what) = slot.bad {

@@ -5,7 +5,8 @@ use std::marker::PhantomData;
 use std::sync::Arc;
 
 use drape_energy::{
-    ElementDerivatives, ReducedEnergy, ReducedMap, SparseReducedEnergy, SparseReducedMap,
+    ElementDerivatives, ReducedEnergy, ReducedMap, SparseCoordinate, SparseReducedEnergy,
+    SparseReducedMap,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Dual2SVec64, DualSVec64};
@@ -191,19 +192,25 @@ where
 
     /// Energy, gradient and Hessian of element `e` at local positions `x`, unchecked.
     pub fn element(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N> {
+        let mut d = ElementDerivatives::zero();
+        self.element_into(e, x, &mut d);
+        d
+    }
+
+    /// [`SparseReducedAd::element`] written into `out` (every field overwritten): what assembly calls,
+    /// so the 6 KB of derivatives at `N = 9` are built where they are scattered from, never moved.
+    #[inline]
+    pub fn element_into(&self, e: usize, x: &[Vector3<f64>; N], out: &mut ElementDerivatives<N>) {
         let term = &*self.base.term;
         let map = term.sparse_reduced_map(e, x);
         let (value, g, hq) = num_dual::hessian(
             |q: SVector<Dual2SVec64<R>, R>| term.reduced_energy(e, &q),
             &map.q,
         );
-        let mut d = ElementDerivatives {
-            value,
-            gradient: sparse_gradient::<N, R>(&map, &g),
-            hessian: [[Matrix3::zeros(); N]; N],
-        };
-        sparse_hessian(&map, &g, &hq, &mut d.hessian);
-        d
+        out.value = value;
+        out.gradient = sparse_gradient::<N, R>(&map, &g);
+        out.hessian = [[Matrix3::zeros(); N]; N];
+        sparse_hessian(&map, &g, &hq, &mut out.hessian);
     }
 
     /// Energy and gradient of element `e` at local positions `x`, unchecked.
@@ -264,10 +271,13 @@ fn sparse_hessian<const N: usize, const R: usize>(
         }
         for s in 0..cl.len {
             let a = cl.slots[s] as usize;
-            for t in 0..cl.len {
+            for t in s..cl.len {
                 let b = cl.slots[t] as usize;
+                let block = cl.upper[SparseCoordinate::pair(s, t)] * g[l];
                 if a <= b {
-                    h[a][b] += cl.hessian[s][t] * g[l];
+                    h[a][b] += block;
+                } else {
+                    h[b][a] += block.transpose();
                 }
             }
         }
@@ -299,6 +309,11 @@ where
     #[inline]
     fn hessian(&self, e: usize, x: &[Vector3<f64>; N]) -> ElementDerivatives<N> {
         self.element(e, x)
+    }
+
+    #[inline]
+    fn hessian_into(&self, e: usize, x: &[Vector3<f64>; N], out: &mut ElementDerivatives<N>) {
+        self.element_into(e, x, out);
     }
 }
 

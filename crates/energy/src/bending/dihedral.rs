@@ -173,16 +173,28 @@ pub fn dihedral_angle_gradient(x: &[Vector3<f64>; 4]) -> (f64, [Vector3<f64>; 4]
 /// and formulas: [module documentation](self). Cost: two faces, each a handful of cross products plus
 /// nine 3x3 block updates; no trigonometry beyond the angle itself. NaN everywhere for a degenerate face.
 pub fn dihedral_angle_derivatives(x: &[Vector3<f64>; 4]) -> (f64, [Vector3<f64>; 4], HingeHessian) {
-    let theta = dihedral_angle(x);
-    if theta.is_nan() {
-        return (
-            f64::NAN,
-            [Vector3::repeat(f64::NAN); 4],
-            [[Matrix3::repeat(f64::NAN); 4]; 4],
-        );
-    }
     let mut gradient = [Vector3::zeros(); 4];
     let mut hessian = [[Matrix3::zeros(); 4]; 4];
+    let theta = dihedral_angle_derivatives_into(x, &mut gradient, &mut hessian);
+    (theta, gradient, hessian)
+}
+
+/// [`dihedral_angle_derivatives`] writing the gradient and Hessian into `gradient` and `hessian`
+/// (overwritten, not added to), for callers that keep them in place: returns the angle.
+#[inline]
+pub fn dihedral_angle_derivatives_into(
+    x: &[Vector3<f64>; 4],
+    gradient: &mut [Vector3<f64>; 4],
+    hessian: &mut HingeHessian,
+) -> f64 {
+    let theta = dihedral_angle(x);
+    if theta.is_nan() {
+        *gradient = [Vector3::repeat(f64::NAN); 4];
+        *hessian = [[Matrix3::repeat(f64::NAN); 4]; 4];
+        return f64::NAN;
+    }
+    *gradient = [Vector3::zeros(); 4];
+    *hessian = [[Matrix3::zeros(); 4]; 4];
     for ids in FACES {
         let face = FaceGeometry::new(x, ids);
         let [p, q, w] = ids;
@@ -209,7 +221,7 @@ pub fn dihedral_angle_derivatives(x: &[Vector3<f64>; 4]) -> (f64, [Vector3<f64>;
             hessian[w][l] += da[lk] * c[2];
         }
     }
-    (theta, gradient, hessian)
+    theta
 }
 
 /// The two faces as `(p, q, w)`: edge from `p` to `q` in the face's own direction, and its wing.

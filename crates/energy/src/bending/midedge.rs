@@ -7,7 +7,10 @@ use drape_mesh::{NO_FACE, TriMesh};
 use nalgebra::{ComplexField, Matrix2, Matrix3, SVector, Vector3};
 use num_dual::{Dual2SVec64, hessian};
 
-use super::dihedral::{atan2_smooth, dihedral_angle, dihedral_angle_derivatives};
+use super::dihedral::{
+    HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
+    dihedral_angle_derivatives_into,
+};
 use crate::element::{
     ElementEnergy, ReducedEnergy, ReducedMap, SparseCoordinate, SparseReducedEnergy,
     SparseReducedMap,
@@ -724,152 +727,63 @@ impl ReducedEnergy<9, 3> for MidedgeBending {
     }
 }
 
-/// `alpha_i` with its gradient on the 5 local slots `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]` and its Hessian
-/// on the first 4 (it is affine in the director).
-struct Local {
-    value: f64,
-    gradient: [Vector3<f64>; 5],
-    hessian: [[Matrix3<f64>; 4]; 4],
+/// `theta_i` of edge `i` with its closed-form gradient and Hessian on the 4 local slots
+/// `[v_{i+1}, v_{i+2}, v_i, o_i]` (derivatives of the full angle, not of `alpha_i = theta_i / 2 + s_i phi_i`).
+/// A free edge has `theta_i = 0` and no derivatives (`curved` false, the arrays unread).
+struct EdgeAngle {
+    theta: f64,
+    gradient: [Vector3<f64>; 4],
+    hessian: HingeHessian,
+    /// Whether `theta_i` reads `o_i` (an interior edge).
+    far: bool,
+    /// Whether `theta_i` depends on positions at all (every side but a free edge).
+    curved: bool,
 }
 
-impl Local {
-    fn zero(value: f64) -> Local {
-        Local {
-            value,
-            gradient: [Vector3::zeros(); 5],
+impl EdgeAngle {
+    fn new() -> EdgeAngle {
+        EdgeAngle {
+            theta: 0.0,
+            gradient: [Vector3::zeros(); 4],
             hessian: [[Matrix3::zeros(); 4]; 4],
+            far: false,
+            curved: false,
         }
     }
 }
 
-impl SparseReducedEnergy<9, 3> for MidedgeBending {
-    /// `II_i = 2 u v w` with `u = 2A`, `v = 1 / |e_i|`, `w = f(alpha_i)`, differentiated by the product
-    /// rule on the 5 nodes `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]` (the far vertex `o_i` only on an interior
-    /// edge), from the closed forms of its factors:
-    ///
-    /// * `alpha_i` (interior edge): [`dihedral_angle_derivatives`] of the hinge `[x_{i+1}, x_{i+2}, x_i,
-    ///   o_i]` halved, plus `s_i` on the director's `.x`; clamped edge: num-dual of [`clamp_angle`] on the
-    ///   face's 3 vertices (boundary faces only), plus the director; symmetric edge: the hinge `[x_{i+1},
-    ///   x_{i+2}, x_i, R(x_i)]`'s closed form with the ghost's blocks chained onto `x_i` by `M = I - 2 n
-    ///   n^T` (`g_w + M g_R`, `H_ww + H_wR M + M H_Rw + M H_RR M`), plus the director; free edge: the
-    ///   director only;
-    ///   `w' = f'(alpha) grad alpha`, `w'' = f'(alpha) Hess alpha + f''(alpha) grad alpha grad alpha^T`;
-    /// * `2A = |N|`, `N = (x1 - x0) x (x2 - x0)`: `grad_j |N| = n x E_j` (`E_j = x_{j+2} - x_{j+1}`, the
-    ///   edge opposite `v_j`) and `d^2 |N| / dx_j dx_k = -[E_j]x (I - n n^T) [E_k]x / |N| + [n]x (delta_{k,
-    ///   j+2} - delta_{k, j+1})` (`[a]x` the cross-product matrix);
-    /// * `1 / |e_i|`, `e_i = x_{i+2} - x_{i+1}`, `t_i = e_i / |e_i|`: gradient `-+t_i / |e_i|^2`, Hessian
-    ///   `(3 t t^T - I) / |e_i|^3` on the diagonal blocks and its negative off them.
-    ///
-    /// Tested against second-order AD of [`ReducedEnergy::reduced_coordinates`].
-    fn sparse_reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
-        let mut q = SVector::<f64, 3>::zeros();
-        let mut coordinates = [SparseCoordinate::empty(); 3];
-        let Some(factors) = self.factors(f, x) else {
-            q.fill(f64::NAN);
-            return SparseReducedMap { q, coordinates };
-        };
-        let e = &factors.quantities;
-        let u = e[3];
-        for (i, c) in coordinates.iter_mut().enumerate() {
-            // Local slots: 0 = v_{i+1}, 1 = v_{i+2}, 2 = v_i, 3 = o_i, 4 = d_i.
-            let face = [(i + 1) % 3, (i + 2) % 3, i];
-            // h = u v, u = 2A, v = 1 / |e_i|, on slots 0..3 (v on 0, 1 only).
-            let len = e[4 + i];
-            let v = 1.0 / len;
-            let t = factors.opposite[i] * v;
-            let gv = t * (v * v);
-            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) * (v * v * v);
-            let gu = face.map(|j| factors.area_gradient[j]);
-            let h = u * v;
-            let gh = [gu[0] * v + gv * u, gu[1] * v - gv * u, gu[2] * v];
-            let mut hh = [[Matrix3::zeros(); 3]; 3];
-            for a in 0..3 {
-                for b in a..3 {
-                    let mut block = factors.area_hessian[face[a]][face[b]] * v;
-                    // Hess v: +hv on (0, 0), (1, 1), -hv on (0, 1); grad v: +gv on 0, -gv on 1.
-                    let sv = |k: usize| match k {
-                        0 => 1.0,
-                        1 => -1.0,
-                        _ => 0.0,
-                    };
-                    if a < 2 && b < 2 {
-                        block += hv * (sv(a) * sv(b) * u);
-                    }
-                    if sv(b) != 0.0 {
-                        block += gu[a] * (gv * sv(b)).transpose();
-                    }
-                    if sv(a) != 0.0 {
-                        block += (gv * sv(a)) * gu[b].transpose();
-                    }
-                    hh[a][b] = block;
-                }
-            }
-            // w = f(alpha): w' = f' alpha', w'' = f' alpha'' + f'' alpha' alpha'^T.
-            let alpha = &factors.alpha[i];
-            let (f0, f1, f2) = self.formulation.derivatives(alpha.value);
-            let gw = alpha.gradient.map(|g| g * f1);
-            // II = 2 h w: gradient 2 (w gh + h gw), Hessian
-            // 2 (w Hh + h f' Hess alpha + h f'' ga ga^T + gh gw^T + gw gh^T).
-            q[i] = 2.0 * h * f0;
-            let slots = [face[0], face[1], face[2], 3 + i, 6 + i];
-            let used: &[usize] = if factors.far[i] {
-                &[0, 1, 2, 3, 4]
-            } else {
-                &[0, 1, 2, 4]
-            };
-            let ghz = |a: usize| if a < 3 { gh[a] } else { Vector3::zeros() };
-            for (s, &a) in used.iter().enumerate() {
-                c.slots[s] = slots[a] as u8;
-                c.gradient[s] = (ghz(a) * f0 + gw[a] * h) * 2.0;
-                for (t, &b) in used.iter().enumerate().skip(s) {
-                    let mut block = alpha.gradient[a] * (alpha.gradient[b] * (h * f2)).transpose()
-                        + ghz(a) * gw[b].transpose()
-                        + gw[a] * ghz(b).transpose();
-                    if a < 3 && b < 3 {
-                        block += hh[a][b] * f0;
-                    }
-                    if a < 4 && b < 4 {
-                        block += alpha.hessian[a][b] * (h * f1);
-                    }
-                    c.hessian[s][t] = block * 2.0;
-                    c.hessian[t][s] = c.hessian[s][t].transpose();
-                }
-            }
-            c.len = used.len();
-        }
-        SparseReducedMap { q, coordinates }
-    }
-}
-
-/// The closed-form derivatives of the quantities `II` is built from, shared by both reduced forms.
-struct Factors {
-    /// `(alpha_0..2, 2A, |e_0..2|)`.
-    quantities: SVector<f64, 7>,
-    /// `alpha_i` on the slots `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]`.
-    alpha: [Local; 3],
-    /// Whether `alpha_i` reads `o_i` (an interior edge).
-    far: [bool; 3],
+/// The face's own factors of `II_i = 2 (2A) (1 / |e_i|) f(alpha_i)`: `2A = |N|` and the edge lengths
+/// with their derivatives.
+struct FaceFactors {
+    /// `2A = |N|`, `N = (x1 - x0) x (x2 - x0)`.
+    twice_area: f64,
+    /// `|e_j|`.
+    lengths: [f64; 3],
+    /// `E_j = x_{j+2} - x_{j+1}`.
+    opposite: [Vector3<f64>; 3],
     /// `grad_j 2A`, `j` the face's local vertices.
     area_gradient: [Vector3<f64>; 3],
     /// `d^2 2A / dx_j dx_k`.
     area_hessian: [[Matrix3<f64>; 3]; 3],
-    /// `E_j = x_{j+2} - x_{j+1}`.
-    opposite: [Vector3<f64>; 3],
 }
 
 impl MidedgeBending {
-    /// The factors at `x`, or `None` where the energy is undefined.
-    fn factors(&self, f: usize, x: &[Vector3<f64>; 9]) -> Option<Factors> {
-        let rest = &self.rest[f];
-        let e = self.edge_quantities::<f64>(f, x);
-        if !self.valid([e[0], e[1], e[2]], e[3], [e[4], e[5], e[6]]) {
+    /// `2A`, the edge lengths and the closed-form derivatives of `2A`, or `None` for a degenerate or
+    /// non-finite face.
+    #[inline]
+    fn face_factors(x: &[Vector3<f64>; 9]) -> Option<FaceFactors> {
+        let opposite: [Vector3<f64>; 3] = std::array::from_fn(|j| x[(j + 2) % 3] - x[(j + 1) % 3]);
+        let lengths = opposite.map(|e| e.norm());
+        let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
+        let twice_area = big_n.norm();
+        if !(twice_area.is_finite()
+            && twice_area > 0.0
+            && lengths.iter().all(|l| l.is_finite() && *l > 0.0))
+        {
             return None;
         }
-        let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
-        let twice_area = e[3];
         let n = big_n / twice_area;
         let proj = Matrix3::identity() - n * n.transpose();
-        let opposite: [Vector3<f64>; 3] = std::array::from_fn(|j| x[(j + 2) % 3] - x[(j + 1) % 3]);
         let cross: [Matrix3<f64>; 3] = opposite.map(|e| e.cross_matrix());
         let n_cross = n.cross_matrix();
         let area_gradient: [Vector3<f64>; 3] = std::array::from_fn(|j| n.cross(&opposite[j]));
@@ -887,75 +801,249 @@ impl MidedgeBending {
                 area_hessian[k][j] = block.transpose();
             }
         }
-        let mut far = [false; 3];
-        let alpha: [Local; 3] = std::array::from_fn(|i| {
-            let face = [(i + 1) % 3, (i + 2) % 3, i];
-            let mut alpha = Local::zero(e[i]);
-            match rest.sides[i] {
-                MidedgeSide::Interior => {
-                    let hinge = [x[face[0]], x[face[1]], x[face[2]], x[3 + i]];
-                    let (_, g, h) = dihedral_angle_derivatives(&hinge);
-                    for a in 0..4 {
-                        alpha.gradient[a] = g[a] * 0.5;
-                        alpha.hessian[a] = h[a].map(|block| block * 0.5);
-                    }
-                    far[i] = true;
-                }
-                MidedgeSide::Free => {}
-                MidedgeSide::Clamped { rest_normal } => {
-                    let y = SVector::<f64, 9>::from_fn(|k, _| x[face[k / 3]][k % 3]);
-                    let (_, g, h) = hessian(
-                        |y: SVector<Dual2SVec64<9>, 9>| {
-                            let p = |a: usize| Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2]);
-                            clamp_angle(&p(0), &p(1), &p(2), &rest_normal)
-                        },
-                        &y,
-                    );
-                    // theta / 2 = beta.
-                    for a in 0..3 {
-                        alpha.gradient[a] = Vector3::new(g[3 * a], g[3 * a + 1], g[3 * a + 2]);
-                        for b in 0..3 {
-                            alpha.hessian[a][b] = h.fixed_view::<3, 3>(3 * a, 3 * b).into_owned();
-                        }
-                    }
-                }
-                MidedgeSide::Symmetric { point, normal } => {
-                    // theta of the hinge [p, q, w, R(w)], R affine with Jacobian M = I - 2 n n^T
-                    // (symmetric): the ghost's gradient and Hessian blocks chain onto w's.
-                    let w = x[face[2]];
-                    let hinge = [x[face[0]], x[face[1]], w, mirror_point(&w, &point, &normal)];
-                    let (_, g, h) = dihedral_angle_derivatives(&hinge);
-                    let m = Matrix3::identity() - normal * normal.transpose() * 2.0;
-                    // d R(w) / d slot a: M on w (slot 2), zero on p, q.
-                    let jacobian = |a: usize| if a == 2 { m } else { Matrix3::zeros() };
-                    for (a, (grad, row)) in alpha
-                        .gradient
-                        .iter_mut()
-                        .zip(alpha.hessian.iter_mut())
-                        .take(3)
-                        .enumerate()
-                    {
-                        let ja = jacobian(a);
-                        *grad = (g[a] + ja * g[3]) * 0.5;
-                        for (b, block) in row.iter_mut().take(3).enumerate() {
-                            let jb = jacobian(b);
-                            *block =
-                                (h[a][b] + h[a][3] * jb + ja * h[3][b] + ja * h[3][3] * jb) * 0.5;
-                        }
+        Some(FaceFactors {
+            twice_area,
+            lengths,
+            opposite,
+            area_gradient,
+            area_hessian,
+        })
+    }
+
+    /// `theta_i` of face `f` at `x` with its derivatives, written into `angle`; `false` where it is
+    /// undefined (a degenerate neighbour, a non-finite input).
+    #[inline]
+    fn edge_angle_derivatives(
+        &self,
+        f: usize,
+        i: usize,
+        x: &[Vector3<f64>; 9],
+        angle: &mut EdgeAngle,
+    ) -> bool {
+        let face = [(i + 1) % 3, (i + 2) % 3, i];
+        angle.far = false;
+        angle.curved = true;
+        match self.rest[f].sides[i] {
+            MidedgeSide::Interior => {
+                let hinge = [x[face[0]], x[face[1]], x[face[2]], x[3 + i]];
+                angle.theta = dihedral_angle_derivatives_into(
+                    &hinge,
+                    &mut angle.gradient,
+                    &mut angle.hessian,
+                );
+                angle.far = true;
+            }
+            MidedgeSide::Free => {
+                angle.theta = 0.0;
+                angle.curved = false;
+            }
+            MidedgeSide::Clamped { rest_normal } => {
+                let y = SVector::<f64, 9>::from_fn(|k, _| x[face[k / 3]][k % 3]);
+                let (beta, g, h) = hessian(
+                    |y: SVector<Dual2SVec64<9>, 9>| {
+                        let p = |a: usize| Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2]);
+                        clamp_angle(&p(0), &p(1), &p(2), &rest_normal)
+                    },
+                    &y,
+                );
+                // theta = 2 beta.
+                angle.theta = 2.0 * beta;
+                for a in 0..3 {
+                    angle.gradient[a] = Vector3::new(g[3 * a], g[3 * a + 1], g[3 * a + 2]) * 2.0;
+                    for b in 0..3 {
+                        angle.hessian[a][b] = h.fixed_view::<3, 3>(3 * a, 3 * b) * 2.0;
                     }
                 }
             }
-            alpha.gradient[4] = Vector3::new(rest.signs[i], 0.0, 0.0);
-            alpha
-        });
-        Some(Factors {
-            quantities: e,
-            alpha,
-            far,
-            area_gradient,
-            area_hessian,
-            opposite,
-        })
+            MidedgeSide::Symmetric { point, normal } => {
+                // theta of the hinge [p, q, w, R(w)], R affine with Jacobian M = I - 2 n n^T
+                // (symmetric): the ghost's gradient and Hessian blocks chain onto w's.
+                let w = x[face[2]];
+                let hinge = [x[face[0]], x[face[1]], w, mirror_point(&w, &point, &normal)];
+                let (theta, g, h) = dihedral_angle_derivatives(&hinge);
+                let m = Matrix3::identity() - normal * normal.transpose() * 2.0;
+                // d R(w) / d slot a: M on w (slot 2), zero on p, q.
+                let jacobian = |a: usize| if a == 2 { m } else { Matrix3::zeros() };
+                angle.theta = theta;
+                for a in 0..3 {
+                    let ja = jacobian(a);
+                    angle.gradient[a] = g[a] + ja * g[3];
+                    for b in 0..3 {
+                        let jb = jacobian(b);
+                        angle.hessian[a][b] =
+                            h[a][b] + h[a][3] * jb + ja * h[3][b] + ja * h[3][3] * jb;
+                    }
+                }
+            }
+        }
+        angle.theta.is_finite()
+    }
+
+    /// `alpha_i = theta_i / 2 + s_i phi_i`, or `None` where it is non-finite or at or beyond the
+    /// formulation's bound.
+    #[inline]
+    fn checked_alpha(&self, f: usize, i: usize, theta: f64, x: &[Vector3<f64>; 9]) -> Option<f64> {
+        let alpha = 0.5 * theta + self.rest[f].signs[i] * x[6 + i].x;
+        let bound = self.formulation.alpha_bound().unwrap_or(f64::INFINITY);
+        (alpha.is_finite() && alpha.abs() < bound).then_some(alpha)
+    }
+}
+
+impl SparseReducedEnergy<9, 3> for MidedgeBending {
+    /// `II_i = 2 u v w` with `u = 2A`, `v = 1 / |e_i|`, `w = f(alpha_i)`, differentiated by the product
+    /// rule on the 5 nodes `[v_{i+1}, v_{i+2}, v_i, o_i, d_i]` (the far vertex `o_i` only on an interior
+    /// edge), from the closed forms of its factors:
+    ///
+    /// * `alpha_i = theta_i / 2 + s_i phi_i` (interior edge): [`dihedral_angle_derivatives`] of the hinge
+    ///   `[x_{i+1}, x_{i+2}, x_i, o_i]`, plus `s_i` on the director's `.x`; clamped edge: num-dual of
+    ///   [`clamp_angle`] on the face's 3 vertices (boundary faces only), plus the director; symmetric edge:
+    ///   the hinge `[x_{i+1}, x_{i+2}, x_i, R(x_i)]`'s closed form with the ghost's blocks chained onto
+    ///   `x_i` by `M = I - 2 n n^T` (`g_w + M g_R`, `H_ww + H_wR M + M H_Rw + M H_RR M`), plus the director;
+    ///   free edge: the director only;
+    /// * `2A = |N|`, `N = (x1 - x0) x (x2 - x0)`: `grad_j |N| = n x E_j` (`E_j = x_{j+2} - x_{j+1}`, the
+    ///   edge opposite `v_j`) and `d^2 |N| / dx_j dx_k = -[E_j]x (I - n n^T) [E_k]x / |N| + [n]x (delta_{k,
+    ///   j+2} - delta_{k, j+1})` (`[a]x` the cross-product matrix);
+    /// * `1 / |e_i|`, `e_i = x_{i+2} - x_{i+1}`, `t_i = e_i / |e_i|`: gradient `-+t_i / |e_i|^2`, Hessian
+    ///   `(3 t t^T - I) / |e_i|^3` on the diagonal blocks and its negative off them.
+    ///
+    /// With `h = u v`, `g_a = grad alpha` (slot `a`) and `(f, f', f'')` at `alpha_i`:
+    ///
+    /// ```text
+    /// grad II = 2 (f grad h + h f' g),
+    /// Hess II = 2 f Hess h + 2 h f' Hess alpha + g r^T + k g^T,    r = 2 h f'' g + 2 f' grad h,  k = 2 f' grad h,
+    /// ```
+    ///
+    /// where `Hess alpha = Hess theta / 2` has no director rows (alpha is affine in `phi_i`) and the
+    /// director's gradient is `s_i` on `.x` only, so its blocks are one column (`s_i r_a e_x^T`) and the
+    /// scalar `2 h f'' s_i^2`. Each angle is computed once (its value comes with its derivatives).
+    ///
+    /// Tested against second-order AD of [`ReducedEnergy::reduced_coordinates`].
+    fn sparse_reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
+        let mut map = SparseReducedMap {
+            q: SVector::<f64, 3>::repeat(f64::NAN),
+            // Built in place (`[empty; 3]` would copy a 2 KB value twice).
+            coordinates: std::array::from_fn(|_| SparseCoordinate::empty()),
+        };
+        if !self.fill_sparse_map(f, x, &mut map) {
+            map.q.fill(f64::NAN);
+            for c in &mut map.coordinates {
+                c.len = 0;
+            }
+        }
+        map
+    }
+}
+
+impl MidedgeBending {
+    /// The body of [`SparseReducedEnergy::sparse_reduced_map`], in place (the map is 6 KB: returned
+    /// once, never moved); `false` where the configuration has no energy (`map` then partly written).
+    #[inline]
+    fn fill_sparse_map(
+        &self,
+        f: usize,
+        x: &[Vector3<f64>; 9],
+        map: &mut SparseReducedMap<3>,
+    ) -> bool {
+        let Some(face) = Self::face_factors(x) else {
+            return false;
+        };
+        let signs = self.rest[f].signs;
+        let u = face.twice_area;
+        let mut angle = EdgeAngle::new();
+        for i in 0..3 {
+            if !self.edge_angle_derivatives(f, i, x, &mut angle) {
+                return false;
+            }
+            let Some(alpha) = self.checked_alpha(f, i, angle.theta, x) else {
+                return false;
+            };
+            // Local slots: 0 = v_{i+1}, 1 = v_{i+2}, 2 = v_i, 3 = o_i, 4 = d_i.
+            let local = [(i + 1) % 3, (i + 2) % 3, i];
+            // h = u v, u = 2A, v = 1 / |e_i|, on slots 0..3 (v on 0, 1 only).
+            let v = 1.0 / face.lengths[i];
+            let t = face.opposite[i] * v;
+            let gv = t * (v * v);
+            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) * (v * v * v);
+            let gu = local.map(|j| face.area_gradient[j]);
+            let h = u * v;
+            let gh = [gu[0] * v + gv * u, gu[1] * v - gv * u, gu[2] * v];
+            let (f0, f1, f2) = self.formulation.derivatives(alpha);
+            let s_dir = signs[i];
+            // g = grad alpha on slots 0..4 (zero for a free edge), r and k as in the doc comment.
+            let g: [Vector3<f64>; 4] = std::array::from_fn(|a| {
+                if angle.curved {
+                    angle.gradient[a] * 0.5
+                } else {
+                    Vector3::zeros()
+                }
+            });
+            let k: [Vector3<f64>; 3] = gh.map(|gh| gh * (2.0 * f1));
+            let r: [Vector3<f64>; 4] = std::array::from_fn(|a| {
+                let r = g[a] * (2.0 * h * f2);
+                if a < 3 { r + k[a] } else { r }
+            });
+            map.q[i] = 2.0 * h * f0;
+            let c = &mut map.coordinates[i];
+            let c_h = 2.0 * f0;
+            let c_alpha = h * f1; // 2 h f' times the 1/2 of Hess alpha = Hess theta / 2
+            let nv = if angle.far { 4 } else { 3 };
+            for a in 0..nv {
+                c.slots[a] = if a < 3 { local[a] } else { 3 + i } as u8;
+                c.gradient[a] =
+                    g[a] * (2.0 * h * f1) + if a < 3 { gh[a] * c_h } else { Vector3::zeros() };
+                for b in a..nv {
+                    let mut block = g[a] * r[b].transpose();
+                    if a < 3 && b < 3 {
+                        block += k[a] * g[b].transpose();
+                        // Hess h = v Hess u + u Hess v + grad u grad v^T + grad v grad u^T.
+                        let (sa, sb) = (v_sign(a), v_sign(b));
+                        let mut hh = face.area_hessian[local[a]][local[b]] * v;
+                        if sa * sb != 0.0 {
+                            hh += hv * (sa * sb * u);
+                        }
+                        if sb != 0.0 {
+                            hh += gu[a] * (gv * sb).transpose();
+                        }
+                        if sa != 0.0 {
+                            hh += (gv * sa) * gu[b].transpose();
+                        }
+                        block += hh * c_h;
+                    } else if a < 3 {
+                        block += k[a] * g[b].transpose();
+                    }
+                    if angle.curved {
+                        block += angle.hessian[a][b] * c_alpha;
+                    }
+                    c.set_hessian(a, b, block);
+                }
+            }
+            // The director slot: d alpha / d phi = s_i on `.x`.
+            let d = nv;
+            c.slots[d] = (6 + i) as u8;
+            c.gradient[d] = Vector3::new(2.0 * h * f1 * s_dir, 0.0, 0.0);
+            for a in 0..nv {
+                let col = r[a] * s_dir;
+                let mut block = Matrix3::zeros();
+                block.set_column(0, &col);
+                c.set_hessian(a, d, block);
+            }
+            let mut dd = Matrix3::zeros();
+            dd[(0, 0)] = 2.0 * h * f2 * s_dir * s_dir;
+            c.set_hessian(d, d, dd);
+            c.len = nv + 1;
+        }
+        true
+    }
+}
+
+/// The sign of `1 / |e_i|`'s gradient on local slot `a` of edge `i` (`+1` on `v_{i+1}`, `-1` on
+/// `v_{i+2}`, 0 on `v_i`).
+#[inline]
+fn v_sign(a: usize) -> f64 {
+    match a {
+        0 => 1.0,
+        1 => -1.0,
+        _ => 0.0,
     }
 }
 
@@ -982,58 +1070,66 @@ impl ReducedEnergy<9, 7> for MidedgeBending {
     /// `+-(I - t_i t_i^T) / |e_i|`.
     fn reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> ReducedMap<9, 7> {
         let mut coordinates = [SparseCoordinate::empty(); 7];
-        let Some(factors) = self.factors(f, x) else {
-            return SparseReducedMap {
+        let invalid = |coordinates| {
+            SparseReducedMap {
                 q: SVector::repeat(f64::NAN),
                 coordinates,
             }
-            .to_dense();
+            .to_dense()
         };
+        let Some(face) = Self::face_factors(x) else {
+            return invalid(coordinates);
+        };
+        let mut q = SVector::<f64, 7>::zeros();
+        let mut angle = EdgeAngle::new();
         for i in 0..3 {
-            let c = &mut coordinates[i];
-            let slots = [(i + 1) % 3, (i + 2) % 3, i, 3 + i, 6 + i];
-            let used: &[usize] = if factors.far[i] {
-                &[0, 1, 2, 3, 4]
-            } else {
-                &[0, 1, 2, 4]
+            if !self.edge_angle_derivatives(f, i, x, &mut angle) {
+                return invalid(coordinates);
+            }
+            let Some(alpha) = self.checked_alpha(f, i, angle.theta, x) else {
+                return invalid(coordinates);
             };
-            for (s, &a) in used.iter().enumerate() {
-                c.slots[s] = slots[a] as u8;
-                c.gradient[s] = factors.alpha[i].gradient[a];
-                for (t, &b) in used.iter().enumerate() {
-                    if a < 4 && b < 4 {
-                        c.hessian[s][t] = factors.alpha[i].hessian[a][b];
+            q[i] = alpha;
+            q[4 + i] = face.lengths[i];
+            // alpha = theta / 2 + s phi: half the angle's derivatives, s on the director's `.x`.
+            let c = &mut coordinates[i];
+            let slots = [(i + 1) % 3, (i + 2) % 3, i, 3 + i];
+            let nv = if angle.far { 4 } else { 3 };
+            for a in 0..nv {
+                c.slots[a] = slots[a] as u8;
+                if angle.curved {
+                    c.gradient[a] = angle.gradient[a] * 0.5;
+                    for b in a..nv {
+                        c.set_hessian(a, b, angle.hessian[a][b] * 0.5);
                     }
                 }
             }
-            c.len = used.len();
-            let len = factors.quantities[4 + i];
-            let t = factors.opposite[i] / len;
+            c.slots[nv] = (6 + i) as u8;
+            c.gradient[nv] = Vector3::new(self.rest[f].signs[i], 0.0, 0.0);
+            c.len = nv + 1;
+            let len = face.lengths[i];
+            let t = face.opposite[i] / len;
             let h = (Matrix3::identity() - t * t.transpose()) / len;
             let c = &mut coordinates[4 + i];
             c.slots[..2].copy_from_slice(&[((i + 1) % 3) as u8, ((i + 2) % 3) as u8]);
             c.gradient[0] = -t;
             c.gradient[1] = t;
-            c.hessian[0][0] = h;
-            c.hessian[1][1] = h;
-            c.hessian[0][1] = -h;
-            c.hessian[1][0] = -h;
+            c.set_hessian(0, 0, h);
+            c.set_hessian(1, 1, h);
+            c.set_hessian(0, 1, -h);
             c.len = 2;
         }
+        q[3] = face.twice_area;
         let c = &mut coordinates[3];
         for j in 0..3 {
             c.slots[j] = j as u8;
-            c.gradient[j] = factors.area_gradient[j];
-            for k in 0..3 {
-                c.hessian[j][k] = factors.area_hessian[j][k];
+            c.gradient[j] = face.area_gradient[j];
+            for k in j..3 {
+                c.set_hessian(j, k, face.area_hessian[j][k]);
             }
         }
         c.len = 3;
-        SparseReducedMap {
-            q: factors.quantities,
-            coordinates,
-        }
-        .to_dense()
+        SparseReducedMap { q, coordinates }.to_dense()
     }
 }
 
