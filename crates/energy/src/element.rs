@@ -213,4 +213,12 @@ impl<const R: usize> SparseReducedMap<R> {
 pub trait SparseReducedEnergy<const N: usize, const R: usize>: ReducedEnergy<N, R> {
     /// `phi` and its local derivatives at `x`, in `f64`.
     fn sparse_reduced_map(&self, e: usize, x: &[Vector3<f64>; N]) -> SparseReducedMap<R>;
+
+    /// `phi` and its gradients at `x` (the Hessian blocks are not read): what an energy + gradient
+    /// evaluation needs. Must give the same `q` and gradients as
+    /// [`sparse_reduced_map`](SparseReducedEnergy::sparse_reduced_map); the default is that map. Override
+    /// it where the Hessian blocks are the bulk of the map's cost.
+    fn sparse_reduced_jacobian(&self, e: usize, x: &[Vector3<f64>; N]) -> SparseReducedMap<R> {
+        self.sparse_reduced_map(e, x)
+    }
 }

@@ -11,7 +11,8 @@ use drape_energy::ElementEnergy;
 use drape_energy::{
     EnergyError, FLATNESS_TOLERANCE, HandDerived, HingeBending, HingeHessian, PlaneStress,
     QuadraticBending, ReducedEnergy, atan2_smooth, cotangent_stencil, dihedral_angle,
-    dihedral_angle_derivatives, dihedral_angle_gradient, wrap_angle,
+    dihedral_angle_derivatives, dihedral_angle_derivatives_into,
+    dihedral_angle_derivatives_upper_into, dihedral_angle_gradient, wrap_angle,
 };
 use drape_mesh::{Cylinder, Diagonal, Grid, Plane, TriMesh};
 use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, Vector3};
@@ -1353,4 +1354,34 @@ fn fd_sweep(term: &impl HandDerived<4>, x: &[Vector3<f64>], e: usize) {
         "{}: best FD errors {best_g:e} {best_h:e}",
         term.name()
     );
+}
+
+#[test]
+fn in_place_and_upper_derivatives_are_the_same_numbers() {
+    let mut r = rng(91);
+    for _ in 0..200 {
+        let x: [Vector3<f64>; 4] = std::array::from_fn(|_| {
+            Vector3::new(
+                r.random_range(-1.0..1.0),
+                r.random_range(-1.0..1.0),
+                r.random_range(-1.0..1.0),
+            )
+        });
+        let (theta, g, h) = dihedral_angle_derivatives(&x);
+        // Stale contents must be overwritten, not added to.
+        let mut gi = [Vector3::repeat(7.0); 4];
+        let mut hi: HingeHessian = [[Matrix3::repeat(7.0); 4]; 4];
+        let ti = dihedral_angle_derivatives_into(&x, &mut gi, &mut hi);
+        assert_eq!((ti, gi, hi), (theta, g, h));
+        let mut gu = [Vector3::repeat(7.0); 4];
+        let mut hu: HingeHessian = [[Matrix3::repeat(7.0); 4]; 4];
+        let tu = dihedral_angle_derivatives_upper_into(&x, &mut gu, &mut hu);
+        assert_eq!((tu, gu), (theta, g));
+        for k in 0..4 {
+            for l in 0..4 {
+                let expected = if k <= l { h[k][l] } else { Matrix3::zeros() };
+                assert_eq!(hu[k][l], expected, "block ({k}, {l})");
+            }
+        }
+    }
 }

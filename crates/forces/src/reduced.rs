@@ -216,7 +216,7 @@ where
     /// Energy and gradient of element `e` at local positions `x`, unchecked.
     pub fn element_gradient(&self, e: usize, x: &[Vector3<f64>; N]) -> (f64, [Vector3<f64>; N]) {
         let term = &*self.base.term;
-        let map = term.sparse_reduced_map(e, x);
+        let map = term.sparse_reduced_jacobian(e, x);
         let (value, g) = num_dual::gradient(
             |q: SVector<DualSVec64<R>, R>| term.reduced_energy(e, &q),
             &map.q,

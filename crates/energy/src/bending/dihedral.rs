@@ -187,6 +187,28 @@ pub fn dihedral_angle_derivatives_into(
     gradient: &mut [Vector3<f64>; 4],
     hessian: &mut HingeHessian,
 ) -> f64 {
+    derivatives_into::<false>(x, gradient, hessian)
+}
+
+/// [`dihedral_angle_derivatives_into`] forming only the Hessian blocks `hessian[k][l]`, `k <= l` (the
+/// others are zero): for callers that read the symmetric Hessian's upper blocks only. 10 of the 16
+/// blocks, the same numbers.
+#[inline]
+pub fn dihedral_angle_derivatives_upper_into(
+    x: &[Vector3<f64>; 4],
+    gradient: &mut [Vector3<f64>; 4],
+    hessian: &mut HingeHessian,
+) -> f64 {
+    derivatives_into::<true>(x, gradient, hessian)
+}
+
+/// The closed-form derivatives, all blocks or (`UPPER`) the blocks `k <= l` only.
+#[inline]
+fn derivatives_into<const UPPER: bool>(
+    x: &[Vector3<f64>; 4],
+    gradient: &mut [Vector3<f64>; 4],
+    hessian: &mut HingeHessian,
+) -> f64 {
     let theta = dihedral_angle(x);
     if theta.is_nan() {
         *gradient = [Vector3::repeat(f64::NAN); 4];
@@ -216,9 +238,15 @@ pub fn dihedral_angle_derivatives_into(
         let c = [1.0 - face.s, face.s, -1.0];
         for (lk, &l) in ids.iter().enumerate() {
             let a_gs = face.a * grad_s[lk].transpose();
-            hessian[p][l] += da[lk] * c[0] - a_gs;
-            hessian[q][l] += da[lk] * c[1] + a_gs;
-            hessian[w][l] += da[lk] * c[2];
+            if !UPPER || p <= l {
+                hessian[p][l] += da[lk] * c[0] - a_gs;
+            }
+            if !UPPER || q <= l {
+                hessian[q][l] += da[lk] * c[1] + a_gs;
+            }
+            if !UPPER || w <= l {
+                hessian[w][l] += da[lk] * c[2];
+            }
         }
     }
     theta

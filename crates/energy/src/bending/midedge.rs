@@ -9,7 +9,7 @@ use num_dual::{Dual2SVec64, hessian};
 
 use super::dihedral::{
     HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
-    dihedral_angle_derivatives_into,
+    dihedral_angle_derivatives_upper_into, dihedral_angle_gradient,
 };
 use crate::element::{
     ElementEnergy, ReducedEnergy, ReducedMap, SparseCoordinate, SparseReducedEnergy,
@@ -728,7 +728,8 @@ impl ReducedEnergy<9, 3> for MidedgeBending {
 }
 
 /// `theta_i` of edge `i` with its closed-form gradient and Hessian on the 4 local slots
-/// `[v_{i+1}, v_{i+2}, v_i, o_i]` (derivatives of the full angle, not of `alpha_i = theta_i / 2 + s_i phi_i`).
+/// `[v_{i+1}, v_{i+2}, v_i, o_i]` (derivatives of the full angle, not of `alpha_i = theta_i / 2 + s_i phi_i`;
+/// of the Hessian only the blocks `[a][b]`, `a <= b`, are meaningful).
 /// A free edge has `theta_i = 0` and no derivatives (`curved` false, the arrays unread).
 struct EdgeAngle {
     theta: f64,
@@ -768,10 +769,10 @@ struct FaceFactors {
 }
 
 impl MidedgeBending {
-    /// `2A`, the edge lengths and the closed-form derivatives of `2A`, or `None` for a degenerate or
-    /// non-finite face.
+    /// `2A`, the edge lengths and the closed-form derivatives of `2A` (its Hessian only if `HESS`, else
+    /// zero), or `None` for a degenerate or non-finite face.
     #[inline]
-    fn face_factors(x: &[Vector3<f64>; 9]) -> Option<FaceFactors> {
+    fn face_factors<const HESS: bool>(x: &[Vector3<f64>; 9]) -> Option<FaceFactors> {
         let opposite: [Vector3<f64>; 3] = std::array::from_fn(|j| x[(j + 2) % 3] - x[(j + 1) % 3]);
         let lengths = opposite.map(|e| e.norm());
         let big_n = (x[1] - x[0]).cross(&(x[2] - x[0]));
@@ -783,12 +784,12 @@ impl MidedgeBending {
             return None;
         }
         let n = big_n / twice_area;
+        let area_gradient: [Vector3<f64>; 3] = std::array::from_fn(|j| n.cross(&opposite[j]));
+        let mut area_hessian = [[Matrix3::zeros(); 3]; 3];
         let proj = Matrix3::identity() - n * n.transpose();
         let cross: [Matrix3<f64>; 3] = opposite.map(|e| e.cross_matrix());
         let n_cross = n.cross_matrix();
-        let area_gradient: [Vector3<f64>; 3] = std::array::from_fn(|j| n.cross(&opposite[j]));
-        let mut area_hessian = [[Matrix3::zeros(); 3]; 3];
-        for j in 0..3 {
+        for j in (0..3).filter(|_| HESS) {
             let left = cross[j] * proj / twice_area;
             for k in j..3 {
                 let mut block = -(left * cross[k]);
@@ -810,10 +811,10 @@ impl MidedgeBending {
         })
     }
 
-    /// `theta_i` of face `f` at `x` with its derivatives, written into `angle`; `false` where it is
-    /// undefined (a degenerate neighbour, a non-finite input).
+    /// `theta_i` of face `f` at `x` with its derivatives, written into `angle` (an interior edge's
+    /// Hessian only if `HESS`); `false` where it is undefined (a degenerate neighbour, a non-finite input).
     #[inline]
-    fn edge_angle_derivatives(
+    fn edge_angle_derivatives<const HESS: bool>(
         &self,
         f: usize,
         i: usize,
@@ -826,11 +827,18 @@ impl MidedgeBending {
         match self.rest[f].sides[i] {
             MidedgeSide::Interior => {
                 let hinge = [x[face[0]], x[face[1]], x[face[2]], x[3 + i]];
-                angle.theta = dihedral_angle_derivatives_into(
-                    &hinge,
-                    &mut angle.gradient,
-                    &mut angle.hessian,
-                );
+                angle.theta = if HESS {
+                    // Only the blocks a <= b are read (see `EdgeAngle`).
+                    dihedral_angle_derivatives_upper_into(
+                        &hinge,
+                        &mut angle.gradient,
+                        &mut angle.hessian,
+                    )
+                } else {
+                    let (theta, gradient) = dihedral_angle_gradient(&hinge);
+                    angle.gradient = gradient;
+                    theta
+                };
                 angle.far = true;
             }
             MidedgeSide::Free => {
@@ -924,13 +932,32 @@ impl SparseReducedEnergy<9, 3> for MidedgeBending {
             // Built in place (`[empty; 3]` would copy a 2 KB value twice).
             coordinates: std::array::from_fn(|_| SparseCoordinate::empty()),
         };
-        if !self.fill_sparse_map(f, x, &mut map) {
-            map.q.fill(f64::NAN);
-            for c in &mut map.coordinates {
-                c.len = 0;
-            }
+        if !self.fill_sparse_map::<true>(f, x, &mut map) {
+            invalidate(&mut map);
         }
         map
+    }
+
+    /// [`SparseReducedEnergy::sparse_reduced_map`] without the Hessian blocks (the same `q` and
+    /// gradients, bit for bit; each interior angle by [`dihedral_angle_gradient`]).
+    fn sparse_reduced_jacobian(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
+        let mut map = SparseReducedMap {
+            q: SVector::<f64, 3>::repeat(f64::NAN),
+            coordinates: std::array::from_fn(|_| SparseCoordinate::empty()),
+        };
+        if !self.fill_sparse_map::<false>(f, x, &mut map) {
+            invalidate(&mut map);
+        }
+        map
+    }
+}
+
+/// Marks a map as that of a configuration without energy: `q` NaN, no derivatives.
+#[inline]
+fn invalidate(map: &mut SparseReducedMap<3>) {
+    map.q.fill(f64::NAN);
+    for c in &mut map.coordinates {
+        c.len = 0;
     }
 }
 
@@ -938,20 +965,19 @@ impl MidedgeBending {
     /// The body of [`SparseReducedEnergy::sparse_reduced_map`], in place (the map is 6 KB: returned
     /// once, never moved); `false` where the configuration has no energy (`map` then partly written).
     #[inline]
-    fn fill_sparse_map(
+    fn fill_sparse_map<const HESS: bool>(
         &self,
         f: usize,
         x: &[Vector3<f64>; 9],
         map: &mut SparseReducedMap<3>,
     ) -> bool {
-        let Some(face) = Self::face_factors(x) else {
+        let Some(face) = Self::face_factors::<HESS>(x) else {
             return false;
         };
-        let signs = self.rest[f].signs;
         let u = face.twice_area;
         let mut angle = EdgeAngle::new();
-        for i in 0..3 {
-            if !self.edge_angle_derivatives(f, i, x, &mut angle) {
+        for (i, &s_dir) in self.rest[f].signs.iter().enumerate() {
+            if !self.edge_angle_derivatives::<HESS>(f, i, x, &mut angle) {
                 return false;
             }
             let Some(alpha) = self.checked_alpha(f, i, angle.theta, x) else {
@@ -968,7 +994,6 @@ impl MidedgeBending {
             let h = u * v;
             let gh = [gu[0] * v + gv * u, gu[1] * v - gv * u, gu[2] * v];
             let (f0, f1, f2) = self.formulation.derivatives(alpha);
-            let s_dir = signs[i];
             // g = grad alpha on slots 0..4 (zero for a free edge), r and k as in the doc comment.
             let g: [Vector3<f64>; 4] = std::array::from_fn(|a| {
                 if angle.curved {
@@ -987,49 +1012,50 @@ impl MidedgeBending {
             let c_h = 2.0 * f0;
             let c_alpha = h * f1; // 2 h f' times the 1/2 of Hess alpha = Hess theta / 2
             let nv = if angle.far { 4 } else { 3 };
+            // The director slot `d = nv`: d alpha / d phi = s_i on `.x`.
+            let d = nv;
             for a in 0..nv {
                 c.slots[a] = if a < 3 { local[a] } else { 3 + i } as u8;
                 c.gradient[a] =
                     g[a] * (2.0 * h * f1) + if a < 3 { gh[a] * c_h } else { Vector3::zeros() };
-                for b in a..nv {
-                    let mut block = g[a] * r[b].transpose();
-                    if a < 3 && b < 3 {
-                        block += k[a] * g[b].transpose();
-                        // Hess h = v Hess u + u Hess v + grad u grad v^T + grad v grad u^T.
-                        let (sa, sb) = (v_sign(a), v_sign(b));
-                        let mut hh = face.area_hessian[local[a]][local[b]] * v;
-                        if sa * sb != 0.0 {
-                            hh += hv * (sa * sb * u);
-                        }
-                        if sb != 0.0 {
-                            hh += gu[a] * (gv * sb).transpose();
-                        }
-                        if sa != 0.0 {
-                            hh += (gv * sa) * gu[b].transpose();
-                        }
-                        block += hh * c_h;
-                    } else if a < 3 {
-                        block += k[a] * g[b].transpose();
-                    }
-                    if angle.curved {
-                        block += angle.hessian[a][b] * c_alpha;
-                    }
-                    c.set_hessian(a, b, block);
-                }
             }
-            // The director slot: d alpha / d phi = s_i on `.x`.
-            let d = nv;
             c.slots[d] = (6 + i) as u8;
             c.gradient[d] = Vector3::new(2.0 * h * f1 * s_dir, 0.0, 0.0);
-            for a in 0..nv {
-                let col = r[a] * s_dir;
-                let mut block = Matrix3::zeros();
-                block.set_column(0, &col);
-                c.set_hessian(a, d, block);
+            if HESS {
+                for a in 0..nv {
+                    for b in a..nv {
+                        let mut block = g[a] * r[b].transpose();
+                        if a < 3 && b < 3 {
+                            block += k[a] * g[b].transpose();
+                            // Hess h = v Hess u + u Hess v + grad u grad v^T + grad v grad u^T.
+                            let (sa, sb) = (v_sign(a), v_sign(b));
+                            let mut hh = face.area_hessian[local[a]][local[b]] * v;
+                            if sa * sb != 0.0 {
+                                hh += hv * (sa * sb * u);
+                            }
+                            if sb != 0.0 {
+                                hh += gu[a] * (gv * sb).transpose();
+                            }
+                            if sa != 0.0 {
+                                hh += (gv * sa) * gu[b].transpose();
+                            }
+                            block += hh * c_h;
+                        } else if a < 3 {
+                            block += k[a] * g[b].transpose();
+                        }
+                        if angle.curved {
+                            block += angle.hessian[a][b] * c_alpha;
+                        }
+                        c.set_hessian(a, b, block);
+                    }
+                    let mut column = Matrix3::zeros();
+                    column.set_column(0, &(r[a] * s_dir));
+                    c.set_hessian(a, d, column);
+                }
+                let mut dd = Matrix3::zeros();
+                dd[(0, 0)] = 2.0 * h * f2 * s_dir * s_dir;
+                c.set_hessian(d, d, dd);
             }
-            let mut dd = Matrix3::zeros();
-            dd[(0, 0)] = 2.0 * h * f2 * s_dir * s_dir;
-            c.set_hessian(d, d, dd);
             c.len = nv + 1;
         }
         true
@@ -1077,13 +1103,13 @@ impl ReducedEnergy<9, 7> for MidedgeBending {
             }
             .to_dense()
         };
-        let Some(face) = Self::face_factors(x) else {
+        let Some(face) = Self::face_factors::<true>(x) else {
             return invalid(coordinates);
         };
         let mut q = SVector::<f64, 7>::zeros();
         let mut angle = EdgeAngle::new();
         for i in 0..3 {
-            if !self.edge_angle_derivatives(f, i, x, &mut angle) {
+            if !self.edge_angle_derivatives::<true>(f, i, x, &mut angle) {
                 return invalid(coordinates);
             }
             let Some(alpha) = self.checked_alpha(f, i, angle.theta, x) else {
@@ -1095,8 +1121,8 @@ impl ReducedEnergy<9, 7> for MidedgeBending {
             let c = &mut coordinates[i];
             let slots = [(i + 1) % 3, (i + 2) % 3, i, 3 + i];
             let nv = if angle.far { 4 } else { 3 };
-            for a in 0..nv {
-                c.slots[a] = slots[a] as u8;
+            for (a, &slot) in slots.iter().enumerate().take(nv) {
+                c.slots[a] = slot as u8;
                 if angle.curved {
                     c.gradient[a] = angle.gradient[a] * 0.5;
                     for b in a..nv {
@@ -1807,6 +1833,53 @@ mod tests {
             eprintln!(
                 "{formulation:?}: reduced map vs AD, worst relative error R = 3 {w3:.1e}, R = 7 {w7:.1e}"
             );
+            // The gradient-only map: the same q and gradients, bit for bit, on every kind of edge.
+            for f in 0..term.num_elements() {
+                let x = local(&term, &nodes, f);
+                let full = term.sparse_reduced_map(f, &x);
+                let jac = term.sparse_reduced_jacobian(f, &x);
+                assert_eq!(full.q, jac.q, "{formulation:?} face {f}");
+                for (a, b) in full.coordinates.iter().zip(&jac.coordinates) {
+                    assert_eq!(a.len, b.len, "{formulation:?} face {f}");
+                    assert_eq!(
+                        a.slots[..a.len],
+                        b.slots[..b.len],
+                        "{formulation:?} face {f}"
+                    );
+                    assert_eq!(
+                        a.gradient[..a.len],
+                        b.gradient[..b.len],
+                        "{formulation:?} face {f}"
+                    );
+                }
+            }
         }
+    }
+
+    #[test]
+    fn an_invalid_configuration_maps_to_nan_without_derivatives() {
+        let mesh = Grid::new([2, 2], [1.0, 1.0]).build().unwrap();
+        let term = MidedgeBending::new(&mesh, material(), MidedgeFormulation::Tan).unwrap();
+        let mut nodes = term.rest_nodes(mesh.positions());
+        // Beyond the tan bound on one director, then a collapsed face.
+        let d = term.director_node(0) as usize;
+        nodes[d].x = 0.49 * PI;
+        let faces = mesh.edges().faces()[0];
+        for map in [
+            term.sparse_reduced_map(faces[0] as usize, &local(&term, &nodes, faces[0] as usize)),
+            term.sparse_reduced_jacobian(
+                faces[0] as usize,
+                &local(&term, &nodes, faces[0] as usize),
+            ),
+        ] {
+            assert!(map.q.iter().all(|q| q.is_nan()));
+            assert!(map.coordinates.iter().all(|c| c.len == 0));
+        }
+        nodes[d].x = 0.0;
+        let v = mesh.triangles()[0];
+        nodes[v[1] as usize] = nodes[v[0] as usize];
+        let map = term.sparse_reduced_map(0, &local(&term, &nodes, 0));
+        assert!(map.q.iter().all(|q| q.is_nan()));
+        assert!(map.coordinates.iter().all(|c| c.len == 0));
     }
 }

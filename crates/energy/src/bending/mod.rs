@@ -90,7 +90,8 @@ fn face_areas(x: &[Vector3<f64>; 4]) -> (f64, f64) {
 pub use clamp::{ClampRest, ClampedEdges};
 pub use dihedral::{
     HingeHessian, atan2_smooth, dihedral_angle, dihedral_angle_derivatives,
-    dihedral_angle_derivatives_into, dihedral_angle_gradient, wrap_angle,
+    dihedral_angle_derivatives_into, dihedral_angle_derivatives_upper_into,
+    dihedral_angle_gradient, wrap_angle,
 };
 pub use hinge::{HingeBending, HingeRest};
 pub use midedge::{
