@@ -41,6 +41,14 @@ pub trait ElementEnergy<const N: usize>: Send + Sync {
     fn is_internal(&self) -> bool {
         true
     }
+
+    /// The local slots (bit `a` for slot `a` of [`ElementEnergy::element_vertices`]) whose node is a
+    /// scalar unknown held in `.x`: the energy never reads that node's `.y`, `.z`, in every element.
+    /// drape-forces then stores one Hessian row and column for the node instead of three. Default none;
+    /// [`MidedgeBending`](crate::MidedgeBending) declares its three director slots.
+    fn scalar_slots(&self) -> u32 {
+        0
+    }
 }
 
 /// Value, gradient and Hessian of one element, in its local vertex order.

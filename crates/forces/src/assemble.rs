@@ -476,6 +476,10 @@ macro_rules! element_local_energy {
             N
         }
 
+        fn scalar_slots(&self) -> u32 {
+            self.base.term.scalar_slots()
+        }
+
         fn element_vertices(&self, e: usize, out: &mut [u32]) {
             out.copy_from_slice(&self.base.term.element_vertices(e));
         }

@@ -77,6 +77,15 @@ pub trait Energy: Send + Sync {
     /// The number of vertices of every element's stencil.
     fn stencil_len(&self) -> usize;
 
+    /// The local slots whose node is a scalar unknown, as a bit mask over the stencil (bit `a` for slot
+    /// `a`): the term reads only `.x` of that node, so its derivatives in `.y`, `.z` are exactly zero. The
+    /// Hessian pattern stores one row and column for a node that every term naming it declares scalar
+    /// ([`HessianPattern`](crate::HessianPattern)). Forwarded from
+    /// [`ElementEnergy::scalar_slots`](drape_energy::ElementEnergy::scalar_slots); default none.
+    fn scalar_slots(&self) -> u32 {
+        0
+    }
+
     /// Writes the global vertex ids of element `e` into `out` (length [`Energy::stencil_len`]), in the
     /// order the element's kernel reads them.
     ///

@@ -416,6 +416,10 @@ where
         N
     }
 
+    fn scalar_slots(&self) -> u32 {
+        self.base.term.scalar_slots()
+    }
+
     fn element_vertices(&self, e: usize, out: &mut [u32]) {
         out.copy_from_slice(&self.base.term.element_vertices(e));
     }

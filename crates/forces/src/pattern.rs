@@ -38,9 +38,19 @@ pub const fn pairs_per_element(n: usize) -> usize {
 /// and then the rows `3J..=3J + c` of the diagonal block. Two consequences are used throughout:
 ///
 /// * the diagonal entry of every column is its **last** entry ([`SparseHessian::add_diagonal`]);
-/// * entry `(r, c)` of the `p`-th block of block column `J` (with `m_J` blocks) sits at
-///   `o + c s_J + c (c + 1) / 2 + r` with `o = col_ptr[3J] + 3p` and `s_J = 3 (m_J - 1)`. An element
-///   therefore keeps **one offset `o` per vertex pair** ([`ElementBlocks`]) and a refill never searches.
+/// * entry `(r, c)` of the `p`-th block of block column `J` sits at `o + c s_J + c (c + 1) / 2 + r` with
+///   `o = col_ptr[3J] + (the widths of the blocks above it)` and `s_J` the number of off-diagonal rows of
+///   each of `J`'s scalar columns (`3 (m_J - 1)` for `m_J` blocks of width 3). An element therefore keeps
+///   **one offset `o` per vertex pair** ([`ElementBlocks`]) and a refill never searches.
+///
+/// ## Scalar nodes
+/// A node that every term referencing it declares scalar ([`Energy::scalar_slots`]: the midedge
+/// directors, whose one unknown is `.x`) has **width 1**: it owns only row and column `3v`; its DOFs
+/// `3v + 1`, `3v + 2` have empty columns and appear in no row. Its blocks are `3 x 1`, `1 x 3` or
+/// `1 x 1`: at 256^2 cells StVK + midedge store 10.6 M instead of 24.6 M entries. The derivatives
+/// dropped are exactly zero (the energy does not read those components), and the DOFs they belong to
+/// carry no stiffness, so a solver must eliminate them (drape-integrate's `Model` pins them
+/// structurally). Every other node, and a node no element touches, has width 3.
 ///
 /// ## Construction
 /// From every term's stencils: a vertex-to-element table, then for each vertex `J` the sorted, deduplicated
@@ -50,8 +60,12 @@ pub const fn pairs_per_element(n: usize) -> usize {
 pub struct HessianPattern {
     id: u64,
     num_vertices: usize,
+    /// 1 (a scalar node) or 3, per node.
+    width: Vec<u8>,
     block_col_ptr: Vec<u32>,
     block_rows: Vec<u32>,
+    /// For each block, the offset of its first row within its block column.
+    block_row_off: Vec<u32>,
     col_ptr: Vec<u32>,
     row_idx: Vec<u32>,
 }
@@ -142,6 +156,22 @@ impl HessianPattern {
             let t = first.partition_point(|&f| f <= g as u64) - 1;
             (t, (g as u64 - first[t]) as usize)
         };
+        // Node widths: 1 where every stencil slot naming the node is scalar, else 3.
+        let mut scalar_refs = vec![0u8; num_vertices]; // bit 0: some slot scalar, bit 1: some not
+        for (term, flat) in terms.iter().zip(&stencils) {
+            let (len, mask) = (term.stencil_len(), term.scalar_slots());
+            for (i, &v) in flat.iter().enumerate() {
+                scalar_refs[v as usize] |= if mask >> (i % len.max(1)) & 1 == 1 {
+                    1
+                } else {
+                    2
+                };
+            }
+        }
+        let width: Vec<u8> = scalar_refs
+            .iter()
+            .map(|&r| if r == 1 { 1 } else { 3 })
+            .collect();
         // Block columns: the vertices I <= J of J's elements, sorted and deduplicated.
         let mut block_col_ptr = Vec::with_capacity(num_vertices + 1);
         block_col_ptr.push(0u32);
@@ -166,8 +196,18 @@ impl HessianPattern {
             block_col_ptr.push(block_rows.len() as u32);
         }
         // Scalar columns.
-        let blocks = block_rows.len() as u64;
-        let entries = 9 * blocks - 3 * num_vertices as u64;
+        let mut entries = 0u64;
+        let mut block_row_off = Vec::with_capacity(block_rows.len());
+        for j in 0..num_vertices {
+            let rows = &block_rows[block_col_ptr[j] as usize..block_col_ptr[j + 1] as usize];
+            let mut off = 0u32;
+            for &i in rows {
+                block_row_off.push(off);
+                off += width[i as usize] as u32;
+            }
+            let (wj, s) = (width[j] as u64, (off - width[j] as u32) as u64);
+            entries += wj * s + wj * (wj + 1) / 2;
+        }
         if entries >= u32::MAX as u64 {
             return Err(BuildError::PatternTooLarge { entries });
         }
@@ -180,18 +220,22 @@ impl HessianPattern {
                 .split_last()
                 .expect("the diagonal block is always present");
             for c in 0..3u32 {
-                for &i in off {
-                    row_idx.extend([3 * i, 3 * i + 1, 3 * i + 2]);
+                if c < width[j] as u32 {
+                    for &i in off {
+                        row_idx.extend((0..width[i as usize] as u32).map(|r| 3 * i + r));
+                    }
+                    row_idx.extend((0..=c).map(|r| 3 * diag + r));
                 }
-                row_idx.extend((0..=c).map(|r| 3 * diag + r));
                 col_ptr.push(row_idx.len() as u32);
             }
         }
         let pattern = HessianPattern {
             id: NEXT_PATTERN_ID.fetch_add(1, Ordering::Relaxed),
             num_vertices,
+            width,
             block_col_ptr,
             block_rows,
+            block_row_off,
             col_ptr,
             row_idx,
         };
@@ -226,14 +270,26 @@ impl HessianPattern {
             self.block_col_ptr[j as usize + 1] as usize,
         );
         let p = self.block_rows[s..e].binary_search(&i).ok()?;
-        Some(self.col_ptr[3 * j as usize] + 3 * p as u32)
+        Some(self.col_ptr[3 * j as usize] + self.block_row_off[s + p])
     }
 
-    /// `s_J = 3 (m_J - 1)`: the number of off-diagonal rows in each scalar column of block column `j`.
+    /// `s_J`: the number of off-diagonal rows in each scalar column of block column `j` (the widths of
+    /// its off-diagonal blocks summed).
     #[inline]
     fn stride(&self, j: u32) -> usize {
         let j = j as usize;
-        3 * (self.block_col_ptr[j + 1] - self.block_col_ptr[j] - 1) as usize
+        (self.col_ptr[3 * j + 1] - self.col_ptr[3 * j]) as usize - 1
+    }
+
+    /// The width of node `v`: 1 for a scalar node (one row and column, `3v`), else 3.
+    #[inline]
+    pub fn width(&self, v: usize) -> usize {
+        self.width[v] as usize
+    }
+
+    /// The number of scalar nodes (width 1).
+    pub fn num_scalar_nodes(&self) -> usize {
+        self.width.iter().filter(|&&w| w == 1).count()
     }
 
     /// The number of vertices `n` (the matrix is `3n x 3n`).
@@ -332,20 +388,36 @@ impl SparseHessian {
     }
 
     /// Adds `d[k]` to the diagonal entry `(k, k)`, `d.len() == 3n` (a lumped mass matrix over `dt^2`).
+    /// A DOF without a column (the `.y`, `.z` of a scalar node) takes no entry: its `d[k]` must be 0.
     ///
     /// # Panics
-    /// If `d.len() != 3n`.
+    /// If `d.len() != 3n`, or `d[k] != 0` for a DOF without a column.
     pub fn add_diagonal(&mut self, d: &[f64]) {
         assert_eq!(d.len(), self.dim(), "add_diagonal: one entry per DOF");
+        let cp = &self.pattern.col_ptr;
         for (k, &dk) in d.iter().enumerate() {
-            self.values[self.pattern.col_ptr[k + 1] as usize - 1] += dk;
+            if cp[k + 1] > cp[k] {
+                self.values[cp[k + 1] as usize - 1] += dk;
+            } else {
+                assert!(
+                    dk == 0.0,
+                    "add_diagonal: DOF {k} has no column (a scalar node's .y or .z)"
+                );
+            }
         }
     }
 
-    /// The diagonal, `3n` entries.
+    /// The diagonal, `3n` entries (0 for a DOF without a column).
     pub fn diagonal(&self) -> Vec<f64> {
+        let cp = &self.pattern.col_ptr;
         (0..self.dim())
-            .map(|k| self.values[self.pattern.col_ptr[k + 1] as usize - 1])
+            .map(|k| {
+                if cp[k + 1] > cp[k] {
+                    self.values[cp[k + 1] as usize - 1]
+                } else {
+                    0.0
+                }
+            })
             .collect()
     }
 
@@ -377,14 +449,19 @@ impl SparseHessian {
         }
     }
 
-    /// The 3 x 3 block `(i, j)` of the full symmetric matrix, or `None` outside the pattern.
+    /// The 3 x 3 block `(i, j)` of the full symmetric matrix, or `None` outside the pattern (a scalar
+    /// node's rows and columns beyond the first are zero).
     pub fn block(&self, i: usize, j: usize) -> Option<Matrix3<f64>> {
         let (lo, hi) = (i.min(j) as u32, i.max(j) as u32);
         let o = self.pattern.block_offset(lo, hi)? as usize;
         let s = self.pattern.stride(hi);
+        let (wr, wc) = (
+            self.pattern.width(lo as usize),
+            self.pattern.width(hi as usize),
+        );
         let mut b = Matrix3::zeros();
-        for c in 0..3 {
-            for r in 0..3 {
+        for c in 0..wc {
+            for r in 0..wr {
                 b[(r, c)] = if lo == hi && r > c {
                     self.values[o + r * s + r * (r + 1) / 2 + c]
                 } else {
@@ -508,7 +585,8 @@ impl HessianSink<'_> {
     /// order `vertices`) to the global matrix. Only the upper triangle is written: block `(a, b)` goes to
     /// global block `(v_a, v_b)` when `v_a < v_b`, its transpose `h[b][a]` when `v_a > v_b`; for a diagonal
     /// block only its upper triangle is read, and a pair with `v_a == v_b`, `a != b` (a stencil that names a
-    /// vertex twice) adds `h[a][b] + h[b][a]` to the diagonal block.
+    /// vertex twice) adds `h[a][b] + h[b][a]` to the diagonal block. Of a scalar node's rows and columns
+    /// only the first is read (the others are zero by [`Energy::scalar_slots`]'s contract).
     ///
     /// # Panics
     /// If `N` differs from the sink's stencil length (a programming error of an `Energy` implementation).
@@ -527,29 +605,48 @@ impl HessianSink<'_> {
                 let (va, vb) = (vertices[a], vertices[b]);
                 let o = offsets[k] as usize;
                 k += 1;
+                let width = &self.pattern.width;
                 if va != vb {
-                    let (j, block) = if va < vb {
-                        (vb, &h[a][b])
+                    let (i, j, block) = if va < vb {
+                        (va, vb, &h[a][b])
                     } else {
-                        (va, &h[b][a])
+                        (vb, va, &h[b][a])
                     };
                     let s = self.pattern.stride(j);
                     let col = [o, o + s + 1, o + 2 * s + 3];
-                    for c in 0..3 {
-                        let dst = &mut self.values[col[c]..col[c] + 3];
-                        dst[0] += block[(0, c)];
-                        dst[1] += block[(1, c)];
-                        dst[2] += block[(2, c)];
+                    match (width[i as usize], width[j as usize]) {
+                        (3, 3) => {
+                            for c in 0..3 {
+                                let dst = &mut self.values[col[c]..col[c] + 3];
+                                dst[0] += block[(0, c)];
+                                dst[1] += block[(1, c)];
+                                dst[2] += block[(2, c)];
+                            }
+                        }
+                        (3, _) => {
+                            let dst = &mut self.values[o..o + 3];
+                            dst[0] += block[(0, 0)];
+                            dst[1] += block[(1, 0)];
+                            dst[2] += block[(2, 0)];
+                        }
+                        (_, 3) => {
+                            for c in 0..3 {
+                                self.values[col[c]] += block[(0, c)];
+                            }
+                        }
+                        _ => self.values[o] += block[(0, 0)],
                     }
                 } else {
                     let s = self.pattern.stride(va);
                     let block = if a == b { h[a][a] } else { h[a][b] + h[b][a] };
                     self.values[o] += block[(0, 0)];
-                    self.values[o + s + 1] += block[(0, 1)];
-                    self.values[o + s + 2] += block[(1, 1)];
-                    self.values[o + 2 * s + 3] += block[(0, 2)];
-                    self.values[o + 2 * s + 4] += block[(1, 2)];
-                    self.values[o + 2 * s + 5] += block[(2, 2)];
+                    if width[va as usize] == 3 {
+                        self.values[o + s + 1] += block[(0, 1)];
+                        self.values[o + s + 2] += block[(1, 1)];
+                        self.values[o + 2 * s + 3] += block[(0, 2)];
+                        self.values[o + 2 * s + 4] += block[(1, 2)];
+                        self.values[o + 2 * s + 5] += block[(2, 2)];
+                    }
                 }
             }
         }

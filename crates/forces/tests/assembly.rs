@@ -7,10 +7,12 @@ use std::sync::Arc;
 
 use common::*;
 use drape_energy::{
-    ElementEnergy, Gravity, HingeBending, PlaneStress, RestFrame, STANDARD_GRAVITY, Scalar,
-    SpringEnergy, StvkMembrane, lumped_masses,
+    ElementEnergy, Gravity, HingeBending, MidedgeBending, MidedgeFormulation, PlaneStress,
+    RestFrame, STANDARD_GRAVITY, Scalar, SpringEnergy, StvkMembrane, lumped_masses,
 };
-use drape_forces::{Ad, Energy, Hand, OneRingFd, Potential, Projection, ReducedAd};
+use drape_forces::{
+    Ad, Energy, Hand, OneRingFd, Potential, Projection, ReducedAd, SparseReducedAd,
+};
 use drape_mesh::TriMesh;
 use nalgebra::{DMatrix, DVector, Vector3};
 use rand::{Rng, SeedableRng};
@@ -312,4 +314,102 @@ fn elements_that_name_a_vertex_twice_are_assembled_correctly() {
         let fd = (f(&yp) - f(&ym)) / (2.0 * h);
         assert!((fd - grad[i]).abs() <= 1e-8 * grad.amax(), "dof {i}");
     }
+}
+
+/// A midedge shell's director nodes are scalar: one row and column each in the pattern, and the compact
+/// Hessian is still exactly the sum of the dense element Hessians (whose director `.y`, `.z` rows are
+/// zero), with every accessor consistent with it.
+#[test]
+fn director_nodes_have_one_row_and_the_compact_hessian_is_the_dense_sum() {
+    let mesh = grid(4);
+    let (nv, ne) = (mesh.num_vertices(), mesh.edges().len());
+    let x = deformed(&mesh, 36);
+    let midedge = Arc::new(MidedgeBending::new(&mesh, cloth(), MidedgeFormulation::Tan).unwrap());
+    let mut nodes = midedge.rest_nodes(&x);
+    let mut rng = ChaCha8Rng::seed_from_u64(37);
+    for p in nodes.iter_mut().skip(nv) {
+        p.x = rng.random_range(-0.1..0.1);
+    }
+    let terms = || -> Vec<Box<dyn Energy>> {
+        let stvk = Arc::new(StvkMembrane::new(&mesh, cloth(), RestFrame::Flattened).unwrap());
+        vec![
+            Box::new(ReducedAd::<_, 3, 6>::new(stvk)),
+            Box::new(SparseReducedAd::<_, 9, 3>::new(Arc::clone(&midedge))),
+            Box::new(OneRingFd::new(Arc::clone(&midedge), &nodes).unwrap()),
+        ]
+    };
+    let (_, _, hess) = dense_sum(&terms(), &nodes);
+    let mut p = Potential::new(nodes.len(), terms()).unwrap();
+    let pat = p.pattern();
+    assert_eq!(pat.num_scalar_nodes(), ne);
+    let (cp, ri) = (pat.col_ptr().to_vec(), pat.row_idx().to_vec());
+    for v in 0..nodes.len() {
+        let scalar = v >= nv;
+        assert_eq!(pat.width(v), if scalar { 1 } else { 3 }, "node {v}");
+        for c in 1..3 {
+            let k = 3 * v + c;
+            assert_eq!(
+                cp[k + 1] == cp[k],
+                scalar,
+                "column {k} empty iff a director's .y/.z"
+            );
+        }
+    }
+    for j in 0..pat.dim() {
+        let rows = &ri[cp[j] as usize..cp[j + 1] as usize];
+        assert!(rows.windows(2).all(|w| w[0] < w[1]), "column {j} sorted");
+        assert!(rows.iter().all(|&r| r as usize / 3 < nv || r % 3 == 0));
+        if let Some(&last) = rows.last() {
+            assert_eq!(last as usize, j, "diagonal last in column {j}");
+        }
+    }
+    // Off-diagonal blocks of width 3 x 3, 3 x 1 (or 1 x 3) and 1 x 1, diagonal blocks upper.
+    let expected: usize = (0..nodes.len())
+        .map(|j| {
+            let col = pat.block_column(j);
+            let wj = pat.width(j);
+            let off: usize = col[..col.len() - 1]
+                .iter()
+                .map(|&i| pat.width(i as usize))
+                .sum();
+            wj * off + wj * (wj + 1) / 2
+        })
+        .sum();
+    assert_eq!(pat.nnz(), expected);
+    assert!(pat.nnz() < 9 * pat.num_blocks() - 3 * nodes.len());
+    let ev = p.gradient_hessian(&nodes, Projection::None).unwrap();
+    let h = ev.hessian.clone();
+    let dense = h.to_dense();
+    let err = (&dense - &hess).amax() / hess.amax();
+    assert!(err <= 1e-14, "Hessian {err:.2e}");
+    let n = h.dim();
+    let v: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+    let mut y = vec![0.0; n];
+    h.mul_vec(&v, &mut y);
+    assert!(rel(&y, (&dense * DVector::from_vec(v)).as_slice()) <= 1e-14);
+    let diag = h.diagonal();
+    assert!((0..n).all(|k| diag[k] == dense[(k, k)]));
+    let d0 = nv; // the first director node
+    let b = h
+        .block(0, d0)
+        .or_else(|| (0..nv).find_map(|i| h.block(i, d0)));
+    let b = b.expect("a director couples to a vertex");
+    assert!(b.fixed_view::<3, 2>(0, 1).iter().all(|&c| c == 0.0));
+    for (i, j) in [(d0, d0), (d0 + 1, d0 + 1)] {
+        let b = h.block(i, j).expect("diagonal");
+        assert_eq!(b[(0, 0)], dense[(3 * i, 3 * j)]);
+        assert_eq!(b.iter().filter(|&&c| c != 0.0).count(), 1);
+    }
+    // A mass on a director's missing DOF is refused; zeros there are fine.
+    let mut m = h.clone();
+    let mut d = vec![1.0; n];
+    for v in nv..nodes.len() {
+        d[3 * v + 1] = 0.0;
+        d[3 * v + 2] = 0.0;
+    }
+    m.add_diagonal(&d);
+    assert_eq!(m.diagonal()[3 * d0 + 1], 0.0);
+    d[3 * d0 + 1] = 1.0;
+    let refused = std::panic::catch_unwind(move || m.add_diagonal(&d));
+    assert!(refused.is_err());
 }

@@ -93,6 +93,11 @@ impl ReducedSystem {
                 full_col_ptr[full_col as usize] as usize,
                 full_col_ptr[full_col as usize + 1] as usize,
             );
+            // Only a scalar node's unused DOFs have no column, and `Model` pins them structurally.
+            debug_assert!(
+                b > a,
+                "free DOF {full_col} has no column in the Hessian pattern"
+            );
             for k in a..b {
                 let r = reduced[full_row_idx[k] as usize];
                 if r != u32::MAX {

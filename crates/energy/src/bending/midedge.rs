@@ -653,6 +653,11 @@ impl ElementEnergy<9> for MidedgeBending {
 
     /// A clamped edge's rest normal and a symmetry plane are fixed in the world frame: rotating the sheet
     /// changes the energy.
+    /// The director slots 6, 7, 8: a director node's one unknown is its `.x`.
+    fn scalar_slots(&self) -> u32 {
+        0b111 << 6
+    }
+
     fn is_internal(&self) -> bool {
         self.clamped.is_empty() && self.symmetric.is_empty()
     }
