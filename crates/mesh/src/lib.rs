@@ -25,9 +25,9 @@
 //! each generator states its numbering as a formula and a test checks it.
 //!
 //! **I/O that other tools read** ([`io`]). A strict OBJ reader that keeps the file's vertex order and
-//! names the line of every error (tobj does neither); OBJ out, VTU (XML, version 1.0, uncompressed ASCII
-//! with round-tripping float formatting) and PVD out, each validated first and then written to a temporary
-//! file and renamed, so a crash or a full disk never leaves a half-written file under the final name.
+//! names the line of every error (tobj does neither); OBJ out, VTU (XML, version 1.0: raw little-endian
+//! binary by default, zlib-compressed binary, or ASCII with round-tripping float formatting, all exact) and
+//! PVD out, each validated first and then written to a temporary file and renamed, so a crash or a full disk never leaves a half-written file under the final name.
 //! `docs/mesh.md` gathers the conventions, numberings and formats in one place.
 
 mod csr;

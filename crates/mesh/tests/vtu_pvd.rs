@@ -1,20 +1,25 @@
-//! VTU frames and PVD series, read back with a tiny test-only XML reader: counts, exact values,
+//! VTU frames and PVD series, read back with a tiny test-only reader of the XML and of the appended
+//! binary layout: counts, exact values in every format, offsets, byte counts and zlib block headers,
 //! validation errors naming the field, PVD listing exactly the finished frames.
 
 mod common;
 
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::Path;
 
 use common::{listing, scratch_dir};
-use drape_mesh::io::{Field, PvdIndex, VtuFrame, WriteError};
+use drape_mesh::io::{Field, PvdIndex, VtuFormat, VtuFrame, WriteError, ZLIB_BLOCK_SIZE};
 use drape_mesh::{Grid, TriMesh};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+const FORMATS: [VtuFormat; 3] = [VtuFormat::Ascii, VtuFormat::Binary, VtuFormat::BinaryZlib];
+
 // ---------------------------------------------------------------------------------------------------
-// A minimal reader for the XML we write: tags, attributes and DataArray contents.
+// A minimal reader for the files we write: tags, attributes, and each DataArray's values, decoded from
+// its text or from its bytes in <AppendedData encoding="raw">.
 
 /// The attributes of a tag's text `<Name a="1" b="2">`.
 fn attributes(tag: &str) -> HashMap<String, String> {
@@ -39,21 +44,146 @@ fn tag(xml: &str, name: &str) -> HashMap<String, String> {
     attributes(&xml[start..end])
 }
 
+/// A VTU file split into its XML text and its appended bytes (empty for an ASCII file).
+struct VtuFile {
+    xml: String,
+    /// The bytes after the `_` of `<AppendedData>`, up to the newline before `</AppendedData>`.
+    appended: Vec<u8>,
+    /// What follows the appended bytes.
+    tail: String,
+}
+
+fn read_vtu(path: &Path) -> VtuFile {
+    let bytes = std::fs::read(path).unwrap();
+    let open = b"<AppendedData encoding=\"raw\">\n   _";
+    match bytes.windows(open.len()).position(|w| w == open) {
+        None => VtuFile {
+            xml: String::from_utf8(bytes).expect("an ASCII file is text"),
+            appended: Vec::new(),
+            tail: String::new(),
+        },
+        Some(at) => {
+            let start = at + open.len();
+            let close = b"\n  </AppendedData>\n</VTKFile>\n";
+            assert!(
+                bytes.ends_with(close),
+                "the file ends with the appended data's closing tags"
+            );
+            VtuFile {
+                xml: String::from_utf8(bytes[..at].to_vec()).expect("the XML part is text"),
+                appended: bytes[start..bytes.len() - close.len()].to_vec(),
+                tail: String::from_utf8(bytes[bytes.len() - close.len()..].to_vec()).unwrap(),
+            }
+        }
+    }
+}
+
+/// The values of an array, in its declared type.
+#[derive(Debug, PartialEq)]
+enum Values {
+    Float64(Vec<f64>),
+    Int64(Vec<i64>),
+    UInt8(Vec<u8>),
+}
+
 #[derive(Debug)]
 struct Array {
     section: String,
     attrs: HashMap<String, String>,
-    tokens: Vec<String>,
+    /// The little-endian bytes of the values (decoded from the text for an ASCII array).
+    bytes: Vec<u8>,
+    /// For an appended array, its bytes in the appended section: header(s) and data.
+    encoded: Option<(usize, usize)>,
+}
+
+impl Array {
+    fn values(&self) -> Values {
+        match self.attrs["type"].as_str() {
+            "Float64" => Values::Float64(
+                self.bytes
+                    .chunks_exact(8)
+                    .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                    .collect(),
+            ),
+            "Int64" => Values::Int64(
+                self.bytes
+                    .chunks_exact(8)
+                    .map(|c| i64::from_le_bytes(c.try_into().unwrap()))
+                    .collect(),
+            ),
+            "UInt8" => Values::UInt8(self.bytes.clone()),
+            other => panic!("unexpected type {other}"),
+        }
+    }
+
+    fn floats(&self) -> Vec<f64> {
+        match self.values() {
+            Values::Float64(v) => v,
+            other => panic!("{} is not Float64: {other:?}", self.attrs["Name"]),
+        }
+    }
+
+    fn ints(&self) -> Vec<i64> {
+        match self.values() {
+            Values::Int64(v) => v,
+            other => panic!("{} is not Int64: {other:?}", self.attrs["Name"]),
+        }
+    }
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap())
+}
+
+/// The text of an ASCII array as little-endian bytes of its type.
+fn ascii_bytes(ty: &str, text: &str) -> Vec<u8> {
+    let tokens = text.split_ascii_whitespace();
+    match ty {
+        "Float64" => tokens
+            .flat_map(|t| t.parse::<f64>().unwrap().to_le_bytes())
+            .collect(),
+        "Int64" => tokens
+            .flat_map(|t| t.parse::<i64>().unwrap().to_le_bytes())
+            .collect(),
+        "UInt8" => tokens.map(|t| t.parse::<u8>().unwrap()).collect(),
+        other => panic!("unexpected type {other}"),
+    }
+}
+
+/// An appended array at `offset`: its decoded bytes and the number of bytes it takes, read as a raw
+/// `UInt64` byte count and data, or as VTK's zlib block header and blocks.
+fn appended_bytes(appended: &[u8], offset: usize, zlib: bool) -> (Vec<u8>, usize) {
+    if !zlib {
+        let len = u64_at(appended, offset) as usize;
+        return (appended[offset + 8..offset + 8 + len].to_vec(), 8 + len);
+    }
+    let blocks = u64_at(appended, offset) as usize;
+    let header: Vec<usize> = (0..3 + blocks)
+        .map(|k| u64_at(appended, offset + 8 * k) as usize)
+        .collect();
+    let mut at = offset + 8 * header.len();
+    let mut out = Vec::new();
+    for &size in &header[3..] {
+        let mut block = Vec::new();
+        flate2::read::ZlibDecoder::new(&appended[at..at + size])
+            .read_to_end(&mut block)
+            .unwrap();
+        out.extend(block);
+        at += size;
+    }
+    (out, at - offset)
 }
 
 /// Every DataArray with the section (Points, Cells, PointData, CellData) it sits in.
-fn data_arrays(xml: &str) -> Vec<Array> {
+fn data_arrays(file: &VtuFile) -> Vec<Array> {
+    let xml = &file.xml;
+    let zlib =
+        tag(xml, "VTKFile").get("compressor").map(String::as_str) == Some("vtkZLibDataCompressor");
     let mut out = Vec::new();
     let mut pos = 0;
     while let Some(off) = xml[pos..].find("<DataArray ") {
         let start = pos + off;
         let head_end = start + xml[start..].find('>').unwrap();
-        let body_end = head_end + xml[head_end..].find("</DataArray>").unwrap();
         let before = &xml[..start];
         let section = ["Points", "Cells", "PointData", "CellData"]
             .iter()
@@ -62,15 +192,34 @@ fn data_arrays(xml: &str) -> Vec<Array> {
             .unwrap()
             .1
             .to_string();
+        let attrs = attributes(&xml[start..head_end]);
+        let (bytes, encoded) = match attrs["format"].as_str() {
+            "ascii" => {
+                let body_end = head_end + xml[head_end..].find("</DataArray>").unwrap();
+                pos = body_end;
+                (
+                    ascii_bytes(&attrs["type"], &xml[head_end + 1..body_end]),
+                    None,
+                )
+            }
+            "appended" => {
+                assert!(
+                    xml[..head_end].ends_with('/'),
+                    "an appended array is an empty tag"
+                );
+                pos = head_end;
+                let offset: usize = attrs["offset"].parse().unwrap();
+                let (bytes, len) = appended_bytes(&file.appended, offset, zlib);
+                (bytes, Some((offset, len)))
+            }
+            other => panic!("unexpected format {other}"),
+        };
         out.push(Array {
             section,
-            attrs: attributes(&xml[start..head_end]),
-            tokens: xml[head_end + 1..body_end]
-                .split_ascii_whitespace()
-                .map(String::from)
-                .collect(),
+            attrs,
+            bytes,
+            encoded,
         });
-        pos = body_end;
     }
     out
 }
@@ -80,10 +229,6 @@ fn find<'a>(arrays: &'a [Array], section: &str, name: &str) -> &'a Array {
         .iter()
         .find(|a| a.section == section && a.attrs["Name"] == name)
         .unwrap_or_else(|| panic!("no {section}/{name}"))
-}
-
-fn floats(a: &Array) -> Vec<f64> {
-    a.tokens.iter().map(|t| t.parse().unwrap()).collect()
 }
 
 fn assert_bits(what: &str, got: &[f64], expected: impl IntoIterator<Item = f64>) {
@@ -160,85 +305,294 @@ fn frame(s: &Sample) -> VtuFrame<'_> {
 // ---------------------------------------------------------------------------------------------------
 // VTU.
 
+/// Doubles a lossy writer would change: signed zero, the smallest subnormal, the extremes, values
+/// with no short decimal form; cycled to `len` entries.
+fn awkward(len: usize) -> Vec<f64> {
+    let values = [
+        -0.0,
+        0.0,
+        f64::from_bits(1),
+        -f64::MIN_POSITIVE,
+        f64::MAX,
+        f64::MIN,
+        0.1,
+        1.0 / 3.0,
+        -2.0f64.sqrt(),
+        std::f64::consts::PI * 1e-300,
+        6.02214076e23,
+        1.0 + f64::EPSILON,
+    ];
+    values.iter().copied().cycle().take(len).collect()
+}
+
+/// Writes `frame` in `format` to `dir/NAME.vtu` and reads it back.
+fn write_and_read(dir: &Path, frame: VtuFrame<'_>, format: VtuFormat) -> (VtuFile, Vec<Array>) {
+    let path = dir.join(format!("{}.vtu", format.name()));
+    frame.format(format).write(&path).unwrap();
+    let file = read_vtu(&path);
+    let arrays = data_arrays(&file);
+    (file, arrays)
+}
+
 #[test]
-fn vtu_header_counts_cells_and_values_round_trip_exactly() {
+fn vtu_header_counts_cells_and_values_round_trip_exactly_in_every_format() {
     let dir = scratch_dir("vtu_round_trip");
     let s = sample(1);
-    let path = dir.join("frame.vtu");
-    frame(&s).write(&path).unwrap();
-    let xml = std::fs::read_to_string(&path).unwrap();
+    let odd = awkward(s.mesh.num_triangles());
+    for format in FORMATS {
+        let (file, arrays) = write_and_read(
+            &dir,
+            frame(&s).cell_field(Field::scalar("awkward", &odd)),
+            format,
+        );
+        let xml = &file.xml;
+        let head = tag(xml, "VTKFile");
+        assert_eq!(head["type"], "UnstructuredGrid");
+        assert_eq!(head["version"], "1.0");
+        assert_eq!(head["byte_order"], "LittleEndian");
+        assert_eq!(head["header_type"], "UInt64");
+        assert_eq!(
+            head.get("compressor").map(String::as_str),
+            (format == VtuFormat::BinaryZlib).then_some("vtkZLibDataCompressor"),
+            "{format:?}"
+        );
+        let piece = tag(xml, "Piece");
+        let (n, m) = (s.mesh.num_vertices(), s.mesh.num_triangles());
+        assert_eq!(piece["NumberOfPoints"], n.to_string());
+        assert_eq!(piece["NumberOfCells"], m.to_string());
 
-    let file = tag(&xml, "VTKFile");
-    assert_eq!(file["type"], "UnstructuredGrid");
-    assert_eq!(file["version"], "1.0");
-    assert_eq!(file["byte_order"], "LittleEndian");
-    assert_eq!(file["header_type"], "UInt64");
-    let piece = tag(&xml, "Piece");
-    let (n, m) = (s.mesh.num_vertices(), s.mesh.num_triangles());
-    assert_eq!(piece["NumberOfPoints"], n.to_string());
-    assert_eq!(piece["NumberOfCells"], m.to_string());
+        assert_eq!(
+            arrays.len(),
+            1 + 3 + 3 + 3,
+            "points, 3 cell arrays, 6 fields"
+        );
+        let expected_format = match format {
+            VtuFormat::Ascii => "ascii",
+            _ => "appended",
+        };
+        for a in &arrays {
+            assert_eq!(a.attrs["format"], expected_format, "{format:?}");
+        }
+        assert_eq!(file.appended.is_empty(), format == VtuFormat::Ascii);
 
-    let arrays = data_arrays(&xml);
-    assert_eq!(
-        arrays.len(),
-        1 + 3 + 3 + 2,
-        "points, 3 cell arrays, 5 fields"
-    );
-    for a in &arrays {
-        assert_eq!(a.attrs["format"], "ascii");
-    }
-    let points = find(&arrays, "Points", "Points");
-    assert_eq!(points.attrs["NumberOfComponents"], "3");
-    assert_eq!(points.attrs["type"], "Float64");
-    assert_bits("points", &floats(points), flat(&s.x));
+        let points = find(&arrays, "Points", "Points");
+        assert_eq!(points.attrs["NumberOfComponents"], "3");
+        assert_eq!(points.attrs["type"], "Float64");
+        assert_bits("points", &points.floats(), flat(&s.x));
 
-    let conn = find(&arrays, "Cells", "connectivity");
-    let ids: Vec<u32> = conn.tokens.iter().map(|t| t.parse().unwrap()).collect();
-    assert_eq!(
-        ids,
-        s.mesh
+        let conn = find(&arrays, "Cells", "connectivity");
+        assert_eq!(conn.attrs["type"], "Int64");
+        let corners: Vec<i64> = s
+            .mesh
             .triangles()
             .iter()
             .flatten()
-            .copied()
-            .collect::<Vec<_>>()
-    );
-    let offsets = find(&arrays, "Cells", "offsets");
-    let offsets: Vec<usize> = offsets.tokens.iter().map(|t| t.parse().unwrap()).collect();
-    assert_eq!(offsets, (1..=m).map(|t| 3 * t).collect::<Vec<_>>());
-    let types = find(&arrays, "Cells", "types");
-    assert_eq!(types.attrs["type"], "UInt8");
-    assert!(types.tokens.len() == m && types.tokens.iter().all(|t| t == "5"));
+            .map(|&i| i64::from(i))
+            .collect();
+        assert_eq!(conn.ints(), corners, "{format:?}");
+        let offsets = find(&arrays, "Cells", "offsets");
+        assert_eq!(offsets.attrs["type"], "Int64");
+        assert_eq!(
+            offsets.ints(),
+            (1..=m as i64).map(|t| 3 * t).collect::<Vec<_>>()
+        );
+        let types = find(&arrays, "Cells", "types");
+        assert_eq!(types.attrs["type"], "UInt8");
+        assert_eq!(types.values(), Values::UInt8(vec![5; m]));
 
-    for (name, values) in [("displacement", &s.u), ("velocity", &s.v), ("force", &s.f)] {
-        let a = find(&arrays, "PointData", name);
-        assert_eq!(a.attrs["NumberOfComponents"], "3");
-        assert_bits(name, &floats(a), flat(values));
+        for (name, values) in [("displacement", &s.u), ("velocity", &s.v), ("force", &s.f)] {
+            let a = find(&arrays, "PointData", name);
+            assert_eq!(a.attrs["NumberOfComponents"], "3");
+            assert_bits(name, &a.floats(), flat(values));
+        }
+        let area = find(&arrays, "CellData", "area");
+        assert!(
+            !area.attrs.contains_key("NumberOfComponents"),
+            "scalars default to 1"
+        );
+        assert_bits("area", &area.floats(), s.area.iter().copied());
+        assert_bits(
+            "normal",
+            &find(&arrays, "CellData", "normal").floats(),
+            flat(&s.normal),
+        );
+        assert_bits(
+            "awkward",
+            &find(&arrays, "CellData", "awkward").floats(),
+            odd.iter().copied(),
+        );
     }
-    let area = find(&arrays, "CellData", "area");
-    assert!(
-        !area.attrs.contains_key("NumberOfComponents"),
-        "scalars default to 1"
+    assert_eq!(
+        listing(&dir),
+        ["ascii.vtu", "binary-zlib.vtu", "binary.vtu"]
     );
-    assert_bits("area", &floats(area), s.area.iter().copied());
-    assert_bits(
-        "normal",
-        &floats(find(&arrays, "CellData", "normal")),
-        flat(&s.normal),
+}
+
+#[test]
+fn vtu_formats_share_the_xml_apart_from_the_format_attributes() {
+    let dir = scratch_dir("vtu_same_xml");
+    let s = sample(9);
+    let (ascii, _) = write_and_read(&dir, frame(&s), VtuFormat::Ascii);
+    // The ASCII file with each array's text removed and `format="ascii">` made an empty tag.
+    let mut skeleton = String::new();
+    let mut rest = ascii.xml.as_str();
+    while let Some(at) = rest.find(r#" format="ascii">"#) {
+        skeleton.push_str(&rest[..at]);
+        skeleton.push_str(" format=\"appended\"/>\n");
+        let end = rest.find("</DataArray>\n").unwrap();
+        rest = &rest[end + "</DataArray>\n".len()..];
+    }
+    skeleton.push_str(rest);
+    for format in [VtuFormat::Binary, VtuFormat::BinaryZlib] {
+        let (file, _) = write_and_read(&dir, frame(&s), format);
+        let mut xml = file
+            .xml
+            .replace(r#" compressor="vtkZLibDataCompressor""#, "");
+        while let Some(at) = xml.find(" offset=\"") {
+            let end = at + xml[at..].find("\"/>").unwrap() + 1;
+            xml.replace_range(at..end, "");
+        }
+        let xml = xml
+            .strip_suffix("  ")
+            .expect("<AppendedData> indented by two spaces");
+        let expected = skeleton.trim_end_matches("</VTKFile>\n");
+        assert_eq!(xml, expected, "{format:?}");
+        assert_eq!(file.tail, "\n  </AppendedData>\n</VTKFile>\n");
+    }
+}
+
+#[test]
+fn vtu_binary_arrays_are_uint64_byte_counts_then_values_at_ascending_unpadded_offsets() {
+    let dir = scratch_dir("vtu_binary_layout");
+    let s = sample(10);
+    let (file, arrays) = write_and_read(&dir, frame(&s), VtuFormat::Binary);
+    let (n, m) = (s.mesh.num_vertices(), s.mesh.num_triangles());
+    // The order of the file: point fields, cell fields, points, cells.
+    let expected: Vec<(&str, usize)> = vec![
+        ("displacement", 24 * n),
+        ("velocity", 24 * n),
+        ("force", 24 * n),
+        ("area", 8 * m),
+        ("normal", 24 * m),
+        ("Points", 24 * n),
+        ("connectivity", 24 * m),
+        ("offsets", 8 * m),
+        ("types", m),
+    ];
+    let mut offset = 0;
+    for (a, (name, len)) in arrays.iter().zip(&expected) {
+        assert_eq!(a.attrs["Name"], *name);
+        assert_eq!(
+            a.encoded,
+            Some((offset, 8 + len)),
+            "{name}: offset and size"
+        );
+        assert_eq!(
+            u64_at(&file.appended, offset),
+            *len as u64,
+            "{name}: the UInt64 byte count"
+        );
+        assert_eq!(a.bytes.len(), *len);
+        offset += 8 + len;
+    }
+    assert_eq!(
+        file.appended.len(),
+        offset,
+        "no padding, nothing after the last array"
     );
-    assert_eq!(listing(&dir), ["frame.vtu"]);
+    // The raw values are the little-endian bits of the input.
+    let x: Vec<u8> = flat(&s.x).iter().flat_map(|v| v.to_le_bytes()).collect();
+    assert_eq!(find(&arrays, "Points", "Points").bytes, x);
+}
+
+#[test]
+fn vtu_zlib_arrays_carry_vtk_block_headers_and_decompress_to_the_raw_bytes() {
+    let dir = scratch_dir("vtu_zlib_layout");
+    // 64 x 32 cells: 2145 points (51480 bytes per vector array: one full block and a partial one) and
+    // 4096 triangles (a scalar cell field of exactly one full block).
+    let mesh = Grid::new([64, 32], [2.0, 1.0]).build().unwrap();
+    let (n, m) = (mesh.num_vertices(), mesh.num_triangles());
+    assert_eq!((n, m), (2145, 4096));
+    let x: Vec<Vector3<f64>> = mesh
+        .positions()
+        .iter()
+        .map(|p| p + Vector3::new(0.0, 0.0, (5.0 * p.x).sin() * 1e-2))
+        .collect();
+    let ids: Vec<f64> = (0..m).map(|t| t as f64).collect();
+    let frame = VtuFrame::from_mesh(&mesh, &x).cell_field(Field::scalar("id", &ids));
+    let (_, raw) = write_and_read(&dir, frame.clone(), VtuFormat::Binary);
+    let (zfile, zlib) = write_and_read(&dir, frame, VtuFormat::BinaryZlib);
+    let block = ZLIB_BLOCK_SIZE;
+    assert_eq!(block, 32768, "VTK's default block size");
+    let mut offset = 0;
+    for (z, r) in zlib.iter().zip(&raw) {
+        let name = &z.attrs["Name"];
+        assert_eq!(z.bytes, r.bytes, "{name}: the same bytes as the raw file");
+        let len = r.bytes.len();
+        let (at, size) = z.encoded.unwrap();
+        assert_eq!(at, offset, "{name}: ascending unpadded offsets");
+        let header: Vec<usize> = (0..3)
+            .map(|k| u64_at(&zfile.appended, at + 8 * k) as usize)
+            .collect();
+        let blocks = len.div_ceil(block);
+        assert_eq!(
+            header,
+            [blocks, block, len % block],
+            "{name}: [blocks, block size, last block]"
+        );
+        let sizes: Vec<usize> = (0..blocks)
+            .map(|k| u64_at(&zfile.appended, at + 8 * (3 + k)) as usize)
+            .collect();
+        assert_eq!(
+            size,
+            8 * (3 + blocks) + sizes.iter().sum::<usize>(),
+            "{name}: header + blocks"
+        );
+        // Each block is a zlib stream of its own holding `block` bytes (the last one may be shorter).
+        let mut start = at + 8 * (3 + blocks);
+        for (k, &c) in sizes.iter().enumerate() {
+            let mut out = Vec::new();
+            flate2::read::ZlibDecoder::new(&zfile.appended[start..start + c])
+                .read_to_end(&mut out)
+                .unwrap();
+            let expected = if k + 1 < blocks || len % block == 0 {
+                block
+            } else {
+                len % block
+            };
+            assert_eq!(
+                out,
+                r.bytes[k * block..k * block + expected],
+                "{name} block {k}"
+            );
+            start += c;
+        }
+        offset += size;
+    }
+    assert_eq!(zfile.appended.len(), offset);
+    let id = find(&zlib, "CellData", "id");
+    assert_eq!(
+        u64_at(&zfile.appended, id.encoded.unwrap().0 + 16),
+        0,
+        "a full last block is 0"
+    );
+    let points = find(&zlib, "Points", "Points");
+    assert_eq!(
+        u64_at(&zfile.appended, points.encoded.unwrap().0),
+        2,
+        "51480 bytes: two blocks"
+    );
 }
 
 #[test]
 fn vtu_without_fields_has_no_data_sections() {
     let dir = scratch_dir("vtu_bare");
     let s = sample(2);
-    VtuFrame::from_mesh(&s.mesh, &s.x)
-        .write(dir.join("bare.vtu"))
-        .unwrap();
-    let xml = std::fs::read_to_string(dir.join("bare.vtu")).unwrap();
-    assert!(!xml.contains("<PointData") && !xml.contains("<CellData"));
-    assert_eq!(data_arrays(&xml).len(), 4);
+    for format in FORMATS {
+        let (file, arrays) = write_and_read(&dir, VtuFrame::from_mesh(&s.mesh, &s.x), format);
+        assert!(!file.xml.contains("<PointData") && !file.xml.contains("<CellData"));
+        assert_eq!(arrays.len(), 4);
+    }
 }
 
 #[test]
@@ -286,42 +640,45 @@ fn vtu_rejects_fields_of_the_wrong_length_naming_them() {
 }
 
 #[test]
-fn vtu_refuses_non_finite_values_naming_field_and_index() {
+fn vtu_refuses_non_finite_values_naming_field_and_index_in_every_format() {
     let dir = scratch_dir("vtu_non_finite");
     let path = dir.join("f.vtu");
     std::fs::write(&path, b"previous frame").unwrap();
-    let mut s = sample(4);
-    s.v[7].z = f64::NAN;
-    let e = frame(&s).write(&path).unwrap_err();
-    match &e {
-        WriteError::NonFinite {
-            field,
-            index,
-            value,
-            ..
-        } => {
-            assert_eq!((field.as_str(), *index), ("velocity", 7));
-            assert!(value[2].is_nan());
+    for format in FORMATS {
+        let mut s = sample(4);
+        s.v[7].z = f64::NAN;
+        let e = frame(&s).format(format).write(&path).unwrap_err();
+        match &e {
+            WriteError::NonFinite {
+                field,
+                index,
+                value,
+                ..
+            } => {
+                assert_eq!((field.as_str(), *index), ("velocity", 7));
+                assert!(value[2].is_nan());
+            }
+            other => panic!("expected NonFinite, got {other:?}"),
         }
-        other => panic!("expected NonFinite, got {other:?}"),
+        let msg = e.to_string();
+        assert!(msg.contains("velocity") && msg.contains("point 7"), "{msg}");
+        let mut s = sample(4);
+        s.area[11] = f64::INFINITY;
+        let e = frame(&s).format(format).write(&path).unwrap_err();
+        assert!(
+            matches!(&e, WriteError::NonFinite { field, index: 11, location: "cell", .. } if field == "area")
+        );
+        let mut s = sample(4);
+        s.x[0].x = f64::NEG_INFINITY;
+        let e = frame(&s).format(format).write(&path).unwrap_err();
+        assert!(matches!(&e, WriteError::NonFinite { field, index: 0, .. } if field == "Points"));
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            b"previous frame",
+            "{format:?}: the old file survives"
+        );
     }
-    let msg = e.to_string();
-    assert!(msg.contains("velocity") && msg.contains("point 7"), "{msg}");
-    let mut s = sample(4);
-    s.area[11] = f64::INFINITY;
-    let e = frame(&s).write(&path).unwrap_err();
-    assert!(
-        matches!(&e, WriteError::NonFinite { field, index: 11, location: "cell", .. } if field == "area")
-    );
-    let mut s = sample(4);
-    s.x[0].x = f64::NEG_INFINITY;
-    let e = frame(&s).write(&path).unwrap_err();
-    assert!(matches!(&e, WriteError::NonFinite { field, index: 0, .. } if field == "Points"));
-    assert_eq!(
-        std::fs::read(&path).unwrap(),
-        b"previous frame",
-        "the old file survives"
-    );
+    assert_eq!(listing(&dir), ["f.vtu"], "no temporary file left behind");
 }
 
 #[test]

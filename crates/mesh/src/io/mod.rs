@@ -11,15 +11,22 @@
 //! is reported with the field and index), triangle indices, field names, PVD times. The error is a
 //! [`WriteError`] naming the field or path.
 //!
-//! **Exact numbers.** Every `f64` is written with Rust's shortest round-tripping format (`{:e}`), so
-//! reading a file back (with drape, numpy or meshio) gives the same bits. That costs space against binary
-//! output, and is what makes the written files checkable against a reference with plain equality
-//! (`validation/tests/test_meshio_roundtrip.py` does so through meshio).
+//! **Exact numbers.** Reading a file back (with drape, numpy or meshio) gives the same bits, in every
+//! format. A VTU frame is written in one of three [`VtuFormat`]s: raw little-endian binary (the
+//! default: the bits themselves, the smallest and fastest to write), the same zlib-compressed, or ASCII
+//! with every `f64` in Rust's shortest round-tripping form (`{:e}`), for people who diff or grep
+//! frames, at about 2.5 times the bytes and ten times the time of binary (docs/performance.md). OBJ
+//! and PVD are text, `{:e}` throughout. That is what makes the written files checkable against a
+//! reference with plain equality (`validation/tests/test_meshio_roundtrip.py` does so through meshio,
+//! for every format).
 //!
 //! **Hand-written, small, and read by meshio.** VTU output is the XML `UnstructuredGrid` format,
-//! version 1.0, `header_type="UInt64"`, ASCII data arrays, uncompressed: what meshio 5.3, ParaView and VTK
-//! all read. vtkio 0.6 was not used: its compressed output has a block header no reader parses, and it
-//! pulls in nom 3. The OBJ reader is our own too, for reasons given in [`read_obj`]'s module: tobj 4
+//! version 1.0, `header_type="UInt64"`, with ASCII arrays or every array appended raw after the grid
+//! (`<AppendedData encoding="raw">`), optionally in zlib blocks with VTK's block header: what meshio
+//! 5.3, ParaView and VTK all read. The layout is in [`VtuFormat`]'s documentation. zlib comes from
+//! flate2 with its pure-Rust miniz_oxide backend (no C compiler or system zlib). vtkio 0.6 was not
+//! used: its compressed output has a block header no reader parses, and it pulls in nom 3. The OBJ
+//! reader is our own too, for reasons given in [`read_obj`]'s module: tobj 4
 //! renumbers vertices, drops unused ones, splits groups and reports no line numbers.
 
 mod atomic;
@@ -35,7 +42,7 @@ use thiserror::Error;
 pub use atomic::atomic_write;
 pub use obj::{ObjError, ObjMesh, parse_obj, read_obj, write_obj};
 pub use pvd::{PvdFrame, PvdIndex};
-pub use vtu::{Field, FieldValues, VtuFrame};
+pub use vtu::{Field, FieldValues, VtuFormat, VtuFrame, ZLIB_BLOCK_SIZE};
 
 /// Why a file was not written. Validation errors are raised before anything touches the disk.
 #[derive(Debug, Error)]
