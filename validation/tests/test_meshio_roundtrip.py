@@ -1,9 +1,11 @@
 """drape's mesh files, read by meshio 5.3, and meshio's OBJ read by drape.
 
-The Rust example ``crates/mesh/examples/write_samples.rs`` writes a VTU frame, a PVD series of three
-frames and an OBJ with UV, together with ``reference.json`` holding every number it wrote (in shortest
-round-trip form, so ``json`` gives back the same doubles). Every comparison here is exact
-(``np.array_equal``): drape promises bit-for-bit round trips, not "close enough".
+The Rust example ``crates/mesh/examples/write_samples.rs`` writes a VTU frame (in the default format,
+and once in each of ``ascii``, ``binary`` and ``binary-zlib``), a PVD series of three frames and an OBJ
+with UV, together with ``reference.json`` holding every number it wrote (in shortest round-trip form,
+so ``json`` gives back the same doubles). Every comparison here is exact: ``==`` on the values and on
+their bits (which also tells ``-0.0`` from ``0.0``): drape promises bit-for-bit round trips, not "close
+enough".
 
 Run from the repository root:  ``validation/.venv/bin/pytest validation``
 (the first run builds the example in release mode).
@@ -59,8 +61,9 @@ def assert_exact(name, got, expected):
     got = np.asarray(got)
     assert got.dtype == np.float64, f"{name}: dtype {got.dtype}"
     assert got.shape == expected.shape, f"{name}: shape {got.shape} vs {expected.shape}"
-    if not np.array_equal(got, expected):
-        bad = np.argwhere(got != expected)[0]
+    same = (got == expected) & (got.view(np.uint64) == expected.view(np.uint64))
+    if not same.all():
+        bad = np.argwhere(~same)[0]
         pytest.fail(f"{name}: differs first at {tuple(bad)}: {got[tuple(bad)]!r} vs {expected[tuple(bad)]!r}")
 
 
@@ -86,6 +89,47 @@ def test_vtu_points_triangles_and_fields_read_back_exactly(samples):
     assert mesh.point_data["displacement"].shape == (len(r["points"]), 3)
     assert mesh.cell_data["area"][0].shape == (len(r["triangles"]),), "a scalar field has one component"
     assert np.any(mesh.point_data["displacement"] != 0.0), "the sample is displaced"
+
+
+FORMATS = ["ascii", "binary", "binary-zlib"]
+
+# What identifies each format in the file's XML: the DataArray format, the compressor.
+MARKERS = {
+    "ascii": (b'format="ascii"', None),
+    "binary": (b'<AppendedData encoding="raw">', None),
+    "binary-zlib": (b'<AppendedData encoding="raw">', b'compressor="vtkZLibDataCompressor"'),
+}
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_every_vtu_format_reads_back_bit_for_bit(samples, fmt):
+    """Each format, read by meshio, equals the reference and the ASCII file exactly, field by field."""
+    out, ref = samples
+    r = ref["vtu"]
+    path = out / r["formats"][fmt]
+    raw = path.read_bytes()
+    marker, compressor = MARKERS[fmt]
+    assert marker in raw, f"{path.name} is not {fmt}"
+    assert (b"compressor=" in raw) == (compressor is not None) and (compressor is None or compressor in raw)
+    mesh = read_with_meshio(path)
+    assert_frame(mesh, r, r["triangles"], path.name)
+    ascii = read_with_meshio(out / r["formats"]["ascii"])
+    assert_exact(f"{fmt} points vs ascii", mesh.points, ascii.points)
+    assert triangles(mesh).dtype == triangles(ascii).dtype, "the same connectivity type in every format"
+    assert np.array_equal(triangles(mesh), triangles(ascii))
+    for name in ascii.point_data:
+        assert_exact(f"{fmt} point field {name} vs ascii", mesh.point_data[name], ascii.point_data[name])
+    for name in ascii.cell_data:
+        assert_exact(f"{fmt} cell field {name} vs ascii", mesh.cell_data[name][0], ascii.cell_data[name][0])
+    awkward = mesh.cell_data["awkward"][0]
+    assert np.signbit(awkward[0]) and awkward[0] == 0.0, "-0.0 survives"
+    assert awkward[1] == 5e-324 and awkward[3] == np.finfo(float).max, "subnormal and extreme survive"
+
+
+def test_the_default_format_is_binary(samples):
+    out, ref = samples
+    default = (out / ref["vtu"]["file"]).read_bytes()
+    assert default == (out / ref["vtu"]["formats"]["binary"]).read_bytes()
 
 
 def test_every_pvd_frame_exists_reads_and_matches(samples):

@@ -7,9 +7,10 @@
 //! ```
 //!
 //! `OUTDIR` receives `grid.vtu` (a displaced grid with point fields displacement, velocity, force and
-//! cell fields area, normal), `series.pvd` with three frames in `series/`, `grid.obj` with UV, and
-//! `reference.json` with the exact values (every `f64` in shortest round-trip form, so that
-//! `json.load` in Python gives the same bits).
+//! cell fields area, normal, awkward; in the default format, binary), the same frame once in each
+//! format as `grid-ascii.vtu`, `grid-binary.vtu` and `grid-binary-zlib.vtu`, `series.pvd` with three
+//! frames in `series/`, `grid.obj` with UV, and `reference.json` with the exact values (every `f64` in
+//! shortest round-trip form, so that `json.load` in Python gives the same bits).
 //!
 //! `--read-obj` prints `vertices N`, `triangles M`, `uv yes|no`, then one `v x y z` per vertex,
 //! one `vt u v` per vertex if there is UV, and one `f a b c` per triangle (0-based ids), or the
@@ -19,7 +20,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use drape_mesh::io::{Field, PvdIndex, VtuFrame, read_obj, write_obj};
+use drape_mesh::io::{Field, PvdIndex, VtuFormat, VtuFrame, read_obj, write_obj};
 use drape_mesh::{Diagonal, Grid, TriMesh};
 use nalgebra::{Vector2, Vector3};
 
@@ -79,7 +80,23 @@ struct FrameData {
     f: Vec<Vector3<f64>>,
     area: Vec<f64>,
     normal: Vec<Vector3<f64>>,
+    /// Per cell: doubles a lossy writer or reader would change (signed zero, the smallest subnormal,
+    /// the extremes), cycled.
+    awkward: Vec<f64>,
 }
+
+const AWKWARD: [f64; 10] = [
+    -0.0,
+    f64::from_bits(1),
+    -f64::MIN_POSITIVE,
+    f64::MAX,
+    f64::MIN,
+    0.1,
+    1.0 / 3.0,
+    std::f64::consts::PI * 1e-300,
+    6.02214076e23,
+    1.0 + f64::EPSILON,
+];
 
 fn frame_data(mesh: &TriMesh, s: f64) -> FrameData {
     let rest = mesh.positions();
@@ -99,6 +116,12 @@ fn frame_data(mesh: &TriMesh, s: f64) -> FrameData {
         area.push(n.norm() / 2.0);
         normal.push(n.normalize());
     }
+    let awkward = AWKWARD
+        .iter()
+        .copied()
+        .cycle()
+        .take(mesh.num_triangles())
+        .collect();
     FrameData {
         x,
         u,
@@ -106,6 +129,7 @@ fn frame_data(mesh: &TriMesh, s: f64) -> FrameData {
         f,
         area,
         normal,
+        awkward,
     }
 }
 
@@ -116,6 +140,7 @@ fn vtu_frame<'a>(mesh: &'a TriMesh, d: &'a FrameData) -> VtuFrame<'a> {
         .point_field(Field::vector("force", &d.f))
         .cell_field(Field::scalar("area", &d.area))
         .cell_field(Field::vector("normal", &d.normal))
+        .cell_field(Field::scalar("awkward", &d.awkward))
 }
 
 // Hand-formatted JSON: every f64 with `{:e}`, which is valid JSON and round-trips exactly.
@@ -152,13 +177,14 @@ fn json_triangles(t: &[[u32; 3]]) -> String {
 fn json_frame(d: &FrameData) -> String {
     format!(
         "\"points\": {},\n    \"point_data\": {{\"displacement\": {}, \"velocity\": {}, \"force\": {}}},\n    \
-         \"cell_data\": {{\"area\": {}, \"normal\": {}}}",
+         \"cell_data\": {{\"area\": {}, \"normal\": {}, \"awkward\": {}}}",
         json_vec3(&d.x),
         json_vec3(&d.u),
         json_vec3(&d.v),
         json_vec3(&d.f),
         json_scalars(&d.area),
-        json_vec3(&d.normal)
+        json_vec3(&d.normal),
+        json_scalars(&d.awkward)
     )
 }
 
@@ -172,10 +198,17 @@ fn write_samples(dir: &Path) -> Result<()> {
     // One frame.
     let d = frame_data(&mesh, 1.0);
     vtu_frame(&mesh, &d).write(dir.join("grid.vtu"))?;
+    let mut formats = Vec::new();
+    for format in [VtuFormat::Ascii, VtuFormat::Binary, VtuFormat::BinaryZlib] {
+        let file = format!("grid-{}.vtu", format.name());
+        vtu_frame(&mesh, &d).format(format).write(dir.join(&file))?;
+        formats.push(format!("\"{}\": \"{file}\"", format.name()));
+    }
     let mut json = String::from("{\n");
     write!(
         json,
-        "  \"vtu\": {{\n    \"file\": \"grid.vtu\",\n    \"triangles\": {tris},\n    {}\n  }},\n",
+        "  \"vtu\": {{\n    \"file\": \"grid.vtu\",\n    \"formats\": {{{}}},\n    \"triangles\": {tris},\n    {}\n  }},\n",
+        formats.join(", "),
         json_frame(&d)
     )?;
 
@@ -209,7 +242,7 @@ fn write_samples(dir: &Path) -> Result<()> {
     )?;
     drape_mesh::io::atomic_write(dir.join("reference.json"), |w| w.write_all(json.as_bytes()))?;
     println!(
-        "wrote grid.vtu, series.pvd (3 frames), grid.obj and reference.json to {} ({} vertices, {} triangles)",
+        "wrote grid.vtu, grid-{{ascii,binary,binary-zlib}}.vtu, series.pvd (3 frames), grid.obj and reference.json to {} ({} vertices, {} triangles)",
         dir.display(),
         mesh.num_vertices(),
         mesh.num_triangles()
