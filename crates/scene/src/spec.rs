@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use drape_energy::{BaraffWitkin, MidedgeFormulation, PlaneStress, RestFrame};
 use drape_integrate::Components;
+use drape_mesh::io::VtuFormat;
 use drape_mesh::{Cylinder, Diagonal, Grid, Plane, Sphere};
 use drape_springs::{FamilyParams, SpringParams};
 use nalgebra::Vector3;
@@ -351,6 +352,9 @@ pub struct OutputSpec {
     pub every: usize,
     /// Point fields, a subset of [`FIELDS`], in the order given.
     pub fields: Vec<String>,
+    /// How the VTU files of a run (frames and final.vtu) store their arrays: `format = "ascii"`,
+    /// `"binary"` (the default) or `"binary-zlib"` ([`VtuFormat::NAMES`]).
+    pub format: VtuFormat,
 }
 
 impl Default for OutputSpec {
@@ -358,6 +362,7 @@ impl Default for OutputSpec {
         OutputSpec {
             every: 1,
             fields: vec!["displacement".to_string()],
+            format: VtuFormat::default(),
         }
     }
 }
@@ -1527,8 +1532,15 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
 }
 
 fn parse_output(t: &Table<'_, '_>) -> Result<OutputSpec, SceneError> {
-    t.check_keys(&["every", "fields"])?;
+    t.check_keys(&["every", "fields", "format"])?;
     let every = count(t, "every", 1, usize::MAX)?.unwrap_or(1);
+    let format = match t.get("format") {
+        None => VtuFormat::default(),
+        Some(v) => {
+            let name = v.name("output format", &VtuFormat::NAMES)?;
+            VtuFormat::from_name(name).expect("one of VtuFormat::NAMES")
+        }
+    };
     let fields = match t.get("fields") {
         None => OutputSpec::default().fields,
         Some(v) => {
@@ -1542,5 +1554,9 @@ fn parse_output(t: &Table<'_, '_>) -> Result<OutputSpec, SceneError> {
             out
         }
     };
-    Ok(OutputSpec { every, fields })
+    Ok(OutputSpec {
+        every,
+        fields,
+        format,
+    })
 }

@@ -289,6 +289,57 @@ fn unknown_energy_and_solve_kinds_are_named_with_a_suggestion() {
 }
 
 #[test]
+fn the_output_format_defaults_to_binary_and_an_unknown_one_names_key_value_and_choices() {
+    use drape_mesh::io::VtuFormat;
+    assert_eq!(parse(VALID).unwrap().output().format, VtuFormat::Binary);
+    for (name, format) in [
+        ("ascii", VtuFormat::Ascii),
+        ("binary", VtuFormat::Binary),
+        ("binary-zlib", VtuFormat::BinaryZlib),
+    ] {
+        let text = format!("{VALID}\n[output]\nformat = \"{name}\"\n");
+        assert_eq!(parse(&text).unwrap().output().format, format, "{name}");
+    }
+    let text = format!("{VALID}\n[output]\nevery = 2\nformat = \"binary-gzip\"\n");
+    let e = fail(&text);
+    let SceneErrorKind::UnknownName {
+        what,
+        key,
+        value,
+        allowed,
+        suggestion,
+    } = e.kind()
+    else {
+        panic!("{e}")
+    };
+    assert_eq!(
+        (
+            *what,
+            value.as_str(),
+            allowed.as_str(),
+            suggestion.as_deref()
+        ),
+        (
+            "output format",
+            "binary-gzip",
+            "ascii, binary, binary-zlib",
+            Some("binary-zlib")
+        )
+    );
+    assert!(key.ends_with("format"), "{key}");
+    assert_eq!(e.line(), Some(line_of(&text, "binary-gzip")));
+    let msg = e.to_string();
+    assert!(
+        msg.contains("format")
+            && msg.contains("binary-gzip")
+            && msg.contains("ascii, binary, binary-zlib"),
+        "{msg}"
+    );
+    let e = fail(&format!("{VALID}\n[output]\nformat = 1\n"));
+    assert!(matches!(e.kind(), SceneErrorKind::WrongType { .. }), "{e}");
+}
+
+#[test]
 fn conflicting_keys_are_an_error() {
     let e = fail(&edit(
         "density = 0.02",
