@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use drape_mesh::io::VtuFormat;
 use drape_scene::{Scene, SolveKind};
 use drape_springs::MassSpring;
 
@@ -73,6 +74,8 @@ pub struct RunConfig {
     pub every: u64,
     /// Fields of every frame, as the scene declares them.
     pub fields: Vec<PointField>,
+    /// How every VTU file of the run stores its arrays (`[output] format`).
+    pub format: VtuFormat,
     pub out: OutputDir,
     pub quiet: bool,
 }
@@ -151,6 +154,7 @@ impl RunConfig {
             }
         }
         let every = (output.every as u64).max(1);
+        let format = output.format;
         let out_path = args
             .out
             .unwrap_or_else(|| default_dir(loaded.file.as_deref()));
@@ -162,6 +166,7 @@ impl RunConfig {
             steps,
             every,
             fields,
+            format,
             out,
             quiet: args.quiet,
         })

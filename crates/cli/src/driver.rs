@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use drape_mesh::TriMesh;
-use drape_mesh::io::{Field, PvdIndex, VtuFrame};
+use drape_mesh::io::{Field, PvdIndex, VtuFormat, VtuFrame};
 use nalgebra::Vector3;
 
 use crate::interrupt;
@@ -98,6 +98,8 @@ pub struct Plan {
     pub every: u64,
     /// The point fields of each frame.
     pub fields: Vec<PointField>,
+    /// How each frame and final.vtu store their arrays.
+    pub format: VtuFormat,
 }
 
 /// How a run ended.
@@ -132,12 +134,13 @@ pub struct Outcome {
     pub timing: Timing,
 }
 
-/// Writes one VTU frame of the mesh at the stepper's state with `fields`, to `path` (atomic), or through
-/// the PVD index when one is given.
+/// Writes one VTU frame of the mesh at the stepper's state with `fields` in `format`, to `path`
+/// (atomic), or through the PVD index when one is given.
 pub fn write_frame(
     mesh: &TriMesh,
     stepper: &mut dyn Stepper,
     fields: &[PointField],
+    format: VtuFormat,
     target: FrameTarget<'_>,
 ) -> Result<(), String> {
     let x = stepper.positions().to_vec();
@@ -159,7 +162,7 @@ pub fn write_frame(
     } else {
         Vec::new()
     };
-    let mut frame = VtuFrame::from_mesh(mesh, &x);
+    let mut frame = VtuFrame::from_mesh(mesh, &x).format(format);
     for &f in fields {
         let values = match f {
             PointField::Displacement => &displacement,
@@ -246,6 +249,7 @@ pub fn run(
                 mesh,
                 stepper,
                 &plan.fields,
+                plan.format,
                 FrameTarget::Series {
                     index: &mut index,
                     time,

@@ -101,6 +101,7 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         steps: target,
         every,
         fields,
+        format,
         out,
         quiet,
     } = RunConfig::new(args)?;
@@ -250,6 +251,7 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         steps: target,
         every,
         fields,
+        format,
     };
     let state = State {
         x: ckpt.x.clone(),

@@ -51,6 +51,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
         steps,
         every,
         fields,
+        format,
         out,
         quiet,
     } = RunConfig::new(args)?;
@@ -65,6 +66,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
         steps,
         every,
         fields,
+        format,
     };
     let mesh = loaded.scene.mesh().clone();
     let progress = Progress::new(steps, !quiet);
@@ -341,6 +343,7 @@ pub fn run_dynamic(
             mesh,
             stepper,
             &final_fields(&plan.fields),
+            plan.format,
             FrameTarget::File(&out.final_vtu()),
         ) {
             Ok(()) => final_written = true,
@@ -420,6 +423,7 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
                 mesh,
                 &mut stepper,
                 &final_fields(&plan.fields),
+                plan.format,
                 FrameTarget::File(&out.final_vtu()),
             )
         });

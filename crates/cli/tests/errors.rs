@@ -119,3 +119,29 @@ fn steps_on_a_static_scene_is_refused() {
     assert_nothing_written(&out);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_unknown_output_format_names_key_value_and_choices_and_nothing_is_written() {
+    let dir = temp_dir("format");
+    let text = std::fs::read_to_string(scene("default.toml")).unwrap();
+    let text = text.replacen("[output]\n", "[output]\nformat = \"vtk-binary\"\n", 1);
+    let line = text[..text.find("vtk-binary").unwrap()]
+        .matches('\n')
+        .count()
+        + 1;
+    let path = write_scene(&dir, "format.toml", &text);
+    let out = dir.join("out");
+    let o = run(drape().arg("run").arg(&path).arg("--out").arg(&out));
+    assert_exit(&o, 2);
+    let err = stderr(&o);
+    for needle in [
+        format!("format.toml:{line}"),
+        "format".to_string(),
+        "`vtk-binary`".to_string(),
+        "ascii, binary, binary-zlib".to_string(),
+    ] {
+        assert!(err.contains(&needle), "{needle} in {err}");
+    }
+    assert_nothing_written(&out);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -265,3 +265,65 @@ pub fn number_after(text: &str, label: &str) -> f64 {
         .find_map(|t| t.parse::<f64>().ok())
         .unwrap_or_else(|| panic!("no number after {label:?} in {line:?}"))
 }
+
+/// The default scene with `[output] format = "FORMAT"` (or none), written to `dir`.
+fn default_scene_in(dir: &std::path::Path, format: Option<&str>) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(scene("default.toml")).unwrap();
+    assert!(
+        text.contains("[output]\n"),
+        "default.toml has an [output] table"
+    );
+    let text = match format {
+        Some(f) => text.replacen("[output]\n", &format!("[output]\nformat = \"{f}\"\n"), 1),
+        None => text,
+    };
+    write_scene(dir, &format!("{}.toml", format.unwrap_or("unset")), &text)
+}
+
+#[test]
+fn every_vtu_of_a_run_is_in_the_scenes_output_format_binary_by_default() {
+    let dir = temp_dir("formats");
+    let steps = 3;
+    let mut finals = Vec::new();
+    for (format, array_format, compressor) in [
+        (None, "appended", None),
+        (Some("ascii"), "ascii", None),
+        (Some("binary"), "appended", None),
+        (
+            Some("binary-zlib"),
+            "appended",
+            Some("vtkZLibDataCompressor"),
+        ),
+    ] {
+        let out = dir.join(format!("out-{}", format.unwrap_or("unset")));
+        let o = run(drape()
+            .arg("run")
+            .arg(default_scene_in(&dir, format))
+            .args(["--quiet", "--steps", &steps.to_string(), "--out"])
+            .arg(&out));
+        assert_exit(&o, 0);
+        check_dynamic_outputs(&out, steps);
+        let mut files: Vec<_> = pvd_frames(&out.join("run.pvd"))
+            .into_iter()
+            .map(|(_, f)| out.join(f))
+            .collect();
+        files.push(out.join("final.vtu"));
+        for f in &files {
+            let vtu = Vtu::read(f);
+            assert_eq!(
+                (vtu.array_format.as_str(), vtu.compressor.as_deref()),
+                (array_format, compressor),
+                "{format:?}: {}",
+                f.display()
+            );
+        }
+        finals.push((format, Vtu::read(&out.join("final.vtu"))));
+    }
+    // The runs are the same computation; each format carries its numbers exactly.
+    let (_, ascii) = &finals[1];
+    for (format, vtu) in &finals {
+        assert_eq!(vtu.points, ascii.points, "{format:?}");
+        assert_eq!(vtu.fields, ascii.fields, "{format:?}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

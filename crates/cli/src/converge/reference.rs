@@ -1,5 +1,5 @@
-//! A reference solution file: an ASCII VTU unstructured grid of triangles (what drape writes, and what
-//! meshio writes with `binary=False`) with `Points` = the reference (undeformed) positions, as
+//! A reference solution file: an ASCII VTU unstructured grid of triangles (what drape writes with
+//! `[output] format = "ascii"`, and what meshio writes with `binary=False`) with `Points` = the reference (undeformed) positions, as
 //! scikit-fem's meshes are written, and a 3-component point field `displacement` (m). The field is
 //! interpolated linearly on the file's triangles: a query point is projected onto the closest triangle
 //! (found through a uniform bucket grid over the triangles' bounding boxes) and the displacement is
@@ -30,12 +30,16 @@ impl ReferenceField {
     /// # Errors
     /// [`CliError::Input`] naming the file and what is missing or unsupported.
     pub fn read(path: &Path) -> Result<ReferenceField, CliError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            CliError::Input(format!(
-                "--reference {}: cannot read it: {e}",
-                path.display()
-            ))
-        })?;
+        // Lossy: a binary VTU is not UTF-8, and its XML tags (all this reader looks at before the
+        // values) are, so it is refused below by its `format` with a message that says what to do.
+        let text = std::fs::read(path)
+            .map(|b| String::from_utf8_lossy(&b).into_owned())
+            .map_err(|e| {
+                CliError::Input(format!(
+                    "--reference {}: cannot read it: {e}",
+                    path.display()
+                ))
+            })?;
         let bad = |why: String| CliError::Input(format!("--reference {}: {why}", path.display()));
         if !text.contains("UnstructuredGrid") {
             return Err(bad("not a VTU unstructured grid".into()));
@@ -196,7 +200,8 @@ fn array(text: &str, section: &str, name: Option<&str>) -> Result<String, String
         if matches {
             if !tag.contains("format=\"ascii\"") {
                 return Err(format!(
-                    "the {} array is not ASCII; write the file with meshio.write(..., binary=False)",
+                    "the {} array is not ASCII; write the file with meshio.write(..., binary=False), or \
+                     run drape with `[output] format = \"ascii\"`",
                     name.unwrap_or(section)
                 ));
             }

@@ -60,17 +60,35 @@ pub fn assert_exit(o: &Output, code: i32) {
     );
 }
 
-/// A VTU file read back: points and each point field, by an independent parser of the XML drape writes.
+/// A VTU file read back: points and each point field, by an independent parser of the XML drape writes,
+/// with ASCII arrays or arrays appended raw (`UInt64` headers, optionally zlib blocks).
 pub struct Vtu {
     pub points: Vec<[f64; 3]>,
     pub cells: usize,
     pub fields: Vec<(String, Vec<f64>)>,
+    /// The `format` of the arrays: `ascii`, or `appended` for both binary formats.
+    pub array_format: String,
+    /// The `compressor` attribute of `<VTKFile>`, if any.
+    pub compressor: Option<String>,
 }
 
 impl Vtu {
     pub fn read(path: &Path) -> Vtu {
-        let text = std::fs::read_to_string(path)
-            .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        let bytes =
+            std::fs::read(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+        // The XML, and the bytes after the `_` of <AppendedData> up to its last newline.
+        let open = b"<AppendedData encoding=\"raw\">";
+        let (text, appended) = match bytes.windows(open.len()).position(|w| w == open) {
+            None => (String::from_utf8(bytes).unwrap(), Vec::new()),
+            Some(at) => {
+                let start = at + bytes[at..].iter().position(|&b| b == b'_').unwrap() + 1;
+                let close = b"\n  </AppendedData>\n</VTKFile>\n";
+                assert!(bytes.ends_with(close), "{} is incomplete", path.display());
+                let mut text = String::from_utf8(bytes[..at].to_vec()).unwrap();
+                text.push_str("</VTKFile>");
+                (text, bytes[start..bytes.len() - close.len()].to_vec())
+            }
+        };
         assert!(
             text.trim_end().ends_with("</VTKFile>"),
             "{} is incomplete",
@@ -82,11 +100,40 @@ impl Vtu {
             let end = tag[start..].find('"')? + start;
             Some(tag[start..end].to_string())
         };
+        let file_tag = &text[text.find("<VTKFile").unwrap()..];
+        let compressor = attr(&file_tag[..file_tag.find('>').unwrap()], "compressor");
+        let u64_at =
+            |at: usize| u64::from_le_bytes(appended[at..at + 8].try_into().unwrap()) as usize;
+        let appended_f64 = |offset: usize| -> Vec<f64> {
+            let data = match compressor.as_deref() {
+                None => appended[offset + 8..offset + 8 + u64_at(offset)].to_vec(),
+                Some("vtkZLibDataCompressor") => {
+                    let blocks = u64_at(offset);
+                    let mut at = offset + 8 * (3 + blocks);
+                    let mut out = Vec::new();
+                    for k in 0..blocks {
+                        let size = u64_at(offset + 8 * (3 + k));
+                        std::io::Read::read_to_end(
+                            &mut flate2::read::ZlibDecoder::new(&appended[at..at + size]),
+                            &mut out,
+                        )
+                        .unwrap();
+                        at += size;
+                    }
+                    out
+                }
+                Some(other) => panic!("unexpected compressor {other}"),
+            };
+            data.chunks_exact(8)
+                .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+                .collect()
+        };
         let piece = &text[text.find("<Piece").unwrap()..];
         let piece_tag = &piece[..piece.find('>').unwrap()];
         let n: usize = attr(piece_tag, "NumberOfPoints").unwrap().parse().unwrap();
         let cells: usize = attr(piece_tag, "NumberOfCells").unwrap().parse().unwrap();
-        let arrays_in = |section: &str| -> Vec<(String, Vec<f64>)> {
+        let mut formats = Vec::new();
+        let mut arrays_in = |section: &str| -> Vec<(String, Vec<f64>)> {
             let (Some(a), Some(b)) = (
                 text.find(&format!("<{section}>")),
                 text.find(&format!("</{section}>")),
@@ -98,13 +145,23 @@ impl Vtu {
             while let Some(i) = s.find("<DataArray") {
                 s = &s[i..];
                 let tag_end = s.find('>').unwrap();
-                let body_end = s.find("</DataArray>").unwrap();
-                let values = s[tag_end + 1..body_end]
-                    .split_whitespace()
-                    .map(|t| t.parse::<f64>().unwrap())
-                    .collect();
-                out.push((attr(&s[..tag_end], "Name").unwrap(), values));
-                s = &s[body_end..];
+                let tag = &s[..tag_end];
+                let format = attr(tag, "format").unwrap();
+                let values = if format == "appended" {
+                    let offset = attr(tag, "offset").unwrap().parse().unwrap();
+                    s = &s[tag_end..];
+                    appended_f64(offset)
+                } else {
+                    let body_end = s.find("</DataArray>").unwrap();
+                    let values = s[tag_end + 1..body_end]
+                        .split_whitespace()
+                        .map(|t| t.parse::<f64>().unwrap())
+                        .collect();
+                    s = &s[body_end..];
+                    values
+                };
+                out.push((attr(tag, "Name").unwrap(), values));
+                formats.push(format);
             }
             out
         };
@@ -112,10 +169,14 @@ impl Vtu {
         assert_eq!(coords.len(), 3 * n, "Points array length");
         let points = coords.chunks(3).map(|c| [c[0], c[1], c[2]]).collect();
         let fields = arrays_in("PointData");
+        formats.dedup();
+        assert_eq!(formats.len(), 1, "every array in one format: {formats:?}");
         Vtu {
             points,
             cells,
             fields,
+            array_format: formats.pop().unwrap(),
+            compressor,
         }
     }
 
