@@ -15,7 +15,8 @@
 //! format. A VTU frame is written in one of three [`VtuFormat`]s: raw little-endian binary (the
 //! default: the bits themselves, the smallest and fastest to write), the same zlib-compressed, or ASCII
 //! with every `f64` in Rust's shortest round-tripping form (`{:e}`), for people who diff or grep
-//! frames, at about 2.5 times the bytes and ten times the time of binary (docs/performance.md). OBJ
+//! frames, at about 1.75 times the bytes and 30 times the encoding time of binary (docs/performance.md,
+//! "Frame output"). OBJ
 //! and PVD are text, `{:e}` throughout. That is what makes the written files checkable against a
 //! reference with plain equality (`validation/tests/test_meshio_roundtrip.py` does so through meshio,
 //! for every format).

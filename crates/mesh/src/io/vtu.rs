@@ -86,8 +86,8 @@ impl<'a> Field<'a> {
 /// the same in every format; only the encoding of the numbers differs.
 ///
 /// * [`VtuFormat::Ascii`]: `format="ascii"` arrays, every `f64` in Rust's shortest round-trip form
-///   (`{:e}`), one point or cell per line. For people who diff or grep frames; about 2.5 times the bytes
-///   of [`VtuFormat::Binary`] and an order of magnitude slower to write (docs/performance.md).
+///   (`{:e}`), one point or cell per line. For people who diff or grep frames; about 1.75 times the
+///   bytes of [`VtuFormat::Binary`] and 30 times its encoding time (docs/performance.md).
 /// * [`VtuFormat::Binary`] (the default): every array `format="appended"` in one
 ///   `<AppendedData encoding="raw">` section after the grid. Each array is a `UInt64` byte count
 ///   followed by its values, little-endian; the `offset` attributes count bytes from the first byte
@@ -113,8 +113,8 @@ pub enum VtuFormat {
 /// The uncompressed size (bytes) of a [`VtuFormat::BinaryZlib`] block: VTK's default, 32 KiB.
 pub const ZLIB_BLOCK_SIZE: usize = 1 << 15;
 
-/// zlib level 1 (fastest). Frames are mostly `f64` bits that deflate barely shrinks whatever the level;
-/// higher levels cost several times the time for a few percent (docs/performance.md).
+/// zlib level 1 (fastest). Deflate shrinks `f64` field values little at any level; levels 6 and 9 took
+/// 7 and 20 times as long for 11-14% fewer bytes on the benchmark grid (docs/performance.md).
 const ZLIB_LEVEL: u32 = 1;
 
 impl VtuFormat {
