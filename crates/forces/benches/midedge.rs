@@ -1,5 +1,6 @@
 //! Midedge-director bending (`MidedgeBending`, 9-node stencil): per-face value + gradient + Hessian by
-//! reduced AD in `q = II` (R = 3) with the sparse map (`SparseReducedAd`) and with the dense map
+//! reduced AD in `q = II` (R = 3) with the sparse map (`SparseReducedAd`, in place as assembly calls it,
+//! and returned by value) and with the dense map
 //! (`ReducedAd`), reduced AD in `q = (alpha, 2A, |e|)` (R = 7, dense map: 36 KB of Hessian blocks per
 //! face), and plain AD (27 variables), one thread; a breakdown of the sparse path; and the global
 //! `Potential::gradient_hessian` of StVK (reduced AD) + midedge bending (sparse reduced AD) on 1 and 2
@@ -13,8 +14,8 @@ use std::time::Instant;
 
 use common::*;
 use drape_energy::{
-    ElementEnergy, MidedgeBending, MidedgeFormulation, PlaneStress, ReducedEnergy, RestFrame,
-    SparseReducedEnergy, StvkMembrane,
+    ElementDerivatives, ElementEnergy, MidedgeBending, MidedgeFormulation, PlaneStress,
+    ReducedEnergy, RestFrame, SparseReducedEnergy, StvkMembrane,
 };
 use drape_forces::{Ad, Energy, Potential, Projection, ReducedAd, SparseReducedAd, SplitMix64};
 use nalgebra::{SVector, Vector3};
@@ -39,9 +40,9 @@ fn main() {
     );
     println!("per face, 1 thread, median of {REPEATS} passes (value + gradient + Hessian)");
     println!(
-        "| formulation | sparse reduced AD, q = II (R = 3) | reduced AD, dense map, R = 3 | reduced AD, dense map, q = (alpha, 2A, abs e) (R = 7) | plain AD ({AD_FACES} faces) | plain / sparse |"
+        "| formulation | sparse reduced AD, q = II (R = 3), in place | the same, returned by value | reduced AD, dense map, R = 3 | reduced AD, dense map, q = (alpha, 2A, abs e) (R = 7) | plain AD ({AD_FACES} faces) | plain / sparse |"
     );
-    println!("|---|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
     let mut rng = SplitMix64::new(5);
     let single = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -68,8 +69,16 @@ fn main() {
         let reduced7 = ReducedAd::<_, 9, 7>::new(Arc::clone(&term));
         let sparse = SparseReducedAd::<_, 9, 3>::new(Arc::clone(&term));
         let ad = Ad::new(Arc::clone(&term));
-        let (t_sparse, t_red, t_red7, t_ad) = single.install(|| {
+        let (t_sparse, t_sparse_value, t_red, t_red7, t_ad) = single.install(|| {
+            // In place, as assembly calls it (`element_into` on the slot it scatters from).
+            let mut d = ElementDerivatives::zero();
             let t_sparse = median(REPEATS, || {
+                for (f, x) in xs.iter().enumerate() {
+                    sparse.element_into(f, std::hint::black_box(x), &mut d);
+                    std::hint::black_box(&d);
+                }
+            });
+            let t_sparse_value = median(REPEATS, || {
                 for (f, x) in xs.iter().enumerate() {
                     std::hint::black_box(sparse.element(f, std::hint::black_box(x)));
                 }
@@ -89,16 +98,17 @@ fn main() {
                     std::hint::black_box(reduced7.element(f, std::hint::black_box(x)));
                 }
             });
-            (t_sparse, t_red, t_red7, t_ad)
+            (t_sparse, t_sparse_value, t_red, t_red7, t_ad)
         });
         let (sparse_ns, ad_ns) = (
             t_sparse.as_secs_f64() * 1e9 / xs.len() as f64,
             t_ad.as_secs_f64() * 1e9 / AD_FACES as f64,
         );
         println!(
-            "| {} | {} | {} | {} | {} | {:.0}x |",
+            "| {} | {} | {} | {} | {} | {} | {:.0}x |",
             formulation.as_str(),
             per_item(t_sparse, xs.len()).trim(),
+            per_item(t_sparse_value, xs.len()).trim(),
             per_item(t_red, xs.len()).trim(),
             per_item(t_red7, xs.len()).trim(),
             per_item(t_ad, AD_FACES).trim(),

@@ -4,7 +4,8 @@
 //! step, the time split per step, the symbolic analysis (once), the ratio of the time per Newton iteration
 //! to one numeric Cholesky factorisation, and the peak RSS (the process's high-water mark so far). The same
 //! cloth is then run with `midedge-bending` in place of the hinge: the larger system (one director unknown
-//! per edge, about 2.8 per vertex). Plain harness: `cargo bench -p drape-integrate`.
+//! per edge, about 2.8 per vertex), differentiated as the scene does (`SparseReducedAd`, `q = II`).
+//! Plain harness: `cargo bench -p drape-integrate`.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -13,7 +14,7 @@ use drape_energy::{
     HingeBending, MidedgeBending, MidedgeFormulation, PlaneStress, RestFrame, StvkMembrane,
     lumped_masses,
 };
-use drape_forces::{Energy, Potential, Projection, ReducedAd};
+use drape_forces::{Energy, Potential, Projection, ReducedAd, SparseReducedAd};
 use drape_integrate::{BackwardEuler, Integrator, Model, NewtonParams, Pins, State, StepReport};
 use drape_mesh::{Diagonal, Grid};
 use nalgebra::Vector3;
@@ -64,7 +65,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 MidedgeFormulation::Tan,
             )?);
             let nodes = m.num_nodes();
-            (Box::new(ReducedAd::<_, 9, 7>::new(m)), nodes)
+            (Box::new(SparseReducedAd::<_, 9, 3>::new(m)), nodes)
         };
         let potential = Potential::new(nodes, vec![membrane, bend])?;
         let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
