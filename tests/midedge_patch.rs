@@ -233,7 +233,8 @@ fn patch_table(n: usize, region: Region, tolerance: f64) -> Vec<String> {
             for degrees in [0.0, 45.0, 90.0, 135.0] {
                 let (ratio, iterations) =
                     patch_density(n, diagonal, formulation, k, degrees * PI / 180.0, region);
-                if !((ratio - 1.0).abs() <= tolerance) {
+                // A NaN ratio fails too.
+                if (ratio - 1.0).abs() > tolerance || ratio.is_nan() {
                     failures.push(format!(
                         "{name} {formulation:?} at {degrees} degrees: {ratio:.5}"
                     ));
