@@ -191,6 +191,27 @@ pub struct SparseReducedMap<const R: usize> {
 }
 
 impl<const R: usize> SparseReducedMap<R> {
+    /// The map of a configuration without energy: `q` NaN, no coordinate depending on anything. Also
+    /// the starting point a map is filled into (built in place: `[SparseCoordinate::empty(); R]` would
+    /// copy a 1.2 KB value `R - 1` times).
+    #[inline]
+    pub fn invalid() -> SparseReducedMap<R> {
+        SparseReducedMap {
+            q: SVector::repeat(f64::NAN),
+            coordinates: std::array::from_fn(|_| SparseCoordinate::empty()),
+        }
+    }
+
+    /// Makes this the map of a configuration without energy ([`SparseReducedMap::invalid`]) without
+    /// rebuilding it.
+    #[inline]
+    pub fn invalidate(&mut self) {
+        self.q.fill(f64::NAN);
+        for c in &mut self.coordinates {
+            c.len = 0;
+        }
+    }
+
     /// The dense [`ReducedMap`] of the same map (for the generic reduced-AD path and for tests).
     pub fn to_dense<const N: usize>(&self) -> ReducedMap<N, R> {
         let mut jacobian = [[Vector3::zeros(); N]; R];

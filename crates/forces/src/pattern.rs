@@ -599,13 +599,13 @@ impl HessianSink<'_> {
     ) {
         assert_eq!(N, self.blocks.stencil_len, "scatter: stencil length");
         let offsets = self.blocks.element(e);
+        let width = &self.pattern.width;
         let mut k = 0;
         for a in 0..N {
             for b in a..N {
                 let (va, vb) = (vertices[a], vertices[b]);
                 let o = offsets[k] as usize;
                 k += 1;
-                let width = &self.pattern.width;
                 if va != vb {
                     let (i, j, block) = if va < vb {
                         (va, vb, &h[a][b])

@@ -791,20 +791,22 @@ impl MidedgeBending {
         let n = big_n / twice_area;
         let area_gradient: [Vector3<f64>; 3] = std::array::from_fn(|j| n.cross(&opposite[j]));
         let mut area_hessian = [[Matrix3::zeros(); 3]; 3];
-        let proj = Matrix3::identity() - n * n.transpose();
-        let cross: [Matrix3<f64>; 3] = opposite.map(|e| e.cross_matrix());
-        let n_cross = n.cross_matrix();
-        for j in (0..3).filter(|_| HESS) {
-            let left = cross[j] * proj / twice_area;
-            for k in j..3 {
-                let mut block = -(left * cross[k]);
-                if k == (j + 2) % 3 {
-                    block += n_cross;
-                } else if k == (j + 1) % 3 {
-                    block -= n_cross;
+        if HESS {
+            let proj = Matrix3::identity() - n * n.transpose();
+            let cross: [Matrix3<f64>; 3] = opposite.map(|e| e.cross_matrix());
+            let n_cross = n.cross_matrix();
+            for j in 0..3 {
+                let left = cross[j] * proj / twice_area;
+                for k in j..3 {
+                    let mut block = -(left * cross[k]);
+                    if k == (j + 2) % 3 {
+                        block += n_cross;
+                    } else if k == (j + 1) % 3 {
+                        block -= n_cross;
+                    }
+                    area_hessian[j][k] = block;
+                    area_hessian[k][j] = block.transpose();
                 }
-                area_hessian[j][k] = block;
-                area_hessian[k][j] = block.transpose();
             }
         }
         Some(FaceFactors {
@@ -932,43 +934,29 @@ impl SparseReducedEnergy<9, 3> for MidedgeBending {
     ///
     /// Tested against second-order AD of [`ReducedEnergy::reduced_coordinates`].
     fn sparse_reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
-        let mut map = SparseReducedMap {
-            q: SVector::<f64, 3>::repeat(f64::NAN),
-            // Built in place (`[empty; 3]` would copy a 2 KB value twice).
-            coordinates: std::array::from_fn(|_| SparseCoordinate::empty()),
-        };
-        if !self.fill_sparse_map::<true>(f, x, &mut map) {
-            invalidate(&mut map);
-        }
-        map
+        self.sparse_map::<true>(f, x)
     }
 
     /// [`SparseReducedEnergy::sparse_reduced_map`] without the Hessian blocks (the same `q` and
     /// gradients, bit for bit; each interior angle by [`dihedral_angle_gradient`]).
     fn sparse_reduced_jacobian(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
-        let mut map = SparseReducedMap {
-            q: SVector::<f64, 3>::repeat(f64::NAN),
-            coordinates: std::array::from_fn(|_| SparseCoordinate::empty()),
-        };
-        if !self.fill_sparse_map::<false>(f, x, &mut map) {
-            invalidate(&mut map);
-        }
-        map
-    }
-}
-
-/// Marks a map as that of a configuration without energy: `q` NaN, no derivatives.
-#[inline]
-fn invalidate(map: &mut SparseReducedMap<3>) {
-    map.q.fill(f64::NAN);
-    for c in &mut map.coordinates {
-        c.len = 0;
+        self.sparse_map::<false>(f, x)
     }
 }
 
 impl MidedgeBending {
-    /// The body of [`SparseReducedEnergy::sparse_reduced_map`], in place (the map is 6 KB: returned
-    /// once, never moved); `false` where the configuration has no energy (`map` then partly written).
+    /// The sparse map, with its Hessian blocks if `HESS` (see [`SparseReducedEnergy::sparse_reduced_map`]).
+    #[inline]
+    fn sparse_map<const HESS: bool>(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
+        let mut map = SparseReducedMap::invalid();
+        if !self.fill_sparse_map::<HESS>(f, x, &mut map) {
+            map.invalidate();
+        }
+        map
+    }
+
+    /// The body of [`MidedgeBending::sparse_map`], in place (the map is 3.5 KB: returned once, never
+    /// moved); `false` where the configuration has no energy (`map` then partly written).
     #[inline]
     fn fill_sparse_map<const HESS: bool>(
         &self,
@@ -1100,25 +1088,19 @@ impl ReducedEnergy<9, 7> for MidedgeBending {
     /// `alpha_i` on its 5 (or 4) nodes, `2A` on the face, `|e_i|` with `+-t_i` and
     /// `+-(I - t_i t_i^T) / |e_i|`.
     fn reduced_map(&self, f: usize, x: &[Vector3<f64>; 9]) -> ReducedMap<9, 7> {
-        let mut coordinates = [SparseCoordinate::empty(); 7];
-        let invalid = |coordinates| {
-            SparseReducedMap {
-                q: SVector::repeat(f64::NAN),
-                coordinates,
-            }
-            .to_dense()
-        };
+        let invalid = || SparseReducedMap::<7>::invalid().to_dense();
         let Some(face) = Self::face_factors::<true>(x) else {
-            return invalid(coordinates);
+            return invalid();
         };
+        let mut coordinates = [SparseCoordinate::empty(); 7];
         let mut q = SVector::<f64, 7>::zeros();
         let mut angle = EdgeAngle::new();
         for i in 0..3 {
             if !self.edge_angle_derivatives::<true>(f, i, x, &mut angle) {
-                return invalid(coordinates);
+                return invalid();
             }
             let Some(alpha) = self.checked_alpha(f, i, angle.theta, x) else {
-                return invalid(coordinates);
+                return invalid();
             };
             q[i] = alpha;
             q[4 + i] = face.lengths[i];
