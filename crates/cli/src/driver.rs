@@ -55,6 +55,10 @@ pub trait Stepper {
     fn history(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// The factored linear system, once a Cholesky factorisation has run (`None` otherwise).
+    fn factor_info(&self) -> Option<drape_integrate::FactorInfo> {
+        None
+    }
 }
 
 /// A point field a frame can carry.

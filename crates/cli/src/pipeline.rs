@@ -52,6 +52,10 @@ impl Stepper for EnergyStepper<'_> {
         self.state.t
     }
 
+    fn factor_info(&self) -> Option<drape_integrate::FactorInfo> {
+        self.model.factor_info()
+    }
+
     fn step(&mut self) -> Result<StepStats, String> {
         let Some(integrator) = self.integrator.as_mut() else {
             return Err("a static solve's state cannot be stepped".into());

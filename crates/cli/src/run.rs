@@ -21,7 +21,9 @@ use crate::outdir::OutputDir;
 use crate::pipeline::EnergyStepper;
 use crate::progress::Progress;
 use crate::resume;
-use crate::summary::{self, EnergyRecord, NewtonStats, SceneRecord, Summary, Timing};
+use crate::summary::{
+    self, EnergyRecord, LinearSystemRecord, NewtonStats, SceneRecord, Summary, Timing,
+};
 
 /// What a pipeline produced, before the summary is assembled.
 pub struct Ran {
@@ -31,6 +33,7 @@ pub struct Ran {
     time: f64,
     pub outcome: Outcome,
     static_report: Option<serde_json::Value>,
+    linear_system: Option<LinearSystemRecord>,
     final_written: bool,
 }
 
@@ -164,6 +167,7 @@ pub fn finish(
         newton: ran.outcome.newton,
         timing,
         static_report: ran.static_report,
+        linear_system: ran.linear_system,
         final_state: ran.final_written.then(|| "final.vtu".to_string()),
         resumed_from_step,
     };
@@ -358,6 +362,7 @@ pub fn run_dynamic(
         time: stepper.time(),
         outcome,
         static_report: None,
+        linear_system: stepper.factor_info().map(LinearSystemRecord::new),
         final_written,
     }
 }
@@ -411,6 +416,7 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
         Err(e) => outcome.status = Status::Failed(format!("static solve: {e}")),
     }
     let t = state.t;
+    let linear_system = scene.model_mut().factor_info().map(LinearSystemRecord::new);
     let mut final_written = false;
     if outcome.status == Status::Completed {
         let start = Instant::now();
@@ -440,6 +446,7 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
         time: t,
         outcome,
         static_report,
+        linear_system,
         final_written,
     }
 }

@@ -47,6 +47,9 @@ pub struct Summary {
     pub timing: Timing,
     /// The static solve's report (`null` for dynamic runs).
     pub static_report: Option<serde_json::Value>,
+    /// The Cholesky factor of the Newton systems (`null` when nothing was factored: explicit
+    /// integrators, the CG solver, the mass-spring baseline).
+    pub linear_system: Option<LinearSystemRecord>,
     /// `final.vtu` relative to the output directory, `null` if it was not written (a failed run).
     pub final_state: Option<String>,
     /// The step of the checkpoint this run was resumed from (`drape run --resume`), `null` for a run
@@ -105,6 +108,37 @@ impl EnergyRecord {
             kinetic,
             potential,
             total,
+        }
+    }
+}
+
+/// The factored free-DOF system: its size, the ordering used and the factor's size.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LinearSystemRecord {
+    /// Free unknowns (vertex DOFs and director angles).
+    pub unknowns: usize,
+    /// `"metis"` or `"amd"` (`[solve] ordering = "auto"` resolved by size).
+    pub ordering: &'static str,
+    /// Stored entries of one triangle of the system matrix.
+    pub matrix_entries: usize,
+    /// Stored entries of the Cholesky factor.
+    pub factor_entries: usize,
+    /// The factor's values in MiB (8 bytes per entry).
+    pub factor_mib: f64,
+    /// The ordering and symbolic analysis (s, once per run).
+    pub analysis_seconds: f64,
+}
+
+impl LinearSystemRecord {
+    /// The record of `info`.
+    pub fn new(info: drape_integrate::FactorInfo) -> LinearSystemRecord {
+        LinearSystemRecord {
+            unknowns: info.dim,
+            ordering: info.ordering.name(),
+            matrix_entries: info.matrix_entries,
+            factor_entries: info.factor_entries,
+            factor_mib: info.factor_entries as f64 * 8.0 / (1024.0 * 1024.0),
+            analysis_seconds: info.analysis_time.as_secs_f64(),
         }
     }
 }

@@ -85,6 +85,17 @@ fn run_without_a_scene_runs_the_embedded_default_and_reports_where_it_wrote() {
     assert_eq!(s["pipeline"], "energy");
     // The default scene is implicit: Newton iterated on every step.
     assert!(s["newton"]["iterations_total"].as_u64().unwrap() >= steps);
+    // and it factored: the linear system says how (24^2 cells, two corners pinned: auto picks AMD)
+    let ls = &s["linear_system"];
+    assert_eq!(ls["unknowns"].as_u64(), Some(3 * (25 * 25 - 2)), "{ls:#}");
+    assert_eq!(ls["ordering"], "amd");
+    let (a, l) = (
+        ls["matrix_entries"].as_u64().unwrap(),
+        ls["factor_entries"].as_u64().unwrap(),
+    );
+    assert!(l >= a && a > 0, "{ls:#}");
+    assert!((ls["factor_mib"].as_f64().unwrap() - l as f64 * 8.0 / 1048576.0).abs() < 1e-9);
+    assert!(ls["analysis_seconds"].as_f64().unwrap() > 0.0);
     std::fs::remove_dir_all(&cwd).unwrap();
 }
 
@@ -225,6 +236,11 @@ fn membrane_static_sags_down_and_pinned_vertices_stay() {
     assert_eq!(s["status"], "completed", "{s:#}");
     assert_eq!(s["pipeline"], "static");
     assert!(s["static_report"].is_object(), "{s:#}");
+    assert_eq!(
+        s["linear_system"]["unknowns"].as_u64(),
+        Some(3 * (13 * 7 - 7)),
+        "{s:#}"
+    );
     assert!(!out.join("run.pvd").exists() && !out.join("frames").exists());
 
     let fin = Vtu::read(&out.join("final.vtu"));

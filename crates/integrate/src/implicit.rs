@@ -12,6 +12,7 @@ use crate::model::{Model, eval_error};
 use crate::newton::{
     Buffers, NewtonParams, Outcome, Problem, bounding_diagonal, minimise, rms_velocity,
 };
+use crate::ordering::Ordering;
 use crate::report::{Integrator, StepReport, Timings};
 use crate::state::State;
 
@@ -103,6 +104,8 @@ pub struct LinearParams {
     pub projection: Projection,
     /// The linear solver.
     pub solver: SolverKind,
+    /// The Cholesky factor's fill-reducing ordering.
+    pub ordering: Ordering,
     /// Regularised retries before the step fails.
     pub max_regularizations: usize,
     /// The first relative diagonal shift after a non-positive pivot.
@@ -114,6 +117,7 @@ impl Default for LinearParams {
         LinearParams {
             projection: Projection::Clamp,
             solver: SolverKind::Cholesky,
+            ordering: Ordering::Auto,
             max_regularizations: 20,
             regularization_start: 1e-6,
         }
@@ -499,7 +503,7 @@ impl Integrator for BaraffWitkin {
             let ok = match p.solver {
                 SolverKind::Cholesky => {
                     let t1 = Instant::now();
-                    let ok = system.factor()?;
+                    let ok = system.factor(p.ordering)?;
                     timings.factorization += t1.elapsed();
                     if ok {
                         let t2 = Instant::now();

@@ -28,9 +28,10 @@
 //! for the directors in the same Newton system, and the explicit schemes refuse such a model by name. One
 //! code path for every kind of unknown (docs/architecture.md).
 //!
-//! **The factorisation's structure is paid for once.** faer's sparse Cholesky symbolic analysis (AMD
-//! ordering, supernodes) runs once per model and the numeric factor is written into a buffer reused across
-//! Newton iterations and steps. A failed `L L^T` (non-positive pivot) is the cheap test for an indefinite
+//! **The factorisation's structure is paid for once.** The fill-reducing ordering (METIS nested
+//! dissection of the node graph on large systems, AMD on small ones: [`Ordering`]) and faer's symbolic
+//! analysis run once per model; the matrix is then stored already permuted, so no iteration permutes it,
+//! and the numeric factor is written into a buffer reused across Newton iterations and steps. A failed `L L^T` (non-positive pivot) is the cheap test for an indefinite
 //! system: the step then regularises (adds `mu |A_jj|` to the diagonal, `mu` growing tenfold) and retries,
 //! and counts it. Jacobi-preconditioned CG is the alternative for meshes whose factor does not fit.
 //!
@@ -83,6 +84,7 @@ mod implicit;
 mod linear;
 mod model;
 mod newton;
+mod ordering;
 mod pins;
 mod report;
 mod run;
@@ -96,9 +98,10 @@ pub use field::{
     Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, ForceField, PointLoads,
 };
 pub use implicit::{BackwardEuler, BaraffWitkin, Bdf2, LinearParams};
-pub use linear::SolverKind;
+pub use linear::{FactorInfo, SolverKind};
 pub use model::{Energies, Model};
 pub use newton::{NewtonParams, bounding_diagonal};
+pub use ordering::Ordering;
 pub use pins::{Components, Motion, Pin, Pins};
 pub use report::{Integrator, StepReport, Timings};
 pub use run::{RunSummary, run};

@@ -5,28 +5,31 @@
 //! free DOFs only, renumbered, in the same order, so the reduced matrix is again upper CSC with the
 //! diagonal last; it remembers for every reduced entry the index of the Hessian value it copies (`src`).
 //! A refill is then one gather plus a diagonal add, `O(nnz)`, no search, no allocation. The Cholesky
-//! symbolic analysis (AMD ordering, elimination tree, supernodes) runs once, on first use; the numeric
-//! factor is written into a buffer owned here and reused by every Newton iteration of every step.
+//! symbolic analysis (the fill-reducing ordering of [`crate::ordering`], elimination tree, supernodes)
+//! runs once, on first use, and re-stores the matrix permuted, in the triangle the factor reads; the
+//! numeric factor is written into a buffer owned here and reused by every Newton iteration of every step.
 
 use std::time::{Duration, Instant};
 
 use drape_forces::HessianPattern;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::sparse::linalg::cholesky::{
-    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
+    CholeskySymbolicParams, LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky,
 };
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::error::IntegrateError;
+use crate::ordering::{self, Ordering, Permutation};
 use crate::pins::Pins;
 
 /// Which linear solver a Newton iteration uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum SolverKind {
-    /// faer's sparse supernodal Cholesky `L L^T`, AMD ordering, symbolic analysis once per model, the
-    /// numeric factor buffer reused. Exact; a non-positive pivot triggers regularise-and-retry.
+    /// faer's sparse supernodal Cholesky `L L^T`, the ordering of the integrator's `ordering` parameter,
+    /// symbolic analysis once per model, the numeric factor buffer reused. Exact; a non-positive pivot
+    /// triggers regularise-and-retry.
     #[default]
     Cholesky,
     /// Conjugate gradients with a Jacobi (diagonal) preconditioner, stopped when
@@ -46,19 +49,76 @@ struct Cholesky {
     l_values: Vec<f64>,
     mem: MemBuffer,
     factored: bool,
+    /// The ordering the stored matrix is permuted by (`Metis` or `Amd`).
+    ordering: Ordering,
+}
+
+/// What the symbolic analysis chose and cost, for reports.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FactorInfo {
+    /// The ordering used (`Metis` or `Amd`, `Auto` resolved).
+    pub ordering: Ordering,
+    /// Unknowns of the factored system.
+    pub dim: usize,
+    /// Stored entries of the system matrix (one triangle).
+    pub matrix_entries: usize,
+    /// Stored entries of the Cholesky factor `L` (faer's supernodal `len_val`, 8 bytes each).
+    pub factor_entries: usize,
+    /// Multiply-adds of one numeric factorisation, `sum_j c_j^2` over the columns of `L` (`c_j` the
+    /// column's entries below the diagonal): what the factorisation's time follows.
+    pub factor_flops: f64,
+    /// The time of the ordering and the symbolic analysis together (once per model).
+    pub analysis_time: Duration,
+}
+
+/// `sum_j c_j^2` over the columns of the factor `symbolic` describes, `c_j` the column's entries
+/// below the diagonal (a supernode of `k` columns over `r` rows below its diagonal block has
+/// `c = k - 1 - i + r` in its column `i`).
+pub(crate) fn factor_flops(symbolic: &SymbolicCholesky<u32>) -> f64 {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => (0..s.n_supernodes())
+            .map(|n| {
+                let k = (s.supernode_end()[n] - s.supernode_begin()[n]) as f64;
+                let r = (s.col_ptr_for_row_idx()[n + 1] - s.col_ptr_for_row_idx()[n]) as f64;
+                // sum_{i=0}^{k-1} (r + i)^2
+                k * r * r + r * k * (k - 1.0) + (k - 1.0) * k * (2.0 * k - 1.0) / 6.0
+            })
+            .sum(),
+        SymbolicCholeskyRaw::Simplicial(s) => s
+            .col_ptr()
+            .windows(2)
+            .map(|w| ((w[1] - w[0]) as f64 - 1.0).powi(2))
+            .sum(),
+    }
 }
 
 /// The free-DOF matrix `A = D + H_ff` (D diagonal), its pattern built once.
+///
+/// The matrix is stored already permuted by the fill-reducing ordering and in the triangle the factor
+/// reads (lower for faer's supernodal factor, upper for its simplicial one), so a numeric factorisation
+/// reads the stored values as they are: no permutation and no transpose per Newton iteration. Until the
+/// first analysis the storage is the free DOFs' natural order, upper triangle. The public methods take
+/// and return vectors in the natural (caller's) order; only the right-hand side and the solution are
+/// permuted, `O(n)` per solve.
 pub(crate) struct ReducedSystem {
     dim: usize,
     col_ptr: Vec<u32>,
     row_idx: Vec<u32>,
-    /// For each reduced entry, the index of the full Hessian value it copies.
+    /// For each stored entry, the index of the full Hessian value it copies.
     src: Vec<u32>,
     values: Vec<f64>,
+    /// The position of each stored column's diagonal entry.
+    diag_pos: Vec<u32>,
+    /// The node (vertex or director) of each unknown, in the natural order.
+    node: Vec<u32>,
+    /// The stored order (`fwd[stored] = natural`); `None` is the natural order.
+    perm: Option<Permutation>,
+    /// The lower triangle is stored (else the upper).
+    lower: bool,
     cholesky: Option<Cholesky>,
-    /// The time of the symbolic analysis (once).
-    pub symbolic_time: Duration,
+    info: Option<FactorInfo>,
+    /// A right-hand side in the stored order.
+    work: Vec<f64>,
     cg: CgBuffers,
 }
 
@@ -108,14 +168,22 @@ impl ReducedSystem {
             col_ptr.push(row_idx.len() as u32);
         }
         let values = vec![0.0; row_idx.len()];
+        // upper triangle, rows ascending: the diagonal is last
+        let diag_pos = col_ptr[1..].iter().map(|&e| e - 1).collect();
+        let node = dofs.iter().map(|&d| d / 3).collect();
         ReducedSystem {
             dim,
             col_ptr,
             row_idx,
             src,
             values,
+            diag_pos,
+            node,
+            perm: None,
+            lower: false,
             cholesky: None,
-            symbolic_time: Duration::ZERO,
+            info: None,
+            work: Vec::new(),
             cg: CgBuffers::default(),
         }
     }
@@ -125,34 +193,49 @@ impl ReducedSystem {
         self.dim
     }
 
-    /// The stored entries of the upper triangle.
+    /// The stored entries of one triangle.
     pub fn nnz(&self) -> usize {
         self.row_idx.len()
     }
 
+    /// The last symbolic analysis's choices and cost (`None` before the first).
+    pub fn info(&self) -> Option<FactorInfo> {
+        self.info
+    }
+
+    /// The natural index of stored unknown `j`.
+    #[inline]
+    fn natural(&self, j: usize) -> usize {
+        self.perm.as_ref().map_or(j, |p| p.fwd[j] as usize)
+    }
+
     /// `A = H_ff + diag(d) + shift * diag(s)`: `hessian` the full Hessian values, `d` and `s` per reduced
-    /// DOF (`s` may be empty when `shift == 0`).
+    /// DOF in the natural order (`s` may be empty when `shift == 0`).
     pub fn fill(&mut self, hessian: &[f64], d: &[f64], shift: f64, s: &[f64]) {
         for (v, &k) in self.values.iter_mut().zip(&self.src) {
             *v = hessian[k as usize];
         }
         for j in 0..self.dim {
-            let diag = self.col_ptr[j + 1] as usize - 1;
-            self.values[diag] += d[j];
+            let c = self.natural(j);
+            let diag = self.diag_pos[j] as usize;
+            self.values[diag] += d[c];
             if shift != 0.0 {
-                self.values[diag] += shift * s[j];
+                self.values[diag] += shift * s[c];
             }
         }
     }
 
-    /// The diagonal of the current `A`.
+    /// The diagonal of the current `A`, in the natural order.
     pub fn diagonal(&self, out: &mut Vec<f64>) {
         out.clear();
-        out.extend((0..self.dim).map(|j| self.values[self.col_ptr[j + 1] as usize - 1]));
+        out.resize(self.dim, 0.0);
+        for j in 0..self.dim {
+            out[self.natural(j)] = self.values[self.diag_pos[j] as usize];
+        }
     }
 
-    /// `y = A x` from the upper triangle.
-    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+    /// `y = A x` in the stored order, from the stored triangle.
+    fn mul_vec_stored(&self, x: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         for j in 0..self.dim {
             let (a, b) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
@@ -176,16 +259,98 @@ impl ReducedSystem {
         SymbolicSparseColMatRef::new_checked(self.dim, self.dim, &self.col_ptr, None, &self.row_idx)
     }
 
-    /// Runs the symbolic analysis if it has not run yet.
-    pub fn analyse(&mut self) -> Result<(), IntegrateError> {
-        if self.cholesky.is_some() {
+    /// Re-stores the matrix (pattern, sources and values) in the order `to` (`None`: natural) and the
+    /// triangle `lower`, each column's rows ascending.
+    fn restore(&mut self, to: Option<Permutation>, lower: bool) {
+        let n = self.dim;
+        let map = |k: u32| -> u32 {
+            let c = self.perm.as_ref().map_or(k, |p| p.fwd[k as usize]);
+            to.as_ref().map_or(c, |p| p.inv[c as usize])
+        };
+        let mut col_ptr = vec![0u32; n + 1];
+        for j in 0..n {
+            let b = map(j as u32);
+            for &i in &self.row_idx[self.col_ptr[j] as usize..self.col_ptr[j + 1] as usize] {
+                let a = map(i);
+                let col = if lower { a.min(b) } else { a.max(b) };
+                col_ptr[col as usize + 1] += 1;
+            }
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let mut next: Vec<u32> = col_ptr[..n].to_vec();
+        let mut entries = vec![(0u32, 0u32, 0.0f64); self.row_idx.len()];
+        for j in 0..n {
+            let b = map(j as u32);
+            for k in self.col_ptr[j] as usize..self.col_ptr[j + 1] as usize {
+                let a = map(self.row_idx[k]);
+                let (row, col) = if lower {
+                    (a.max(b), a.min(b))
+                } else {
+                    (a.min(b), a.max(b))
+                };
+                let slot = &mut next[col as usize];
+                entries[*slot as usize] = (row, self.src[k], self.values[k]);
+                *slot += 1;
+            }
+        }
+        for j in 0..n {
+            entries[col_ptr[j] as usize..col_ptr[j + 1] as usize].sort_unstable_by_key(|e| e.0);
+        }
+        self.row_idx.clear();
+        self.src.clear();
+        self.values.clear();
+        for &(r, s, v) in &entries {
+            self.row_idx.push(r);
+            self.src.push(s);
+            self.values.push(v);
+        }
+        self.diag_pos = (0..n)
+            .map(|j| {
+                if lower {
+                    col_ptr[j]
+                } else {
+                    col_ptr[j + 1] - 1
+                }
+            })
+            .collect();
+        debug_assert!(
+            (0..n).all(|j| self.row_idx[self.diag_pos[j] as usize] == j as u32),
+            "every column stores its diagonal"
+        );
+        self.col_ptr = col_ptr;
+        self.perm = to;
+        self.lower = lower;
+    }
+
+    /// Orders the unknowns by `ordering` and runs the symbolic analysis, unless the last analysis used
+    /// the same ordering. The stored matrix (values included) is permuted to the new order.
+    pub fn analyse(&mut self, ordering: Ordering) -> Result<(), IntegrateError> {
+        let resolved = ordering.resolve(self.dim);
+        if self
+            .cholesky
+            .as_ref()
+            .is_some_and(|c| c.ordering == resolved)
+        {
             return Ok(());
         }
         let start = Instant::now();
+        self.cholesky = None;
+        if self.perm.is_some() || self.lower {
+            // orderings are computed on the natural order (a node's unknowns consecutive)
+            self.restore(None, false);
+        }
+        let perm = ordering::permutation(resolved, &self.col_ptr, &self.row_idx, &self.node)?;
+        self.restore(Some(perm.clone()), false);
+        // then the elimination tree's postorder, for faer's supernodes
+        let post = ordering::postorder(&self.col_ptr, &self.row_idx);
+        let perm = Permutation::from_fwd(post.iter().map(|&p| perm.fwd[p as usize]).collect());
+        self.restore(Some(perm.clone()), false);
         let symbolic = factorize_symbolic_cholesky(
             self.symbolic(),
             Side::Upper,
-            SymmetricOrdering::Amd,
+            SymmetricOrdering::Identity,
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| IntegrateError::Solver {
@@ -193,37 +358,50 @@ impl ReducedSystem {
             step: None,
             reason: format!("symbolic analysis failed ({e:?}): the system is too large for memory"),
         })?;
+        if matches!(symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_)) {
+            // the supernodal factor reads the lower triangle
+            self.restore(Some(perm), true);
+        }
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
             symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
         ]);
         let l_values = vec![0.0; symbolic.len_val()];
         let mem = MemBuffer::new(req);
+        self.info = Some(FactorInfo {
+            ordering: resolved,
+            dim: self.dim,
+            matrix_entries: self.nnz(),
+            factor_entries: symbolic.len_val(),
+            factor_flops: factor_flops(&symbolic),
+            analysis_time: start.elapsed(),
+        });
         self.cholesky = Some(Cholesky {
             symbolic,
             l_values,
             mem,
             factored: false,
+            ordering: resolved,
         });
-        self.symbolic_time = start.elapsed();
         Ok(())
     }
 
-    /// Factorises the current `A`; `Ok(false)` when a pivot is not positive (the matrix is not
-    /// positive definite).
-    pub fn factor(&mut self) -> Result<bool, IntegrateError> {
-        self.analyse()?;
+    /// Factorises the current `A` (analysing it first under `ordering` if needed); `Ok(false)` when a
+    /// pivot is not positive (the matrix is not positive definite).
+    pub fn factor(&mut self, ordering: Ordering) -> Result<bool, IntegrateError> {
+        self.analyse(ordering)?;
         let dim = self.dim;
         let a = SparseColMatRef::new(
             SymbolicSparseColMatRef::new_checked(dim, dim, &self.col_ptr, None, &self.row_idx),
             &self.values,
         );
+        let side = if self.lower { Side::Lower } else { Side::Upper };
         let chol = self.cholesky.as_mut().expect("analysed above");
         let stack = MemStack::new(&mut chol.mem);
         let result = chol.symbolic.factorize_numeric_llt::<f64>(
             &mut chol.l_values,
             a,
-            Side::Upper,
+            side,
             Default::default(),
             Par::Seq,
             stack,
@@ -241,8 +419,25 @@ impl ReducedSystem {
         }
     }
 
+    /// Copies `b` (natural order) into the stored-order work buffer.
+    fn gather(&mut self, b: &[f64]) -> Vec<f64> {
+        let mut w = std::mem::take(&mut self.work);
+        w.clear();
+        w.extend((0..self.dim).map(|j| b[self.natural(j)]));
+        w
+    }
+
+    /// Writes the stored-order `w` back to `b` in the natural order and returns the buffer.
+    fn scatter(&mut self, w: Vec<f64>, b: &mut [f64]) {
+        for (j, &v) in w.iter().enumerate() {
+            b[self.natural(j)] = v;
+        }
+        self.work = w;
+    }
+
     /// Solves `A x = b` in place with the last factor.
     pub fn solve(&mut self, b: &mut [f64]) {
+        let mut w = self.gather(b);
         let chol = self
             .cholesky
             .as_mut()
@@ -250,18 +445,32 @@ impl ReducedSystem {
         debug_assert!(chol.factored);
         let stack = MemStack::new(&mut chol.mem);
         let llt = LltRef::<'_, u32, f64>::new(&chol.symbolic, &chol.l_values);
-        let n = b.len();
+        let n = w.len();
         llt.solve_in_place_with_conj(
             Conj::No,
-            MatMut::from_column_major_slice_mut(b, n, 1),
+            MatMut::from_column_major_slice_mut(&mut w, n, 1),
             Par::Seq,
             stack,
         );
+        self.scatter(w, b);
     }
 
     /// Solves `A x = b` by Jacobi-preconditioned CG from `x = 0`, writing `x` into `b`. Returns
     /// `Ok(Some(iterations))`, or `Ok(None)` when negative curvature was met (`A` not positive definite).
     pub fn solve_cg(
+        &mut self,
+        b: &mut [f64],
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<Option<usize>, IntegrateError> {
+        let mut x = self.gather(b);
+        let result = self.solve_cg_stored(&mut x, tolerance, max_iterations);
+        self.scatter(x, b);
+        result
+    }
+
+    /// [`ReducedSystem::solve_cg`] in the stored order.
+    fn solve_cg_stored(
         &mut self,
         b: &mut [f64],
         tolerance: f64,
@@ -274,17 +483,14 @@ impl ReducedSystem {
         cg.z.resize(n, 0.0);
         cg.p.resize(n, 0.0);
         cg.q.resize(n, 0.0);
-        let mut diag = std::mem::take(&mut cg.inv_diag);
-        self.diagonal(&mut diag);
-        for d in diag.iter_mut() {
-            if *d <= 0.0 {
-                self.cg = cg;
-                self.cg.inv_diag = diag;
-                return Ok(None);
-            }
-            *d = 1.0 / *d;
+        cg.inv_diag.clear();
+        cg.inv_diag
+            .extend(self.diag_pos.iter().map(|&k| self.values[k as usize]));
+        if cg.inv_diag.iter().any(|&d| d <= 0.0) {
+            self.cg = cg;
+            return Ok(None);
         }
-        cg.inv_diag = diag;
+        cg.inv_diag.iter_mut().for_each(|d| *d = 1.0 / *d);
         let x = b;
         x.fill(0.0);
         let b_norm = cg.r.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -299,7 +505,7 @@ impl ReducedSystem {
         let mut rz: f64 = cg.r.iter().zip(&cg.z).map(|(a, b)| a * b).sum();
         let mut result = None;
         for it in 1..=max_iterations {
-            self.mul_vec(&cg.p, &mut cg.q);
+            self.mul_vec_stored(&cg.p, &mut cg.q);
             let pq: f64 = cg.p.iter().zip(&cg.q).map(|(a, b)| a * b).sum();
             if pq <= 0.0 || !pq.is_finite() {
                 self.cg = cg;

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use crate::error::{IntegrateError, non_negative};
 use crate::field::ForceField;
-use crate::linear::ReducedSystem;
+use crate::linear::{FactorInfo, ReducedSystem};
 use crate::pins::Pins;
 use crate::state::State;
 
@@ -299,13 +299,15 @@ impl Model {
         (system.dim(), system.nnz())
     }
 
-    /// The time the symbolic Cholesky analysis took, once it has run (on the first implicit step with the
-    /// Cholesky solver).
+    /// The time the ordering and symbolic Cholesky analysis took, once it has run (on the first
+    /// implicit step with the Cholesky solver).
     pub fn symbolic_time(&self) -> Option<std::time::Duration> {
-        self.system
-            .as_ref()
-            .filter(|s| s.symbolic_time > std::time::Duration::ZERO)
-            .map(|s| s.symbolic_time)
+        self.factor_info().map(|i| i.analysis_time)
+    }
+
+    /// The last Cholesky analysis's ordering, sizes and time, once one has run.
+    pub fn factor_info(&self) -> Option<FactorInfo> {
+        self.system.as_ref().and_then(|s| s.info())
     }
 
     /// The energies of `state`.

@@ -20,6 +20,7 @@ use nalgebra::Vector3;
 use crate::error::IntegrateError;
 use crate::linear::SolverKind;
 use crate::model::{Model, eval_error};
+use crate::ordering::Ordering;
 use crate::report::Timings;
 
 /// The parameters of Newton's method.
@@ -58,6 +59,8 @@ pub struct NewtonParams {
     pub max_backtracks: usize,
     /// The linear solver.
     pub solver: SolverKind,
+    /// The Cholesky factor's fill-reducing ordering (read by the Cholesky solver only).
+    pub ordering: Ordering,
     /// Regularised retries per factorisation before the step fails.
     pub max_regularizations: usize,
     /// The first relative diagonal shift `mu` tried after a non-positive pivot (`mu |A_jj|` is added to
@@ -75,6 +78,7 @@ impl Default for NewtonParams {
             armijo: 1e-4,
             max_backtracks: 40,
             solver: SolverKind::Cholesky,
+            ordering: Ordering::Auto,
             max_regularizations: 20,
             regularization_start: 1e-6,
         }
@@ -318,7 +322,7 @@ pub(crate) fn minimise(
             let ok = match params.solver {
                 SolverKind::Cholesky => {
                     let t1 = Instant::now();
-                    let ok = system.factor()?;
+                    let ok = system.factor(params.ordering)?;
                     out.timings.factorization += t1.elapsed();
                     if ok {
                         let t2 = Instant::now();

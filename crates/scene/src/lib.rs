@@ -564,6 +564,7 @@ pub fn baraff_witkin_params(spec: &NewtonSpec) -> drape_integrate::LinearParams 
             defaults.projection
         },
         solver: newton.solver,
+        ordering: newton.ordering,
         ..defaults
     }
 }
@@ -589,6 +590,9 @@ pub fn newton_params(
             ProjectionSpec::Clamp => drape_forces::Projection::Clamp,
             ProjectionSpec::Abs => drape_forces::Projection::Abs,
         };
+    }
+    if let Some(o) = spec.ordering {
+        p.ordering = o;
     }
     if let Some(s) = spec.solver {
         p.solver = match s {

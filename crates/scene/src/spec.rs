@@ -6,7 +6,7 @@ use std::ops::Range;
 use std::path::PathBuf;
 
 use drape_energy::{BaraffWitkin, MidedgeFormulation, PlaneStress, RestFrame};
-use drape_integrate::Components;
+use drape_integrate::{Components, Ordering};
 use drape_mesh::io::VtuFormat;
 use drape_mesh::{Cylinder, Diagonal, Grid, Plane, Sphere};
 use drape_springs::{FamilyParams, SpringParams};
@@ -319,6 +319,8 @@ pub struct NewtonSpec {
     pub step_tolerance: Option<f64>,
     pub projection: Option<ProjectionSpec>,
     pub solver: Option<LinearSolverSpec>,
+    /// The Cholesky factor's ordering (`[solve] ordering`).
+    pub ordering: Option<Ordering>,
 }
 
 /// `[solve]`: the solver, its time stepping and its Newton options.
@@ -1450,6 +1452,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         "step_tolerance",
         "projection",
         "solver",
+        "ordering",
     ];
     let mut keys: Vec<&str> = vec!["kind"];
     if kind == SolveKind::Static {
@@ -1521,7 +1524,24 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
                     })
             })
             .transpose()?,
+        ordering: t
+            .get("ordering")
+            .map(|v| {
+                v.name("ordering", &Ordering::NAMES)
+                    .map(|n| Ordering::from_name(n).expect("one of Ordering::NAMES"))
+            })
+            .transpose()?,
     };
+    if newton.ordering.is_some() && newton.solver == Some(LinearSolverSpec::Cg) {
+        let v = t.get("ordering").expect("read above");
+        return Err(v.error(SceneErrorKind::Conflict {
+            key: "ordering".into(),
+            other: "solver".into(),
+            hint: "ordering orders the Cholesky factor, and solver = \"cg\" factors nothing: remove ordering, \
+                   or use solver = \"cholesky\""
+                .into(),
+        }));
+    }
     Ok(SolveSpec {
         kind,
         dt,

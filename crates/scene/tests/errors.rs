@@ -640,3 +640,50 @@ fn a_scene_file_that_is_not_utf8_or_is_a_folder_says_so_with_the_place() {
     assert!(m.contains("folder"), "{m}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_ordering_is_read_named_when_unknown_and_refused_with_cg() {
+    use drape_integrate::{NewtonParams, Ordering};
+    for (name, want) in [
+        ("auto", Ordering::Auto),
+        ("metis", Ordering::Metis),
+        ("amd", Ordering::Amd),
+    ] {
+        let text = edit(
+            "steps = 10\n",
+            &format!("steps = 10\nordering = \"{name}\"\n"),
+        );
+        let scene = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(scene.spec().solve.newton.ordering, Some(want));
+        let p = drape_scene::newton_params(&scene.spec().solve.newton, NewtonParams::default());
+        assert_eq!(p.ordering, want);
+    }
+    let text = edit("steps = 10\n", "steps = 10\nordering = \"metiss\"\n");
+    let e = fail(&text);
+    let SceneErrorKind::UnknownName {
+        what, suggestion, ..
+    } = e.kind()
+    else {
+        panic!("{e}")
+    };
+    assert_eq!((*what, suggestion.as_deref()), ("ordering", Some("metis")));
+    assert_eq!(e.line(), Some(line_of(&text, "metiss")));
+    let text = edit(
+        "steps = 10\n",
+        "steps = 10\nsolver = \"cg\"\nordering = \"amd\"\n",
+    );
+    let e = fail(&text);
+    assert!(
+        matches!(e.kind(), SceneErrorKind::Conflict { key, .. } if key == "ordering"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("solver = \"cholesky\""), "{e}");
+    assert_eq!(e.line(), Some(line_of(&text, "ordering")));
+    // an explicit integrator takes no Newton keys
+    let text = edit("kind = \"backward-euler\"", "kind = \"symplectic-euler\"")
+        .replace("steps = 10\n", "steps = 10\nordering = \"amd\"\n");
+    assert!(matches!(
+        fail(&text).kind(),
+        SceneErrorKind::UnknownKey { .. }
+    ));
+}
