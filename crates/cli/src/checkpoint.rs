@@ -127,6 +127,10 @@ pub struct RecordNewton {
     pub line_search_backtracks: u64,
     pub unconverged_steps: u64,
     pub residual_max: Exact,
+    #[serde(default)]
+    pub factorizations: u64,
+    #[serde(default)]
+    pub cg_iterations: u64,
 }
 
 impl Default for Exact {
@@ -143,6 +147,8 @@ impl RecordNewton {
             line_search_backtracks: n.line_search_backtracks,
             unconverged_steps: n.unconverged_steps,
             residual_max: Exact(n.residual_max),
+            factorizations: n.factorizations,
+            cg_iterations: n.cg_iterations,
         }
     }
 
@@ -155,6 +161,8 @@ impl RecordNewton {
             line_search_backtracks: self.line_search_backtracks,
             unconverged_steps: self.unconverged_steps,
             residual_max: self.residual_max.0,
+            factorizations: self.factorizations,
+            cg_iterations: self.cg_iterations,
         }
     }
 }

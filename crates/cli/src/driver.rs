@@ -21,6 +21,9 @@ pub struct StepStats {
     pub line_search_backtracks: u64,
     pub residual: f64,
     pub converged: bool,
+    /// Numeric factorisations and CG iterations in the step.
+    pub factorizations: u64,
+    pub cg_iterations: u64,
     pub assembly: Duration,
     pub factorization: Duration,
     pub solve: Duration,
@@ -55,6 +58,9 @@ pub trait Stepper {
     fn history(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// Forgets a held Cholesky factor ([`drape_integrate::Model::drop_factor`]): called at every
+    /// checkpoint, so that a run resumed there repeats the uninterrupted one bit for bit.
+    fn drop_factor(&mut self) {}
     /// The factored linear system, once a Cholesky factorisation has run (`None` otherwise).
     fn factor_info(&self) -> Option<drape_integrate::FactorInfo> {
         None
@@ -265,6 +271,8 @@ pub fn run(
                 .energies
                 .push(EnergyRecord::new(step, time, kinetic, &terms));
             checkpoint(stepper, step, outcome).map_err(|e| format!("checkpoint: {e}"))?;
+            // a resumed run starts here without a factor: so does this one
+            stepper.drop_factor();
             Ok::<(), String>(())
         })();
         outcome.timing.output += start.elapsed().as_secs_f64();
@@ -295,6 +303,7 @@ pub fn run(
                     s.residual,
                     s.converged,
                 );
+                outcome.newton.add_linear(s.factorizations, s.cg_iterations);
                 outcome.steps_completed = step;
                 let detail = if s.newton_iterations > 0 {
                     format!("({} Newton iterations)", s.newton_iterations)

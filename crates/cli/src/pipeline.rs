@@ -56,6 +56,10 @@ impl Stepper for EnergyStepper<'_> {
         self.model.factor_info()
     }
 
+    fn drop_factor(&mut self) {
+        self.model.drop_factor();
+    }
+
     fn step(&mut self) -> Result<StepStats, String> {
         let Some(integrator) = self.integrator.as_mut() else {
             return Err("a static solve's state cannot be stepped".into());
@@ -68,6 +72,8 @@ impl Stepper for EnergyStepper<'_> {
             line_search_backtracks: r.line_search_backtracks as u64,
             residual: r.residual,
             converged: r.converged,
+            factorizations: r.factorizations as u64,
+            cg_iterations: r.linear_iterations as u64,
             assembly: r.timings.assembly,
             factorization: r.timings.factorization,
             solve: r.timings.solve,

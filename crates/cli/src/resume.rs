@@ -278,6 +278,8 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
                 integrator
                     .set_history(&ckpt.history)
                     .map_err(CliError::failed)?;
+                // that step left a factor behind; the uninterrupted run dropped its own at this frame
+                scene.model_mut().drop_factor();
             }
             let ident = h.scene.clone();
             let name = integrator.name().to_string();

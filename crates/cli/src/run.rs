@@ -396,20 +396,28 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
                 r.residual,
                 r.converged,
             );
+            outcome
+                .newton
+                .add_linear(r.factorizations as u64, r.linear_iterations as u64);
             outcome.newton.finish(r.load_steps as u64);
             static_report = Some(serde_json::json!({
                 "load_steps": r.load_steps,
+                "load_cuts": r.load_cuts,
+                "load_fraction": r.load_fraction,
                 "newton_iterations": r.newton_iterations,
                 "residual": r.residual,
                 "converged": r.converged,
                 "regularizations": r.regularizations,
                 "line_search_backtracks": r.line_search_backtracks,
+                "factorizations": r.factorizations,
+                "cg_iterations": r.linear_iterations,
             }));
             if !r.converged {
                 outcome.status = Status::Failed(format!(
                     "the static solve did not converge: relative residual {:.3e} after {} Newton \
-                     iterations over {} load steps; raise `[solve] max_iterations` or `load_steps`",
-                    r.residual, r.newton_iterations, r.load_steps
+                     iterations over {} load steps ({} cut), at {:.6} of the load; raise `[solve] \
+                     max_iterations` or `load_steps`",
+                    r.residual, r.newton_iterations, r.load_steps, r.load_cuts, r.load_fraction
                 ));
             }
         }

@@ -155,6 +155,12 @@ pub struct NewtonStats {
     pub unconverged_steps: u64,
     /// Largest final residual over the steps (the integrator's own measure).
     pub residual_max: f64,
+    /// Numeric Cholesky factorisations over the run (one per Newton iteration with `solver =
+    /// "cholesky"`, fewer with `"reused-cholesky"`, 0 with `"cg"`); their time is `timing.factorization`.
+    pub factorizations: u64,
+    /// Conjugate-gradient iterations over the run (`"cg"`, or on a reused factor); their time is
+    /// `timing.solve`.
+    pub cg_iterations: u64,
 }
 
 impl NewtonStats {
@@ -169,6 +175,12 @@ impl NewtonStats {
         if residual.is_finite() {
             self.residual_max = self.residual_max.max(residual);
         }
+    }
+
+    /// Adds one step's linear-solver counts.
+    pub fn add_linear(&mut self, factorizations: u64, cg_iterations: u64) {
+        self.factorizations += factorizations;
+        self.cg_iterations += cg_iterations;
     }
 
     /// Fills the mean once `steps` steps were taken.

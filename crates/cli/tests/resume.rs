@@ -67,6 +67,11 @@ fn write_scene(dir: &Path, kind: &str) -> PathBuf {
         "symplectic-euler" => scene_text(kind, 1e-3, 2e4),
         // the midedge shell: director unknowns in the state, the checkpoint and BDF2's history
         "bdf2-midedge" => scene_text_with("bdf2", 1e-2, 5e5, "midedge-bending"),
+        // a step depends on the factor it inherits: the factor is dropped at every checkpoint
+        "backward-euler-reused" => scene_text("backward-euler", 1e-2, 5e5).replace(
+            "duration = 1.0\n",
+            "duration = 1.0\nsolver = \"reused-cholesky\"\n",
+        ),
         _ => scene_text(kind, 1e-2, 5e5),
     };
     let path = dir.join("scene.toml");
@@ -132,7 +137,17 @@ fn resumed_equals_uninterrupted(kind: &str) {
     let dir = temp_dir(&format!("resume-{kind}"));
     let scene = write_scene(&dir, kind);
     let (whole, parts) = (dir.join("whole"), dir.join("parts"));
-    let (n, m) = (22, 9);
+    // A reused factor crosses steps: it is dropped at every frame (every 4 steps), so a run stopped at a
+    // frame of the uninterrupted run resumes bit for bit; elsewhere it agrees to Newton's tolerance
+    // (docs/cli.md).
+    let (n, m) = (
+        22,
+        if kind == "backward-euler-reused" {
+            8
+        } else {
+            9
+        },
+    );
     assert_exit(&drape_run(&scene, &whole, n), 0);
     assert_exit(&drape_run(&scene, &parts, m), 0);
     let first = summary(&parts);
@@ -151,7 +166,7 @@ fn resumed_equals_uninterrupted(kind: &str) {
     assert_eq!(sp["integrator"], sw["integrator"]);
     assert_eq!(sp["time"], sw["time"]);
     assert_eq!(sp["final_state"], "final.vtu");
-    // Frames: the uninterrupted run's, plus the last frame of the first part (step m).
+    // Frames: the uninterrupted run's, plus the last frame of the first part (step m) if it is not one.
     let steps_of = |s: &serde_json::Value, key: &str| -> Vec<u64> {
         s[key]
             .as_array()
@@ -163,6 +178,7 @@ fn resumed_equals_uninterrupted(kind: &str) {
     let mut expected = steps_of(&sw, "frames");
     expected.push(m);
     expected.sort_unstable();
+    expected.dedup(); // m may be a frame of the uninterrupted run too
     assert_eq!(steps_of(&sp, "frames"), expected);
     assert_eq!(steps_of(&sp, "energies"), expected);
     // Each energy record at a step both runs wrote is the same numbers.
@@ -198,8 +214,21 @@ fn resumed_equals_uninterrupted(kind: &str) {
         "iterations_mean",
         "line_search_backtracks",
         "unconverged_steps",
+        "factorizations",
+        "cg_iterations",
     ] {
         assert_eq!(sp["newton"][key], sw["newton"][key], "newton.{key}");
+    }
+    let count = |key: &str| sw["newton"][key].as_u64().unwrap();
+    if kind == "backward-euler-reused" {
+        assert!(
+            count("factorizations") < count("iterations_total") && count("cg_iterations") > 0,
+            "{:#}",
+            sw["newton"]
+        );
+    } else if kind.starts_with("backward-euler") || kind.starts_with("bdf2") {
+        assert_eq!(count("cg_iterations"), 0);
+        assert!(count("factorizations") >= count("iterations_total"));
     }
     if kind != "symplectic-euler" {
         assert!(sp["newton"]["iterations_total"].as_u64().unwrap() >= n);
@@ -210,6 +239,11 @@ fn resumed_equals_uninterrupted(kind: &str) {
 #[test]
 fn backward_euler_resumed_equals_uninterrupted_bit_for_bit() {
     resumed_equals_uninterrupted("backward-euler");
+}
+
+#[test]
+fn backward_euler_on_a_reused_factor_resumed_equals_uninterrupted_bit_for_bit() {
+    resumed_equals_uninterrupted("backward-euler-reused");
 }
 
 #[test]

@@ -85,6 +85,14 @@ fn run_without_a_scene_runs_the_embedded_default_and_reports_where_it_wrote() {
     assert_eq!(s["pipeline"], "energy");
     // The default scene is implicit: Newton iterated on every step.
     assert!(s["newton"]["iterations_total"].as_u64().unwrap() >= steps);
+    // at least once per Newton iteration (solver = "cholesky"; more with regularised retries), no CG
+    assert!(
+        s["newton"]["factorizations"].as_u64().unwrap()
+            >= s["newton"]["iterations_total"].as_u64().unwrap(),
+        "{:#}",
+        s["newton"]
+    );
+    assert_eq!(s["newton"]["cg_iterations"], 0);
     // and it factored: the linear system says how (24^2 cells, two corners pinned: auto picks AMD)
     let ls = &s["linear_system"];
     assert_eq!(ls["unknowns"].as_u64(), Some(3 * (25 * 25 - 2)), "{ls:#}");
@@ -235,7 +243,17 @@ fn membrane_static_sags_down_and_pinned_vertices_stay() {
     let s = summary(&out);
     assert_eq!(s["status"], "completed", "{s:#}");
     assert_eq!(s["pipeline"], "static");
-    assert!(s["static_report"].is_object(), "{s:#}");
+    let r = &s["static_report"];
+    assert!(r.is_object(), "{s:#}");
+    // adaptive load stepping from the full load: every accepted increment carried it to 1
+    assert_eq!(r["load_fraction"], 1.0, "{r:#}");
+    assert!(
+        r["load_steps"].as_u64().unwrap() >= 1 && r["load_cuts"].as_u64().is_some(),
+        "{r:#}"
+    );
+    assert!(r["factorizations"].as_u64().unwrap() >= r["newton_iterations"].as_u64().unwrap());
+    assert_eq!(r["cg_iterations"], 0);
+    assert_eq!(s["newton"]["factorizations"], r["factorizations"]);
     assert_eq!(
         s["linear_system"]["unknowns"].as_u64(),
         Some(3 * (13 * 7 - 7)),

@@ -7,18 +7,14 @@
 //! `DRAPE_BENCH_CELLS=16,32,64` picks the sizes (default 32,64,128,256).
 //! Plain harness: `cargo bench -p drape-integrate --bench ordering`.
 
-use std::sync::Arc;
+mod common;
+
 use std::time::Instant;
 
-use drape_energy::{
-    HingeBending, MidedgeBending, MidedgeFormulation, PlaneStress, RestFrame, StvkMembrane,
-    lumped_masses,
-};
-use drape_forces::{Energy, Potential, Projection, ReducedAd, SparseReducedAd};
-use drape_integrate::{
-    BackwardEuler, Integrator, Model, NewtonParams, Ordering, Pins, State, StepReport,
-};
-use drape_mesh::{Diagonal, Grid};
+use common::default_scene_model;
+use drape_forces::Projection;
+use drape_integrate::{BackwardEuler, Integrator, NewtonParams, Ordering, StepReport};
+use drape_mesh::Diagonal;
 use nalgebra::Vector3;
 
 struct Run {
@@ -38,38 +34,7 @@ fn run(
     ordering: Ordering,
     steps: usize,
 ) -> Result<(usize, Run), Box<dyn std::error::Error>> {
-    let grid = Grid::new([cells, cells], [1.0, 1.0]).diagonal(diagonal);
-    let mesh = grid.build()?;
-    let n = mesh.num_vertices();
-    let material = PlaneStress::new("cloth", 5.0e5, 0.3, 1.0e-3)?;
-    let membrane: Box<dyn Energy> = Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
-        &mesh,
-        material,
-        RestFrame::Flattened,
-    )?)));
-    let (bend, nodes): (Box<dyn Energy>, usize) = if bending == "hinge" {
-        (
-            Box::new(ReducedAd::new(Arc::new(HingeBending::new(
-                &mesh, material,
-            )?))),
-            n,
-        )
-    } else {
-        let m = Arc::new(MidedgeBending::new(
-            &mesh,
-            material,
-            MidedgeFormulation::Tan,
-        )?);
-        let nodes = m.num_nodes();
-        (Box::new(SparseReducedAd::<_, 9, 3>::new(m)), nodes)
-    };
-    let potential = Potential::new(nodes, vec![membrane, bend])?;
-    let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
-    let mut model = Model::new(lumped_masses(&mesh, 0.2)?, potential)?
-        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
-        .with_drag(0.002)?
-        .with_pins(pins)?;
-    let mut state: State = model.state(mesh.positions().to_vec())?;
+    let (mut model, mut state) = default_scene_model(bending, diagonal, cells)?;
     let mut be = BackwardEuler::new(NewtonParams {
         projection: Projection::None,
         ordering,

@@ -14,6 +14,7 @@ use crate::newton::{
 };
 use crate::ordering::Ordering;
 use crate::report::{Integrator, StepReport, Timings};
+use crate::solve::{SolveBuffers, SolveParams};
 use crate::state::State;
 
 /// Backward (implicit) Euler as the minimisation of the incremental potential
@@ -142,7 +143,7 @@ pub struct BaraffWitkin {
     /// The linear solve's parameters.
     pub params: LinearParams,
     rhs: Vec<f64>,
-    shift: Vec<f64>,
+    solve: SolveBuffers,
     d: Vec<f64>,
 }
 
@@ -190,6 +191,7 @@ fn report(t: f64, o: &Outcome) -> StepReport {
         regularizations: o.regularizations,
         projected: o.projected,
         linear_iterations: o.linear_iterations,
+        factorizations: o.factorizations,
         timings: o.timings,
     }
 }
@@ -493,62 +495,27 @@ impl Integrator for BaraffWitkin {
                 term: "Baraff-Witkin right-hand side".into(),
             });
         }
-        let rhs0 = self.rhs.clone();
         system.fill(eval.hessian.values(), &self.d, 0.0, &[]);
         timings.assembly += t0.elapsed();
-        let mut tries = 0;
-        let mut shift = 0.0;
-        let mut linear_iterations = 0;
-        loop {
-            let ok = match p.solver {
-                SolverKind::Cholesky => {
-                    let t1 = Instant::now();
-                    let ok = system.factor(p.ordering)?;
-                    timings.factorization += t1.elapsed();
-                    if ok {
-                        let t2 = Instant::now();
-                        system.solve(&mut self.rhs);
-                        timings.solve += t2.elapsed();
-                    }
-                    ok
-                }
-                SolverKind::ConjugateGradient {
-                    tolerance,
-                    max_iterations,
-                } => {
-                    let t2 = Instant::now();
-                    let r = system.solve_cg(&mut self.rhs, tolerance, max_iterations)?;
-                    timings.solve += t2.elapsed();
-                    linear_iterations += r.unwrap_or(0);
-                    r.is_some()
-                }
-            };
-            if ok {
-                break;
-            }
-            if tries == p.max_regularizations {
-                return Err(IntegrateError::Solver {
-                    solver: "baraff-witkin",
-                    step: Some(step),
-                    reason: format!(
-                        "the system matrix stayed indefinite after {tries} regularised retries: use projection = \
-                         clamp or a smaller time step"
-                    ),
-                });
-            }
-            if tries == 0 {
-                system.diagonal(&mut self.shift);
-                let mean = self.shift.iter().map(|v| v.abs()).sum::<f64>() / dim.max(1) as f64;
-                let floor = if mean > 0.0 { 1e-3 * mean } else { 1.0 };
-                self.shift.iter_mut().for_each(|v| *v = v.abs().max(floor));
-                shift = p.regularization_start;
-            } else {
-                shift *= 10.0;
-            }
-            tries += 1;
-            system.fill(eval.hessian.values(), &self.d, shift, &self.shift);
-            self.rhs.copy_from_slice(&rhs0);
-        }
+        p.solver.validate()?;
+        let d = &self.d;
+        let solved = crate::solve::solve(
+            system,
+            &mut self.rhs,
+            &SolveParams {
+                solver: p.solver,
+                ordering: p.ordering,
+                max_regularizations: p.max_regularizations,
+                mu_start: p.regularization_start,
+                // one solve per step: it is the scheme's answer, not a Newton iterate
+                forcing: 1e-10,
+                caller: "baraff-witkin",
+                step: Some(step),
+            },
+            &mut self.solve,
+            &mut timings,
+            &mut |system, shift, scale| system.fill(eval.hessian.values(), d, shift, scale),
+        )?;
         let free = free.to_vec();
         let mut x = state.x.clone();
         let mut v = state.v.clone();
@@ -568,9 +535,10 @@ impl Integrator for BaraffWitkin {
             t,
             newton_iterations: 1,
             converged: true,
-            regularizations: tries,
+            regularizations: solved.regularizations,
             projected,
-            linear_iterations,
+            linear_iterations: solved.linear_iterations,
+            factorizations: solved.factorizations,
             timings,
             ..StepReport::default()
         })

@@ -33,7 +33,12 @@
 //! analysis run once per model; the matrix is then stored already permuted, so no iteration permutes it,
 //! and the numeric factor is written into a buffer reused across Newton iterations and steps. A failed `L L^T` (non-positive pivot) is the cheap test for an indefinite
 //! system: the step then regularises (adds `mu |A_jj|` to the diagonal, `mu` growing tenfold) and retries,
-//! and counts it. Jacobi-preconditioned CG is the alternative for meshes whose factor does not fit.
+//! and counts it. The numeric factor itself can be reused too ([`SolverKind::ReusedCholesky`]): an
+//! inexact Newton whose solves run CG preconditioned by a factor of an earlier matrix, to Eisenstat and
+//! Walker's forcing terms, refactoring only when CG would need more than a fixed number of iterations
+//! (1.9-2.2x faster per step on a 256^2 cloth; docs/performance.md). Every integrator's linear solves go
+//! through one routine (`solve.rs`), so the solvers behave alike everywhere. Jacobi-preconditioned CG is
+//! the alternative for meshes whose factor does not fit.
 //!
 //! **Stopping is scale-free.** Newton stops when the force imbalance is small relative to the forces in
 //! balance, or when the step's RMS displacement over `h` is small relative to the motion's velocity scale
@@ -88,6 +93,7 @@ mod ordering;
 mod pins;
 mod report;
 mod run;
+mod solve;
 mod stability;
 mod state;
 mod statics;

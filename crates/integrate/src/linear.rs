@@ -42,6 +42,83 @@ pub enum SolverKind {
         /// Iteration limit.
         max_iterations: usize,
     },
+    /// Inexact Newton on a reused Cholesky factor (docs/integrators.md, "Reusing the factor"): a Newton
+    /// iteration that holds a factor of an earlier matrix (an earlier iteration's or an earlier step's)
+    /// solves by conjugate gradients preconditioned with it, to the relative residual of an
+    /// Eisenstat-Walker forcing term, and refactors (then solves directly, exactly) only when CG needs
+    /// more than `max_iterations` or meets negative curvature. A single linear solve per step
+    /// (Baraff-Witkin) asks for the relative residual `1e-10`. Same ordering, regularisation and answer
+    /// tolerances as [`SolverKind::Cholesky`]; fewer factorisations.
+    ReusedCholesky {
+        /// CG iterations allowed on a held factor before it is refactored (deterministic: a fixed bound,
+        /// never a timing).
+        max_iterations: usize,
+        /// The largest forcing term `eta_max` (`0 < eta_max < 1`): the relative residual the first
+        /// Newton iteration of a step accepts.
+        forcing_max: f64,
+    },
+}
+
+impl SolverKind {
+    /// [`SolverKind::ReusedCholesky`]'s defaults: 12 CG iterations, `eta_max = 0.1`.
+    pub const REUSED_CHOLESKY: SolverKind = SolverKind::ReusedCholesky {
+        max_iterations: 12,
+        forcing_max: 0.1,
+    };
+
+    /// Checks the solver's parameters.
+    ///
+    /// # Errors
+    /// [`IntegrateError::InvalidParameter`] naming the parameter.
+    pub fn validate(&self) -> Result<(), IntegrateError> {
+        let bad = |parameter, value: f64, allowed| {
+            Err(IntegrateError::InvalidParameter {
+                parameter,
+                value,
+                allowed,
+            })
+        };
+        match *self {
+            SolverKind::Cholesky => Ok(()),
+            SolverKind::ConjugateGradient {
+                tolerance,
+                max_iterations,
+            } => {
+                if !(tolerance > 0.0 && tolerance < 1.0) {
+                    return bad(
+                        "conjugate gradient tolerance",
+                        tolerance,
+                        "0 < tolerance < 1",
+                    );
+                }
+                if max_iterations == 0 {
+                    return bad("conjugate gradient max_iterations", 0.0, ">= 1");
+                }
+                Ok(())
+            }
+            SolverKind::ReusedCholesky {
+                max_iterations,
+                forcing_max,
+            } => {
+                if !(forcing_max > 0.0 && forcing_max < 1.0) {
+                    return bad(
+                        "reused cholesky forcing_max",
+                        forcing_max,
+                        "0 < eta_max < 1",
+                    );
+                }
+                if max_iterations == 0 {
+                    return bad("reused cholesky max_iterations", 0.0, ">= 1");
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Whether this solver factors the matrix (and so reads the ordering).
+    pub fn factors(&self) -> bool {
+        !matches!(self, SolverKind::ConjugateGradient { .. })
+    }
 }
 
 struct Cholesky {
@@ -231,27 +308,6 @@ impl ReducedSystem {
         out.resize(self.dim, 0.0);
         for j in 0..self.dim {
             out[self.natural(j)] = self.values[self.diag_pos[j] as usize];
-        }
-    }
-
-    /// `y = A x` in the stored order, from the stored triangle.
-    fn mul_vec_stored(&self, x: &[f64], y: &mut [f64]) {
-        y.fill(0.0);
-        for j in 0..self.dim {
-            let (a, b) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let mut acc = 0.0;
-            let xj = x[j];
-            for k in a..b {
-                let i = self.row_idx[k] as usize;
-                let v = self.values[k];
-                if i == j {
-                    acc += v * xj;
-                } else {
-                    y[i] += v * xj;
-                    acc += v * x[i];
-                }
-            }
-            y[j] += acc;
         }
     }
 
@@ -476,65 +532,30 @@ impl ReducedSystem {
         tolerance: f64,
         max_iterations: usize,
     ) -> Result<Option<usize>, IntegrateError> {
-        let n = self.dim;
-        let mut cg = std::mem::take(&mut self.cg);
-        cg.r.clear();
-        cg.r.extend_from_slice(b);
-        cg.z.resize(n, 0.0);
-        cg.p.resize(n, 0.0);
-        cg.q.resize(n, 0.0);
-        cg.inv_diag.clear();
-        cg.inv_diag
-            .extend(self.diag_pos.iter().map(|&k| self.values[k as usize]));
-        if cg.inv_diag.iter().any(|&d| d <= 0.0) {
-            self.cg = cg;
+        let mut inv_diag = std::mem::take(&mut self.cg.inv_diag);
+        inv_diag.clear();
+        inv_diag.extend(self.diag_pos.iter().map(|&k| self.values[k as usize]));
+        if inv_diag.iter().any(|&d| d <= 0.0) {
+            self.cg.inv_diag = inv_diag;
             return Ok(None);
         }
-        cg.inv_diag.iter_mut().for_each(|d| *d = 1.0 / *d);
-        let x = b;
-        x.fill(0.0);
-        let b_norm = cg.r.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if b_norm == 0.0 {
-            self.cg = cg;
-            return Ok(Some(0));
-        }
-        for i in 0..n {
-            cg.z[i] = cg.r[i] * cg.inv_diag[i];
-        }
-        cg.p.copy_from_slice(&cg.z);
-        let mut rz: f64 = cg.r.iter().zip(&cg.z).map(|(a, b)| a * b).sum();
-        let mut result = None;
-        for it in 1..=max_iterations {
-            self.mul_vec_stored(&cg.p, &mut cg.q);
-            let pq: f64 = cg.p.iter().zip(&cg.q).map(|(a, b)| a * b).sum();
-            if pq <= 0.0 || !pq.is_finite() {
-                self.cg = cg;
-                return Ok(None);
-            }
-            let alpha = rz / pq;
-            for i in 0..n {
-                x[i] += alpha * cg.p[i];
-                cg.r[i] -= alpha * cg.q[i];
-            }
-            let r_norm = cg.r.iter().map(|v| v * v).sum::<f64>().sqrt();
-            if r_norm <= tolerance * b_norm {
-                result = Some(it);
-                break;
-            }
-            for i in 0..n {
-                cg.z[i] = cg.r[i] * cg.inv_diag[i];
-            }
-            let rz_new: f64 = cg.r.iter().zip(&cg.z).map(|(a, b)| a * b).sum();
-            let beta = rz_new / rz;
-            rz = rz_new;
-            for i in 0..n {
-                cg.p[i] = cg.z[i] + beta * cg.p[i];
-            }
-        }
-        self.cg = cg;
-        match result {
-            Some(it) => Ok(Some(it)),
-            None => Err(IntegrateError::Solver {
+        inv_diag.iter_mut().for_each(|d| *d = 1.0 / *d);
+        let outcome = self.pcg_stored(
+            b,
+            &mut |r: &[f64], z: &mut [f64], _: &mut Option<Cholesky>| {
+                for ((z, r), d) in z.iter_mut().zip(r).zip(&inv_diag) {
+                    *z = r * d;
+                }
+            },
+            tolerance,
+            max_iterations,
+            false,
+        );
+        self.cg.inv_diag = inv_diag;
+        match outcome {
+            Pcg::Converged(it) => Ok(Some(it)),
+            Pcg::NegativeCurvature(_) => Ok(None),
+            Pcg::NotConverged { .. } => Err(IntegrateError::Solver {
                 solver: "conjugate gradient",
                 step: None,
                 reason: format!(
@@ -543,5 +564,166 @@ impl ReducedSystem {
                 ),
             }),
         }
+    }
+
+    /// Whether a factor is held (from the last successful [`ReducedSystem::factor`]; it may be of an
+    /// earlier matrix than the current one).
+    pub fn has_factor(&self) -> bool {
+        self.cholesky.as_ref().is_some_and(|c| c.factored)
+    }
+
+    /// Drops the held factor's validity: the next solve that wants one refactors. (The buffers stay.)
+    pub fn drop_factor(&mut self) {
+        if let Some(c) = self.cholesky.as_mut() {
+            c.factored = false;
+        }
+    }
+
+    /// Solves `A x = b` (natural order, `x` into `b`) by CG preconditioned with the held factor, which
+    /// may be of an earlier matrix: `M^-1 = (L L^T)^-1` of that matrix. Stops at `|r| <= tolerance |b|`
+    /// or after `max_iterations`; negative curvature (`p^T A p <= 0`) stops it at once. `b` holds the
+    /// last iterate whatever the outcome.
+    pub fn solve_pcg_factor(
+        &mut self,
+        b: &mut [f64],
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Pcg {
+        debug_assert!(self.has_factor());
+        let mut x = self.gather(b);
+        let outcome = self.pcg_stored(
+            &mut x,
+            &mut |r: &[f64], z: &mut [f64], chol: &mut Option<Cholesky>| {
+                let chol = chol.as_mut().expect("a held factor");
+                z.copy_from_slice(r);
+                let stack = MemStack::new(&mut chol.mem);
+                let llt = LltRef::<'_, u32, f64>::new(&chol.symbolic, &chol.l_values);
+                let n = z.len();
+                llt.solve_in_place_with_conj(
+                    Conj::No,
+                    MatMut::from_column_major_slice_mut(z, n, 1),
+                    Par::Seq,
+                    stack,
+                );
+            },
+            tolerance,
+            max_iterations,
+            true,
+        );
+        self.scatter(x, b);
+        outcome
+    }
+
+    /// Preconditioned CG from `x = 0` in the stored order: `b` in, `x` out; `precond(r, z, factor)`
+    /// writes `z = M^-1 r`. With `give_up_early`, CG stops as `NotConverged` as soon as the mean
+    /// residual reduction per iteration so far, extrapolated, would need more than `max_iterations`
+    /// (from the second iteration on). CG's rate usually improves as it runs (superlinear convergence),
+    /// so the extrapolation is pessimistic: it spares iterations that would most likely be wasted on a
+    /// preconditioner gone stale, and it is a function of the residuals only (deterministic).
+    fn pcg_stored(
+        &mut self,
+        b: &mut [f64],
+        precond: &mut Preconditioner<'_>,
+        tolerance: f64,
+        max_iterations: usize,
+        give_up_early: bool,
+    ) -> Pcg {
+        let n = self.dim;
+        let mut cg = std::mem::take(&mut self.cg);
+        cg.r.clear();
+        cg.r.extend_from_slice(b);
+        cg.z.resize(n, 0.0);
+        cg.p.resize(n, 0.0);
+        cg.q.resize(n, 0.0);
+        let x = b;
+        x.fill(0.0);
+        let b_norm = cg.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if b_norm == 0.0 {
+            self.cg = cg;
+            return Pcg::Converged(0);
+        }
+        precond(&cg.r, &mut cg.z, &mut self.cholesky);
+        cg.p.copy_from_slice(&cg.z);
+        let mut rz: f64 = cg.r.iter().zip(&cg.z).map(|(a, b)| a * b).sum();
+        let mut outcome = None;
+        let mut r_norm = b_norm;
+        for it in 1..=max_iterations {
+            sym_mul(&self.col_ptr, &self.row_idx, &self.values, &cg.p, &mut cg.q);
+            let pq: f64 = cg.p.iter().zip(&cg.q).map(|(a, b)| a * b).sum();
+            if pq <= 0.0 || !pq.is_finite() || rz.is_nan() || rz <= 0.0 {
+                outcome = Some(Pcg::NegativeCurvature(it));
+                break;
+            }
+            let alpha = rz / pq;
+            for i in 0..n {
+                x[i] += alpha * cg.p[i];
+                cg.r[i] -= alpha * cg.q[i];
+            }
+            r_norm = cg.r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if r_norm <= tolerance * b_norm {
+                outcome = Some(Pcg::Converged(it));
+                break;
+            }
+            if give_up_early && it >= 2 {
+                // the mean rate so far, extrapolated: the iterations the tolerance would take
+                let reached = r_norm / b_norm;
+                let predicted = it as f64 * tolerance.ln() / reached.ln();
+                if reached.is_nan() || reached >= 1.0 || predicted > max_iterations as f64 {
+                    outcome = Some(Pcg::NotConverged {
+                        iterations: it,
+                        residual: reached,
+                    });
+                    break;
+                }
+            }
+            precond(&cg.r, &mut cg.z, &mut self.cholesky);
+            let rz_new: f64 = cg.r.iter().zip(&cg.z).map(|(a, b)| a * b).sum();
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for i in 0..n {
+                cg.p[i] = cg.z[i] + beta * cg.p[i];
+            }
+        }
+        self.cg = cg;
+        outcome.unwrap_or(Pcg::NotConverged {
+            iterations: max_iterations,
+            residual: r_norm / b_norm,
+        })
+    }
+}
+
+/// `precond(r, z, factor)` writes `z = M^-1 r`, reading the held factor if it uses one.
+type Preconditioner<'a> = dyn FnMut(&[f64], &mut [f64], &mut Option<Cholesky>) + 'a;
+
+/// How a preconditioned CG solve ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Pcg {
+    /// `|r| <= tolerance |b|` after this many iterations.
+    Converged(usize),
+    /// `p^T A p <= 0` met at this iteration: `A` is not positive definite (or the preconditioner is not).
+    NegativeCurvature(usize),
+    /// The iteration limit was reached at this relative residual.
+    NotConverged { iterations: usize, residual: f64 },
+}
+
+/// `y = A x` from one stored triangle of the symmetric `A` (either one: an entry off the diagonal
+/// counts for both of its positions).
+fn sym_mul(col_ptr: &[u32], row_idx: &[u32], values: &[f64], x: &[f64], y: &mut [f64]) {
+    y.fill(0.0);
+    for j in 0..x.len() {
+        let (a, b) = (col_ptr[j] as usize, col_ptr[j + 1] as usize);
+        let mut acc = 0.0;
+        let xj = x[j];
+        for k in a..b {
+            let i = row_idx[k] as usize;
+            let v = values[k];
+            if i == j {
+                acc += v * xj;
+            } else {
+                y[i] += v * xj;
+                acc += v * x[i];
+            }
+        }
+        y[j] += acc;
     }
 }

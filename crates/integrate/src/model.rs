@@ -310,6 +310,16 @@ impl Model {
         self.system.as_ref().and_then(|s| s.info())
     }
 
+    /// Forgets the held Cholesky factor (the symbolic analysis stays), so that the next implicit solve
+    /// factors afresh. With [`crate::SolverKind::ReusedCholesky`] a step depends on the factor it
+    /// inherits; a driver that checkpoints calls this at every checkpoint, so that a run resumed there
+    /// (with no factor) repeats the uninterrupted run bit for bit.
+    pub fn drop_factor(&mut self) {
+        if let Some(s) = self.system.as_mut() {
+            s.drop_factor();
+        }
+    }
+
     /// The energies of `state`.
     ///
     /// # Errors

@@ -22,6 +22,7 @@ use crate::linear::SolverKind;
 use crate::model::{Model, eval_error};
 use crate::ordering::Ordering;
 use crate::report::Timings;
+use crate::solve::{SolveBuffers, SolveParams, forcing_term};
 
 /// The parameters of Newton's method.
 ///
@@ -121,22 +122,7 @@ impl NewtonParams {
                 "finite and > 0",
             );
         }
-        if let SolverKind::ConjugateGradient {
-            tolerance,
-            max_iterations,
-        } = self.solver
-        {
-            if !(tolerance > 0.0 && tolerance < 1.0) {
-                return bad(
-                    "conjugate gradient tolerance",
-                    tolerance,
-                    "0 < tolerance < 1",
-                );
-            }
-            if max_iterations == 0 {
-                return bad("conjugate gradient max_iterations", 0.0, ">= 1");
-            }
-        }
+        self.solver.validate()?;
         Ok(())
     }
 }
@@ -160,6 +146,7 @@ pub(crate) struct Outcome {
     pub regularizations: usize,
     pub projected: usize,
     pub linear_iterations: usize,
+    pub factorizations: usize,
     pub timings: Timings,
 }
 
@@ -169,7 +156,7 @@ pub(crate) struct Buffers {
     g: Vec<f64>,
     rhs: Vec<f64>,
     d: Vec<f64>,
-    shift: Vec<f64>,
+    solve: SolveBuffers,
     trial: Vec<Vector3<f64>>,
 }
 
@@ -217,6 +204,8 @@ pub(crate) fn minimise(
         return Ok(out);
     }
     let mut mu_hint = params.regularization_start;
+    // the last iteration's |g| and forcing term, for Eisenstat-Walker
+    let mut previous: Option<(f64, f64)> = None;
     let nv = model.num_vertices();
     let area_per_vertex = bounding_diagonal(&x_start[..nv]).powi(2) / nv as f64;
     let mut weights = Vec::new();
@@ -313,84 +302,42 @@ pub(crate) fn minimise(
         system.fill(eval.hessian.values(), &buffers.d, 0.0, &[]);
         out.timings.assembly += t0.elapsed();
 
-        // --- factorise (with regularise-and-retry) and solve
-        buffers.rhs.clear();
-        buffers.rhs.extend(buffers.g.iter().map(|v| -v));
-        let mut shift = 0.0;
-        let mut tries = 0;
-        loop {
-            let ok = match params.solver {
-                SolverKind::Cholesky => {
-                    let t1 = Instant::now();
-                    let ok = system.factor(params.ordering)?;
-                    out.timings.factorization += t1.elapsed();
-                    if ok {
-                        let t2 = Instant::now();
-                        system.solve(&mut buffers.rhs);
-                        out.timings.solve += t2.elapsed();
-                    }
-                    ok
-                }
-                SolverKind::ConjugateGradient {
-                    tolerance,
-                    max_iterations,
-                } => {
-                    let t2 = Instant::now();
-                    let r = system
-                        .solve_cg(&mut buffers.rhs, tolerance, max_iterations)
-                        .map_err(|e| match e {
-                            IntegrateError::Solver { solver, reason, .. } => {
-                                IntegrateError::Solver {
-                                    solver,
-                                    step,
-                                    reason,
-                                }
-                            }
-                            e => e,
-                        })?;
-                    out.timings.solve += t2.elapsed();
-                    if let Some(it) = r {
-                        out.linear_iterations += it;
-                    }
-                    r.is_some()
-                }
-            };
-            if ok {
-                break;
+        // --- factorise (with regularise-and-retry) and solve, or reuse a held factor
+        let forcing = match params.solver {
+            SolverKind::ReusedCholesky { forcing_max, .. } => {
+                let floor = 0.5 * params.gradient_tolerance * force_scale / g_norm;
+                let eta = forcing_term(forcing_max, previous, g_norm, floor);
+                previous = Some((g_norm, eta));
+                eta
             }
-            if tries == params.max_regularizations {
-                return Err(IntegrateError::Solver {
-                    solver: "newton",
-                    step,
-                    reason: format!(
-                        "the system matrix stayed indefinite after {tries} regularised retries (last shift \
-                         {shift:e} x diagonal): use projection = clamp, a smaller time step, or check the material"
-                    ),
-                });
-            }
-            // A = H + diag(d) + shift * diag(|A_jj|)
-            let t0 = Instant::now();
-            if tries == 0 {
-                system.diagonal(&mut buffers.shift);
-                let mean = buffers.shift.iter().map(|v| v.abs()).sum::<f64>() / dim as f64;
-                let floor = if mean > 0.0 { 1e-3 * mean } else { 1.0 };
-                buffers
-                    .shift
-                    .iter_mut()
-                    .for_each(|v| *v = v.abs().max(floor));
-                shift = mu_hint;
-            } else {
-                shift *= 10.0;
-            }
-            tries += 1;
-            out.regularizations += 1;
-            system.fill(eval.hessian.values(), &buffers.d, shift, &buffers.shift);
-            buffers.rhs.clear();
-            buffers.rhs.extend(buffers.g.iter().map(|v| -v));
-            out.timings.assembly += t0.elapsed();
-        }
-        if tries > 0 {
-            mu_hint = (shift / 10.0).max(params.regularization_start);
+            _ => 0.0,
+        };
+        let Buffers {
+            g, rhs, d, solve, ..
+        } = buffers;
+        rhs.clear();
+        rhs.extend(g.iter().map(|v| -v));
+        let solved = crate::solve::solve(
+            system,
+            rhs,
+            &SolveParams {
+                solver: params.solver,
+                ordering: params.ordering,
+                max_regularizations: params.max_regularizations,
+                mu_start: mu_hint,
+                forcing,
+                caller: "newton",
+                step,
+            },
+            solve,
+            &mut out.timings,
+            &mut |system, shift, scale| system.fill(eval.hessian.values(), d, shift, scale),
+        )?;
+        out.regularizations += solved.regularizations;
+        out.linear_iterations += solved.linear_iterations;
+        out.factorizations += solved.factorizations;
+        if solved.regularizations > 0 {
+            mu_hint = (solved.shift / 10.0).max(params.regularization_start);
         }
         out.iterations += 1;
 

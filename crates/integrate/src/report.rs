@@ -53,8 +53,12 @@ pub struct StepReport {
     pub regularizations: usize,
     /// Element Hessians changed by the PSD projection, over all iterations.
     pub projected: usize,
-    /// Conjugate-gradient iterations, over all Newton iterations (0 with Cholesky).
+    /// Conjugate-gradient iterations, over all Newton iterations (0 with Cholesky): Jacobi CG's, or
+    /// those run on a reused factor ([`crate::SolverKind::ReusedCholesky`]).
     pub linear_iterations: usize,
+    /// Numeric Cholesky factorisations, failed ones (that triggered regularisation) included: one per
+    /// Newton iteration with [`crate::SolverKind::Cholesky`], fewer when the factor is reused, 0 with CG.
+    pub factorizations: usize,
     /// Where the time went.
     pub timings: Timings,
 }

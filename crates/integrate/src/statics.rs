@@ -12,9 +12,21 @@ use crate::state::State;
 /// The parameters of a static solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StaticParams {
-    /// The number of load steps `K`: the load is applied as `1/K, 2/K, .., 1` of its full value, each
-    /// solve starting from the previous equilibrium.
+    /// The load increments: the largest increment is `1/load_steps` of the full load. With `adaptive`
+    /// (the default) that is the first increment tried and the largest ever taken; without, the load is
+    /// applied as exactly `1/K, 2/K, .., 1` of its value, `K = load_steps`.
     pub load_steps: usize,
+    /// Adaptive load stepping: an increment whose Newton solve fails (an error of the line search or the
+    /// linear solver, a non-finite energy, or the iteration limit with the relative residual above
+    /// `max(1e3 gradient_tolerance, 1e-8)`) is undone and halved; after an easy
+    /// increment (converged in at most [`StaticParams::EASY_ITERATIONS`] Newton iterations) the next
+    /// one doubles, up to `1/load_steps`. The default tries the full load first (`load_steps = 1`), so
+    /// a problem Newton solves in one go is solved in one go, and a hard one pays cuts only where it is
+    /// hard.
+    pub adaptive: bool,
+    /// The smallest increment adaptive stepping tries, as a fraction of the load: a failure there ends
+    /// the solve (an error, or `converged: false` if Newton only ran out of iterations).
+    pub min_increment: f64,
     /// Newton's parameters for each load step. Without inertia the Hessian of a slack or compressed cloth
     /// is singular or indefinite: the default projects each element Hessian to PSD
     /// (`Projection::Clamp`), and regularise-and-retry handles the remaining singular directions (rigid
@@ -23,10 +35,24 @@ pub struct StaticParams {
     pub newton: NewtonParams,
 }
 
+impl StaticParams {
+    /// An increment converged in at most this many Newton iterations is easy: the next one doubles.
+    pub const EASY_ITERATIONS: usize = 6;
+
+    /// The relative residual below which an increment that ran out of Newton iterations is kept rather
+    /// than cut: `max(1e3 tol, 1e-8)`, within three digits of the tolerance or at the round-off floor
+    /// of the relative residual (measured on drape's membranes: 1.4e-9 to 1e-8).
+    pub fn near_answer(newton: &NewtonParams) -> f64 {
+        (1e3 * newton.gradient_tolerance).max(1e-8)
+    }
+}
+
 impl Default for StaticParams {
     fn default() -> Self {
         StaticParams {
-            load_steps: 4,
+            load_steps: 1,
+            adaptive: true,
+            min_increment: 1e-4,
             newton: NewtonParams {
                 max_iterations: 100,
                 gradient_tolerance: 1e-10,
@@ -40,9 +66,14 @@ impl Default for StaticParams {
 /// What a static solve did.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StaticReport {
-    /// Load steps taken.
+    /// Load increments accepted.
     pub load_steps: usize,
-    /// Newton iterations over all load steps.
+    /// Increments undone and retried at half the size (adaptive stepping only).
+    pub load_cuts: usize,
+    /// The fraction of `load_scale` the returned state is the equilibrium of: 1 unless adaptive
+    /// stepping stopped at `min_increment` with `converged: false`.
+    pub load_fraction: f64,
+    /// Newton iterations over all load steps (undone increments included).
     pub newton_iterations: usize,
     /// The final relative residual `|grad Phi| / F` ([`NewtonParams`]).
     pub residual: f64,
@@ -52,6 +83,10 @@ pub struct StaticReport {
     pub regularizations: usize,
     /// Line-search halvings over all iterations.
     pub line_search_backtracks: usize,
+    /// Numeric factorisations over all iterations ([`crate::StepReport::factorizations`]).
+    pub factorizations: usize,
+    /// CG iterations over all iterations ([`crate::StepReport::linear_iterations`]).
+    pub linear_iterations: usize,
     /// Where the time went.
     pub timings: Timings,
 }
@@ -72,14 +107,17 @@ pub fn solve_static(
 
 /// The static equilibrium under `load_scale` times the external load: minimises
 /// `E(x) - s f_ext . x` over the free vertices, `f_ext = M g + f_fields(x_0, v_0, t)` evaluated once at the
-/// starting state, ramping `s` through `load_scale k / K`, `k = 1..K`. A negative `load_scale` reverses
+/// starting state, ramping `s` from 0 to `load_scale`: adaptively (increments of at most `1/K` of it,
+/// halved where Newton fails and doubled after easy ones; [`StaticParams::adaptive`]) or through
+/// `load_scale k / K`, `k = 1..K`. A negative `load_scale` reverses
 /// the load (used by the linear-elasticity check, a central difference in `s`). On success `state.x`
 /// holds the equilibrium and `state.v` is zero (pinned vertices keep their prescribed velocity); `state.t`
 /// is unchanged.
 ///
 /// # Errors
-/// [`IntegrateError::InvalidParameter`] for `load_steps == 0` or a non-finite `load_scale`;
-/// [`IntegrateError::NonFinite`] (with `step: None`) and [`IntegrateError::Solver`] as for a time step.
+/// [`IntegrateError::InvalidParameter`] for `load_steps == 0`, a non-finite `load_scale` or
+/// `min_increment` outside `(0, 1]`; [`IntegrateError::NonFinite`] (with `step: None`) and
+/// [`IntegrateError::Solver`] as for a time step (with adaptive stepping: at the smallest increment).
 /// On error `state` is unchanged.
 pub fn solve_static_with_load_scale(
     model: &mut Model,
@@ -119,10 +157,25 @@ pub fn solve_static_with_load_scale(
         converged: true,
         ..StaticReport::default()
     };
-    let k_max = params.load_steps;
+    if params.adaptive && !(params.min_increment > 0.0 && params.min_increment <= 1.0) {
+        return Err(IntegrateError::InvalidParameter {
+            parameter: "min_increment",
+            value: params.min_increment,
+            allowed: "0 < min_increment <= 1",
+        });
+    }
+    let largest = 1.0 / params.load_steps as f64;
     let mut f = vec![0.0; 3 * n];
-    for k in 1..=k_max {
-        let s = load_scale * k as f64 / k_max as f64;
+    // the accepted load fraction, the next increment, and the increments taken so far (fixed stepping
+    // computes the fraction as k / K, so that it lands on 1 exactly)
+    let (mut done, mut increment, mut k) = (0.0f64, largest, 0usize);
+    while done < 1.0 {
+        let target = if params.adaptive {
+            (done + increment).min(1.0)
+        } else {
+            (k + 1) as f64 / params.load_steps as f64
+        };
+        let s = load_scale * target;
         for (fi, ui) in f.iter_mut().zip(&f_unit) {
             *fi = s * ui;
         }
@@ -132,14 +185,63 @@ pub fn solve_static_with_load_scale(
             f_ext: &f,
             step_scale,
         };
-        let o = minimise(model, &mut x, &problem, &params.newton, &mut buffers, None)?;
+        let mut trial = x.clone();
+        let attempt = minimise(
+            model,
+            &mut trial,
+            &problem,
+            &params.newton,
+            &mut buffers,
+            None,
+        );
+        let failed = match &attempt {
+            Ok(o) => {
+                report.newton_iterations += o.iterations;
+                report.regularizations += o.regularizations;
+                report.line_search_backtracks += o.backtracks;
+                report.factorizations += o.factorizations;
+                report.linear_iterations += o.linear_iterations;
+                report.timings += o.timings;
+                // stopped near the answer (see StaticParams::adaptive): a tolerance under the round-off
+                // floor, which a smaller increment cannot help; kept, reported unconverged
+                !o.converged
+                    && (o.residual.is_nan()
+                        || o.residual > StaticParams::near_answer(&params.newton))
+            }
+            Err(IntegrateError::Solver { .. } | IntegrateError::NonFinite { .. }) => true,
+            Err(_) => false,
+        };
+        if params.adaptive && failed {
+            let cut = 0.5 * (target - done);
+            if cut >= params.min_increment * (1.0 - 1e-12) {
+                report.load_cuts += 1;
+                increment = cut;
+                continue;
+            }
+            // the smallest increment failed too
+            match attempt {
+                Err(e) => return Err(e),
+                Ok(o) => {
+                    report.residual = o.residual;
+                    report.converged = false;
+                    break;
+                }
+            }
+        }
+        let o = attempt?;
+        let taken = target - done;
+        x = trial;
+        k += 1;
+        done = target;
         report.load_steps += 1;
-        report.newton_iterations += o.iterations;
+        report.load_fraction = done;
         report.residual = o.residual;
         report.converged &= o.converged;
-        report.regularizations += o.regularizations;
-        report.line_search_backtracks += o.backtracks;
-        report.timings += o.timings;
+        increment = if o.iterations <= StaticParams::EASY_ITERATIONS {
+            (2.0 * taken).min(largest)
+        } else {
+            taken
+        };
     }
     let next = State { x, v, t: state.t };
     next.check_finite(None)?;

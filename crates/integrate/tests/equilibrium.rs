@@ -1,5 +1,7 @@
 //! Static equilibrium: a damped hanging cloth settles to `solve_static`'s answer whatever the time step,
-//! a tiny load gives the linear-elasticity answer, and an indefinite start is regularised.
+//! a tiny load gives the linear-elasticity answer, an indefinite start is regularised, and adaptive load
+//! stepping cuts the increment where Newton fails, grows it after easy ones, and lands on the answer of
+//! fixed stepping.
 
 mod common;
 
@@ -88,6 +90,7 @@ fn static_membrane_under_a_tiny_load_is_the_linear_elasticity_answer() -> Result
             step_tolerance: 1e-10,
             ..NewtonParams::default()
         },
+        ..StaticParams::default()
     };
     let mut plus = State::at_rest(&mesh);
     let mut minus = State::at_rest(&mesh);
@@ -163,5 +166,144 @@ fn an_indefinite_compressed_cloth_is_regularised_and_converges() -> Result<(), E
     // it buckled out of plane
     let z = state.x.iter().map(|p| p.z.abs()).fold(0.0, f64::max);
     assert!(z > 1e-2, "max |z| = {z}");
+    Ok(())
+}
+
+/// A cantilever strip, 1 m x 0.1 m, clamped along its first two columns of vertices (StVK + hinge,
+/// E = 1e7 Pa, h = 1 cm: D = 0.92 N m) under `g` m/s^2: at 50 m/s^2 the load parameter
+/// `K = q L^3 / D` is about 11, an elastica with large rotations and a unique equilibrium.
+fn cantilever(g: f64) -> Result<(drape_mesh::TriMesh, Model), Error> {
+    let grid = drape_mesh::Grid::new([20, 2], [1.0, 0.1]);
+    let mesh = grid.build()?;
+    let n = mesh.num_vertices();
+    let clamped: Vec<u32> = (0..=2)
+        .flat_map(|j| [grid.vertex(0, j), grid.vertex(1, j)])
+        .collect();
+    let plate = drape_energy::PlaneStress::new("plate", 1.0e7, 0.3, 1.0e-2)?;
+    let model = Model::new(lumped_masses(&mesh, 0.2)?, stvk_hinge(&mesh, plate)?)?
+        .with_gravity(Vector3::new(0.0, 0.0, -g))
+        .with_pins(Pins::fixed(n, &clamped)?)?;
+    Ok((mesh, model))
+}
+
+/// Static Newton with at most `max_iterations` per increment, to a tolerance above this sheet's
+/// round-off floor.
+fn newton_limited(max_iterations: usize) -> NewtonParams {
+    NewtonParams {
+        max_iterations,
+        gradient_tolerance: 1e-7,
+        ..StaticParams::default().newton
+    }
+}
+
+#[test]
+fn adaptive_load_stepping_cuts_where_newton_fails_and_lands_on_the_fixed_answer()
+-> Result<(), Error> {
+    let (mesh, mut model) = cantilever(50.0)?;
+    // reference: many fixed increments, Newton with room to converge
+    let mut reference = State::at_rest(&mesh);
+    let fixed = StaticParams {
+        load_steps: 32,
+        adaptive: false,
+        newton: newton_limited(100),
+        ..StaticParams::default()
+    };
+    let r = solve_static(&mut model, &mut reference, &fixed)?;
+    assert!(
+        r.converged && r.load_steps == 32 && r.load_cuts == 0,
+        "{r:?}"
+    );
+    let sag = max_distance(&reference.x, mesh.positions());
+    assert!(sag > 0.05, "sag {sag}");
+
+    // the full load at once takes N Newton iterations; with N / 2 allowed, fixed stepping fails ...
+    let mut once = State::at_rest(&mesh);
+    let whole = StaticParams {
+        adaptive: false,
+        newton: newton_limited(100),
+        ..StaticParams::default()
+    };
+    let r = solve_static(&mut model, &mut once, &whole)?;
+    assert!(r.converged && r.newton_iterations > 2, "{r:?}");
+    let limited = newton_limited(r.newton_iterations / 2);
+    let mut once = State::at_rest(&mesh);
+    let r = solve_static(
+        &mut model,
+        &mut once,
+        &StaticParams {
+            newton: limited,
+            ..whole
+        },
+    )?;
+    assert!(!r.converged, "{r:?}");
+    // ... adaptive stepping cuts, grows again, and converges to the same equilibrium
+    let mut adaptive = State::at_rest(&mesh);
+    let r = solve_static(
+        &mut model,
+        &mut adaptive,
+        &StaticParams {
+            newton: limited,
+            ..StaticParams::default()
+        },
+    )?;
+    assert!(r.load_cuts > 0 && r.load_fraction == 1.0, "{r:?}");
+    assert!(r.load_steps < 32, "{r:?}");
+    // Newton with the clamp projection converges linearly near this answer, so the last increment may
+    // run out of its iterations near the answer (kept, reported unconverged): compare to that residual
+    assert!(
+        r.converged || r.residual <= StaticParams::near_answer(&limited),
+        "{r:?}"
+    );
+    let d = max_distance(&adaptive.x, &reference.x);
+    assert!(
+        d <= 1e-4 * sag,
+        "adaptive and fixed equilibria differ by {d:e} (sag {sag:e})"
+    );
+
+    // a problem Newton solves at once is solved at once
+    let mut easy = State::at_rest(&mesh);
+    let r = solve_static(
+        &mut model,
+        &mut easy,
+        &StaticParams {
+            newton: newton_limited(100),
+            ..StaticParams::default()
+        },
+    )?;
+    assert!(r.converged, "{r:?}");
+    let d = max_distance(&easy.x, &reference.x);
+    assert!(d <= 1e-5 * sag, "{:e} of the sag", d / sag);
+    Ok(())
+}
+
+#[test]
+fn adaptive_load_stepping_stops_at_its_smallest_increment_and_says_how_far_it_got()
+-> Result<(), Error> {
+    let (mesh, mut model) = cantilever(50.0)?;
+    let mut state = State::at_rest(&mesh);
+    let r = solve_static(
+        &mut model,
+        &mut state,
+        &StaticParams {
+            min_increment: 0.2,
+            newton: newton_limited(1),
+            ..StaticParams::default()
+        },
+    )?;
+    assert!(!r.converged, "{r:?}");
+    assert!(r.load_fraction < 1.0 && r.load_cuts >= 1, "{r:?}");
+    // impossible increments are refused
+    for bad in [0.0, -1.0, 1.5, f64::NAN] {
+        let e = solve_static(
+            &mut model,
+            &mut state,
+            &StaticParams {
+                min_increment: bad,
+                ..StaticParams::default()
+            },
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("min_increment"), "{e}");
+    }
     Ok(())
 }

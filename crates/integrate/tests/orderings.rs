@@ -5,45 +5,11 @@
 
 mod common;
 
-use std::sync::Arc;
-
 use common::*;
-use drape_energy::{MidedgeBending, MidedgeFormulation, RestFrame, StvkMembrane, lumped_masses};
-use drape_forces::{Energy, Potential, ReducedAd, SparseReducedAd};
 use drape_integrate::{
-    BackwardEuler, Components, Integrator, Model, NewtonParams, Ordering, Pin, Pins, SolverKind,
-    State,
+    BackwardEuler, Integrator, Model, NewtonParams, Ordering, Pins, SolverKind, State,
 };
 use drape_mesh::{Diagonal, Grid, Plane, TriMesh};
-use nalgebra::Vector3;
-
-fn hinge_model(mesh: &TriMesh, pins: Pins) -> Result<Model, Error> {
-    Ok(
-        Model::new(lumped_masses(mesh, 0.2)?, stvk_hinge(mesh, cloth())?)?
-            .with_gravity(Vector3::new(0.0, 0.0, -9.81))
-            .with_drag(0.01)?
-            .with_pins(pins)?,
-    )
-}
-
-fn midedge_model(mesh: &TriMesh, pins: Pins) -> Result<Model, Error> {
-    let midedge = Arc::new(MidedgeBending::new(mesh, cloth(), MidedgeFormulation::Tan)?);
-    let nodes = midedge.num_nodes();
-    let terms: Vec<Box<dyn Energy>> = vec![
-        Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
-            mesh,
-            cloth(),
-            RestFrame::Flattened,
-        )?))),
-        Box::new(SparseReducedAd::<_, 9, 3>::new(midedge)),
-    ];
-    Ok(
-        Model::new(lumped_masses(mesh, 0.2)?, Potential::new(nodes, terms)?)?
-            .with_gravity(Vector3::new(0.0, 0.0, -9.81))
-            .with_drag(0.01)?
-            .with_pins(pins)?,
-    )
-}
 
 fn steps(
     model: &mut Model,
@@ -65,22 +31,6 @@ fn with(ordering: Ordering) -> NewtonParams {
         ordering,
         ..NewtonParams::default()
     }
-}
-
-/// Two pinned corners and a third vertex held in z only (a partial node: 2 free DOFs).
-fn corner_pins(g: &Grid, n: usize, cells: usize) -> Result<Pins, Error> {
-    Ok(Pins::new(
-        n,
-        vec![
-            Pin::fixed(g.vertex(0, cells)),
-            Pin::fixed(g.vertex(cells, cells)),
-            Pin {
-                vertex: g.vertex(cells / 2, cells),
-                components: Components::new(false, false, true).expect("z"),
-                motion: drape_integrate::Motion::Fixed,
-            },
-        ],
-    )?)
 }
 
 #[test]

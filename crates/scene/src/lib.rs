@@ -412,7 +412,9 @@ impl Scene {
         base.newton.projection = drape_forces::Projection::Abs;
         Some(drape_integrate::StaticParams {
             load_steps: solve.load_steps.unwrap_or(base.load_steps),
+            adaptive: solve.adaptive_load.unwrap_or(base.adaptive),
             newton: newton_params(&solve.newton, base.newton),
+            ..base
         })
     }
 
@@ -597,6 +599,7 @@ pub fn newton_params(
     if let Some(s) = spec.solver {
         p.solver = match s {
             LinearSolverSpec::Cholesky => drape_integrate::SolverKind::Cholesky,
+            LinearSolverSpec::ReusedCholesky => drape_integrate::SolverKind::REUSED_CHOLESKY,
             LinearSolverSpec::Cg => drape_integrate::SolverKind::ConjugateGradient {
                 tolerance: 1e-10,
                 max_iterations: 10_000,

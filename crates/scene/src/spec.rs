@@ -307,6 +307,8 @@ pub enum LinearSolverSpec {
     #[default]
     Cholesky,
     Cg,
+    /// Inexact Newton on a reused factor ([`drape_integrate::SolverKind::ReusedCholesky`]).
+    ReusedCholesky,
 }
 
 /// Newton options of `[solve]`; `None` keeps drape-integrate's default.
@@ -331,9 +333,11 @@ pub struct SolveSpec {
     pub dt: Option<f64>,
     /// Number of steps (dynamic: `duration / dt` rounded up, or `steps`); 0 for static.
     pub steps: usize,
-    /// Load steps of a static solve (gravity and wind ramped in `load_steps` equal increments); `None`
-    /// keeps drape-integrate's default.
+    /// Load steps of a static solve (the largest load increment is `1/load_steps`); `None` keeps
+    /// drape-integrate's default (1: the full load first).
     pub load_steps: Option<usize>,
+    /// `load_stepping = "adaptive"` (`Some(true)`, the default) or `"fixed"` (`Some(false)`).
+    pub adaptive_load: Option<bool>,
     pub newton: NewtonSpec,
 }
 
@@ -1456,7 +1460,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
     ];
     let mut keys: Vec<&str> = vec!["kind"];
     if kind == SolveKind::Static {
-        keys.push("load_steps");
+        keys.extend(["load_steps", "load_stepping"]);
     } else {
         keys.extend(["dt", "duration", "steps"]);
     }
@@ -1489,6 +1493,13 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         (Some(dt), steps)
     };
     let load_steps = count(t, "load_steps", 1, 10_000)?;
+    let adaptive_load = t
+        .get("load_stepping")
+        .map(|v| {
+            v.name("load stepping", &["adaptive", "fixed"])
+                .map(|n| n == "adaptive")
+        })
+        .transpose()?;
     let newton = NewtonSpec {
         max_iterations: count(t, "max_iterations", 1, 100_000)?,
         tolerance: check(
@@ -1517,9 +1528,10 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         solver: t
             .get("solver")
             .map(|v| {
-                v.name("linear solver", &["cholesky", "cg"])
+                v.name("linear solver", &["cholesky", "reused-cholesky", "cg"])
                     .map(|n| match n {
                         "cholesky" => LinearSolverSpec::Cholesky,
+                        "reused-cholesky" => LinearSolverSpec::ReusedCholesky,
                         _ => LinearSolverSpec::Cg,
                     })
             })
@@ -1547,6 +1559,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         dt,
         steps,
         load_steps,
+        adaptive_load,
         newton,
     })
 }

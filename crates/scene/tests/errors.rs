@@ -687,3 +687,30 @@ fn the_ordering_is_read_named_when_unknown_and_refused_with_cg() {
         SceneErrorKind::UnknownKey { .. }
     ));
 }
+
+#[test]
+fn the_reused_cholesky_solver_is_read_takes_an_ordering_and_a_typo_is_named() {
+    use drape_integrate::{NewtonParams, Ordering, SolverKind};
+    let text = edit(
+        "steps = 10\n",
+        "steps = 10\nsolver = \"reused-cholesky\"\nordering = \"metis\"\n",
+    );
+    let scene = parse(&text).unwrap_or_else(|e| panic!("{e}"));
+    let p = drape_scene::newton_params(&scene.spec().solve.newton, NewtonParams::default());
+    assert_eq!(p.solver, SolverKind::REUSED_CHOLESKY);
+    assert_eq!(p.ordering, Ordering::Metis);
+    assert!(p.solver.factors());
+    let text = edit("steps = 10\n", "steps = 10\nsolver = \"reused-cholesk\"\n");
+    let e = fail(&text);
+    let SceneErrorKind::UnknownName {
+        what, suggestion, ..
+    } = e.kind()
+    else {
+        panic!("{e}")
+    };
+    assert_eq!(
+        (*what, suggestion.as_deref()),
+        ("linear solver", Some("reused-cholesky"))
+    );
+    assert_eq!(e.line(), Some(line_of(&text, "reused-cholesk")));
+}

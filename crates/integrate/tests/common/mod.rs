@@ -4,10 +4,11 @@
 use std::sync::Arc;
 
 use drape_energy::{
-    HingeBending, NeoHookeanMembrane, PlaneStress, RestFrame, Spring, SpringEnergy, StvkMembrane,
+    HingeBending, MidedgeBending, MidedgeFormulation, NeoHookeanMembrane, PlaneStress, RestFrame,
+    Spring, SpringEnergy, StvkMembrane, lumped_masses,
 };
-use drape_forces::{Energy, Hand, Potential, ReducedAd};
-use drape_integrate::Model;
+use drape_forces::{Energy, Hand, Potential, ReducedAd, SparseReducedAd};
+use drape_integrate::{Components, Model, Pin, Pins};
 use drape_mesh::{Grid, TriMesh};
 use nalgebra::Vector3;
 
@@ -88,4 +89,50 @@ pub fn max_distance(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
 /// The total energy of a state (kinetic + elastic + gravity).
 pub fn total_energy(model: &mut Model, state: &drape_integrate::State) -> f64 {
     model.energies(state).expect("energies evaluate").total
+}
+
+/// StVK + hinge cloth (density 0.2 kg/m^2) under gravity and drag, held by `pins`.
+pub fn hinge_model(mesh: &TriMesh, pins: Pins) -> Result<Model, Error> {
+    Ok(
+        Model::new(lumped_masses(mesh, 0.2)?, stvk_hinge(mesh, cloth())?)?
+            .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+            .with_drag(0.01)?
+            .with_pins(pins)?,
+    )
+}
+
+/// StVK + midedge-director shell (tan), as [`hinge_model`]: vertex and director unknowns.
+pub fn midedge_model(mesh: &TriMesh, pins: Pins) -> Result<Model, Error> {
+    let midedge = Arc::new(MidedgeBending::new(mesh, cloth(), MidedgeFormulation::Tan)?);
+    let nodes = midedge.num_nodes();
+    let terms: Vec<Box<dyn Energy>> = vec![
+        Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+            mesh,
+            cloth(),
+            RestFrame::Flattened,
+        )?))),
+        Box::new(SparseReducedAd::<_, 9, 3>::new(midedge)),
+    ];
+    Ok(
+        Model::new(lumped_masses(mesh, 0.2)?, Potential::new(nodes, terms)?)?
+            .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+            .with_drag(0.01)?
+            .with_pins(pins)?,
+    )
+}
+
+/// Two pinned corners and a third vertex held in z only (a partial node: 2 free DOFs).
+pub fn corner_pins(g: &Grid, n: usize, cells: usize) -> Result<Pins, Error> {
+    Ok(Pins::new(
+        n,
+        vec![
+            Pin::fixed(g.vertex(0, cells)),
+            Pin::fixed(g.vertex(cells, cells)),
+            Pin {
+                vertex: g.vertex(cells / 2, cells),
+                components: Components::new(false, false, true).expect("z"),
+                motion: drape_integrate::Motion::Fixed,
+            },
+        ],
+    )?)
 }

@@ -1,0 +1,55 @@
+//! The default scene's model on an `cells x cells` grid, for the benchmarks.
+
+use std::sync::Arc;
+
+use drape_energy::{
+    HingeBending, MidedgeBending, MidedgeFormulation, PlaneStress, RestFrame, StvkMembrane,
+    lumped_masses,
+};
+use drape_forces::{Energy, Potential, ReducedAd, SparseReducedAd};
+use drape_integrate::{Model, Pins, State};
+use drape_mesh::{Diagonal, Grid};
+use nalgebra::Vector3;
+
+/// The default scene's constants (StVK E = 5e5 Pa, nu = 0.3, h = 1 mm, 0.2 kg/m^2, drag 0.002, two
+/// pinned corners) on a 1 m square `cells x cells` grid, with `bending` = `"hinge"` or `"midedge"`;
+/// the model and its rest state.
+pub fn default_scene_model(
+    bending: &str,
+    diagonal: Diagonal,
+    cells: usize,
+) -> Result<(Model, State), Box<dyn std::error::Error>> {
+    let grid = Grid::new([cells, cells], [1.0, 1.0]).diagonal(diagonal);
+    let mesh = grid.build()?;
+    let n = mesh.num_vertices();
+    let material = PlaneStress::new("cloth", 5.0e5, 0.3, 1.0e-3)?;
+    let membrane: Box<dyn Energy> = Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+        &mesh,
+        material,
+        RestFrame::Flattened,
+    )?)));
+    let (bend, nodes): (Box<dyn Energy>, usize) = if bending == "hinge" {
+        (
+            Box::new(ReducedAd::new(Arc::new(HingeBending::new(
+                &mesh, material,
+            )?))),
+            n,
+        )
+    } else {
+        let m = Arc::new(MidedgeBending::new(
+            &mesh,
+            material,
+            MidedgeFormulation::Tan,
+        )?);
+        let nodes = m.num_nodes();
+        (Box::new(SparseReducedAd::<_, 9, 3>::new(m)), nodes)
+    };
+    let potential = Potential::new(nodes, vec![membrane, bend])?;
+    let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
+    let model = Model::new(lumped_masses(&mesh, 0.2)?, potential)?
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .with_drag(0.002)?
+        .with_pins(pins)?;
+    let state: State = model.state(mesh.positions().to_vec())?;
+    Ok((model, state))
+}
