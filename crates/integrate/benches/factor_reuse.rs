@@ -6,14 +6,15 @@
 //! steps. Variants of the CG bound `K` and of `eta_max` show the sensitivity; `drop every 2` drops the
 //! factor every second step, as `drape run` does at each frame of the default scene (`every = 2`).
 //! `DRAPE_BENCH_CELLS=32,64` picks the sizes (default 64,128,256); `DRAPE_BENCH_STEPS` the steps timed
-//! (default 12; 6 from 256 cells).
+//! (default 12; 6 from 256 cells); `DRAPE_BENCH_QUICK=1` runs only the first three rows (refactor,
+//! reused, reused with drops) and prints the peak RSS.
 //! Plain harness: `cargo bench -p drape-integrate --bench factor_reuse`.
 
 mod common;
 
 use std::time::Instant;
 
-use common::default_scene_model;
+use common::{default_scene_model, peak_rss_mb};
 use drape_forces::Projection;
 use drape_integrate::{BackwardEuler, Integrator, NewtonParams, SolverKind, StepReport};
 use drape_mesh::Diagonal;
@@ -93,8 +94,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ("reused K=12 eta=0.5", reused(12, 0.5), None),
             ("reused K=12 eta=0.01", reused(12, 0.01), None),
         ];
+        let quick = std::env::var("DRAPE_BENCH_QUICK").is_ok_and(|v| v == "1");
         let mut reference: Option<Run> = None;
-        for (label, solver, drop_every) in variants {
+        for (label, solver, drop_every) in variants.into_iter().take(if quick { 3 } else { 7 }) {
             let r = run(cells, solver, drop_every, steps)?;
             let s = steps as f64;
             let (speedup, diff) = match &reference {
@@ -120,6 +122,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
             if reference.is_none() {
                 reference = Some(r);
+            }
+            if quick {
+                println!("       peak RSS so far {:.0} MB", peak_rss_mb());
             }
         }
     }

@@ -11,20 +11,10 @@ mod common;
 
 use std::time::Instant;
 
-use common::default_scene_model;
+use common::{default_scene_model, peak_rss_mb};
 use drape_forces::Projection;
 use drape_integrate::{BackwardEuler, Integrator, NewtonParams, StepReport};
 use drape_mesh::Diagonal;
-
-fn peak_rss_mb() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(

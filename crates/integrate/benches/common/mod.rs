@@ -1,4 +1,5 @@
-//! The default scene's model on an `cells x cells` grid, for the benchmarks.
+//! What the benchmarks share: the default scene's model on a `cells x cells` grid, and the peak RSS.
+#![allow(dead_code)]
 
 use std::sync::Arc;
 
@@ -52,4 +53,15 @@ pub fn default_scene_model(
         .with_pins(pins)?;
     let state: State = model.state(mesh.positions().to_vec())?;
     Ok((model, state))
+}
+
+/// The process's peak resident set so far (MB; `VmHWM` of /proc/self/status, NaN where there is none).
+pub fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .unwrap_or_default()
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|kb| kb.parse::<f64>().ok())
+        .map_or(f64::NAN, |kb| kb / 1024.0)
 }
