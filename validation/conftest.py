@@ -14,7 +14,7 @@ import drapeval  # noqa: E402
 
 @pytest.fixture(scope="session")
 def drape():
-    """The release drape binary (built on first use, cached for the session)."""
+    """The drape binary (built on first use with drapeval's cargo profile, cached for the session)."""
     try:
         return drapeval.drape_binary()
     except drapeval.DrapeError as e:

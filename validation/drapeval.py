@@ -10,7 +10,11 @@ either a file under `validation/scenes/` or TOML text (optionally with `{placeho
     result.points, result.displacement, result.summary
 
 The binary is built with `cargo build --release -p drape-cli` the first time `drape_binary()` is called in
-a process (cached), unless the environment variable `DRAPE_BIN` names an existing binary.
+a process (cached), unless the environment variable `DRAPE_BIN` names an existing binary. `DRAPE_PROFILE`
+picks another cargo profile: README's test command sets `DRAPE_PROFILE=test`, whose `drape` (optimised,
+opt-level 2, no LTO, in `target/debug`) `cargo test --workspace` has just built, so pytest reuses it
+instead of spending minutes on a fat-LTO release build. The answers are the same (no fast-math: every
+profile rounds alike); the release profile is for the benchmarks (`validation/bench/`) and the notebooks.
 """
 
 from __future__ import annotations
@@ -37,20 +41,28 @@ class DrapeError(RuntimeError):
     """The drape binary could not be built, or a run failed (its stderr is in the message)."""
 
 
+def cargo_profile() -> str:
+    """The cargo profile validation builds drape with: `$DRAPE_PROFILE`, default `release`."""
+    return os.environ.get("DRAPE_PROFILE", "release")
+
+
 @functools.cache
 def drape_binary() -> Path:
-    """The release `drape` binary, built once per process (`cargo build --release -p drape-cli`)."""
+    """The `drape` binary, built once per process (`cargo build --profile $DRAPE_PROFILE -p drape-cli`,
+    default profile `release`)."""
     env = os.environ.get("DRAPE_BIN")
     if env:
         path = Path(env)
         if not path.is_file():
             raise DrapeError(f"DRAPE_BIN={env} is not a file; unset it to build target/release/drape")
         return path
-    cmd = ["cargo", "build", "--quiet", "--release", "-p", "drape-cli"]
+    profile = cargo_profile()
+    cmd = ["cargo", "build", "--quiet", "--profile", profile, "-p", "drape-cli"]
     done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     if done.returncode != 0:
         raise DrapeError(f"{' '.join(cmd)} failed ({done.returncode}):\n{done.stderr}")
-    path = REPO / "target" / "release" / "drape"
+    # cargo's built-in profiles dev and test write to target/debug, every other profile to target/NAME
+    path = REPO / "target" / ("debug" if profile in ("dev", "test") else profile) / "drape"
     if not path.is_file():
         raise DrapeError(f"cargo built drape-cli but {path} does not exist")
     return path

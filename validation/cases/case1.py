@@ -77,7 +77,7 @@ def drape_run(nx, ny, diagonal, g):
 class Skfem:
     """scikit-fem P1 on drape's mesh: linear elasticity and a StVK Newton solve, lumped gravity load."""
 
-    def __init__(self, points, triangles):
+    def __init__(self, points, triangles, linear=True):
         from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, MeshTri, asm
         from skfem.models.elasticity import linear_elasticity
 
@@ -87,7 +87,8 @@ class Skfem:
         assert np.array_equal(np.sort(self.mesh.t, axis=0), np.sort(triangles.T, axis=0))
         self.basis = Basis(self.mesh, ElementVector(ElementTriP1()))
         self.scalar = Basis(self.mesh, ElementTriP1())
-        self.K = asm(linear_elasticity(LAM, MU), self.basis)  # lambda*, mu already times h
+        # lambda*, mu already times h; linear=False skips it (case 6 times the StVK solve alone)
+        self.K = asm(linear_elasticity(LAM, MU), self.basis) if linear else None
 
         @BilinearForm
         def mass(u, v, w):

@@ -2,22 +2,34 @@
 
 Two problems, each solved by both codes and timed end to end (wall clock of the whole computation):
 
-* **membrane**: case 1's setup (`scenes/membrane_linear.toml`: 1 m x 0.5 m, pinned along x = 0, in-plane
-  gravity, StVK + hinge, static) on `ij` grids of `nx x ny` cells. drape's linearised answer is the central
-  difference of two static solves at load scales +s and -s (case 1); drape's time is the wall time of the
-  two `drape run` processes (scene load, assembly, Newton, output; summary.json's split of assembly,
-  factorisation and solve is reported beside it). scikit-fem: P1 linear elasticity on the identical mesh
-  (drape's vertex numbering and triangles, `cases.case1.grid`), lumped load; timed as mesh + basis,
-  assembly (stiffness and lumped load), solve (condense + sparse direct solve). The answers' difference is
-  max |u_drape - u_P1| / max |u_P1|, round-off plus O(s^2).
+* **membrane, linear** (item (a) of issue 10): case 1's setup (1 m x 0.5 m, pinned along x = 0, in-plane
+  gravity, StVK) on `ij` grids of `nx x ny` cells, as the plane-stress problem scikit-fem solves
+  (`scenes/membrane_plane.toml`: every vertex's z pinned, 2 DOFs per vertex). drape: one `drape run` of a
+  linear static analysis (`[solve] linear = true`: one solve with the exact tangent at rest, which for
+  StVK is P1 linear elasticity). scikit-fem: P1 linear elasticity on the identical mesh (drape's vertex
+  numbering and triangles, `cases.case1.grid`), lumped load; timed as mesh + basis, assembly (stiffness and
+  lumped load), solve (condense + sparse direct solve). The same discretisation: the answers differ by
+  round-off, max |u_drape - u_P1| / max |u_P1|.
+* **membrane, StVK** (item (b)): the same plane problem at the finite load g = 5 m/s^2: drape's static
+  Newton on the exact tangent (`projection = "none"`, the full load at once) against case 1's scikit-fem
+  StVK Newton (residual and tangent written as skfem forms, stopped at a relative step of 1e-13), each
+  timed end to end. The same energy on the same mesh: the answers differ by the solvers' tolerances.
 * **plate**: case 2's simply supported square plate (`scenes/plate_simply_supported.toml`), drape's best
   bending model there (`hinge` on `crossed` grids; case 2 shows that no hinge-type model converges to the
   Kirchhoff plate, `crossed` lands nearest) against scikit-fem's Morley element on an n x n mesh: centre
   deflection coefficient w D / (q a^4); difference relative to Morley. The models differ, so this
   difference measures drape's discretisation error, not round-off.
 
+drape's time is the wall time of its `drape run` process (scene load, assembly, Newton, writing final.vtu
+and summary.json; summary.json's split of assembly, factorisation and solve is reported beside it).
 `validation/bench/cost.py` runs the full sizes and prints the table; the pytest check runs the smallest
 size only and asserts that the answers agree (no timing assertion).
+
+Why the plane problem: drape's 3D sheet (case 1's scene, StVK + hinge) has out-of-plane unknowns whose
+stiffness is the geometric stiffness of the in-plane stress, negative where the sheet is compressed (near
+the pinned corner), so Newton needs a projected or regularised tangent there. The per-element projection
+also changes the in-plane tangent of every compressed element, and Newton then converges linearly near
+the answer: docs/performance.md, "Static solves", has the iteration counts.
 """
 
 from __future__ import annotations
@@ -69,28 +81,31 @@ def skfem_membrane(nx, ny):
 
 
 def drape_membrane(nx, ny):
-    """drape's linearised displacement per unit gravity, (n, 2), and timings of its two runs."""
-    s = case1.S_LINEAR * case1.G_FINITE
+    """drape's linear static answer per unit gravity, (n, 2), and the timings of its run."""
     t0 = time.perf_counter()
-    plus, minus = _drape_static(nx, ny, s), _drape_static(nx, ny, -s)
+    r = drapeval.run_scene(_plane_scene(nx, ny, -1.0, "linear = true"))
     wall = time.perf_counter() - t0
-    u = (plus.displacement[:, :2] - minus.displacement[:, :2]) / (2 * s)
-    return u, _timing(wall, (plus, minus))
+    return r.displacement[:, :2], _timing(wall, (r,))
+
+
+def drape_membrane_stvk(nx, ny):
+    """drape's StVK equilibrium at g = G_FINITE on the plane problem, (n, 2), and the timings of its run."""
+    solve = f'projection = "none"\ntolerance = {drape_tolerance(nx)}'
+    t0 = time.perf_counter()
+    r = drapeval.run_scene(_plane_scene(nx, ny, -case1.G_FINITE, solve))
+    wall = time.perf_counter() - t0
+    return r.displacement[:, :2], _timing(wall, (r,))
 
 
 def drape_tolerance(nx) -> float:
-    """Newton's relative force tolerance for the membrane runs: 1e-8 at 64 cells, scaled with nx^2 like
-    the round-off floor of the relative residual (measured stagnation: 1.4e-9 at 64x32, 1.05e-8 at
-    128x64; case 1's 1e-9 is below the floor from 64x32 on)."""
-    return 1e-8 * max(1.0, (nx / 64) ** 2)
+    """Newton's relative force tolerance for the finite-load runs: 1e-10 at 64 cells, scaled with nx^2 like
+    the round-off floor of the relative residual (Newton also stops on a relative step of 1e-6, after
+    which its quadratic convergence has the answer to about 1e-12)."""
+    return 1e-10 * max(1.0, (nx / 64) ** 2)
 
 
-def _drape_static(nx, ny, g):
-    text = drapeval.scene_text(
-        "membrane_linear.toml", nx=nx, ny=ny, diagonal="ij", gx=0.0, gy=repr(-g), load_steps=1,
-        tolerance=drape_tolerance(nx),
-    )
-    return drapeval.run_scene(text)
+def _plane_scene(nx, ny, g, solve):
+    return drapeval.scene_text("membrane_plane.toml", nx=nx, ny=ny, g=repr(g), solve=solve)
 
 
 def _timing(wall, results):
@@ -99,6 +114,23 @@ def _timing(wall, results):
     t["wall"] = wall
     t["newton"] = sum(r.summary["newton"]["iterations_total"] for r in results)
     return t
+
+
+def skfem_stvk(nx, ny):
+    """scikit-fem's StVK Newton (case 1's) at g = G_FINITE on drape's grid. Returns (u (n, 2), timings)."""
+    t = {}
+    t0 = time.perf_counter()
+    p, tris = case1.grid(nx, ny, "ij")
+    fem = case1.Skfem(p, tris, linear=False)
+    t1 = time.perf_counter()
+    t["mesh"] = t1 - t0  # mesh, bases, lumped load
+    u, iterations = fem.stvk(case1.G_FINITE)
+    t2 = time.perf_counter()
+    t["assembly"] = float("nan")  # Newton's assemblies and solves interleave: reported as one
+    t["solve"] = t2 - t1
+    t["total"] = t2 - t0
+    t["newton"] = iterations
+    return u, t
 
 
 def skfem_morley(n):
@@ -144,12 +176,56 @@ def drape_plate(n):
 
 
 def membrane_row(nx, ny) -> dict:
+    """(a): the linear membrane."""
     drapeval.drape_binary()  # build (once) before any clock starts
     u_ref, ts = skfem_membrane(nx, ny)
     u, td = drape_membrane(nx, ny)
-    diff = float(np.max(np.abs(u - u_ref)) / np.max(np.abs(u_ref)))
-    return {"problem": "membrane", "size": f"{nx}x{ny}", "dofs": 2 * (nx + 1) * (ny + 1),
-            "skfem": ts, "drape": td, "difference": diff}
+    return {"problem": "membrane linear", "size": f"{nx}x{ny}", "dofs": 2 * (nx + 1) * (ny + 1),
+            "skfem": ts, "drape": td, "difference": _relative(u, u_ref)}
+
+
+def membrane_stvk_row(nx, ny) -> dict:
+    """(b): the finite-load StVK membrane."""
+    drapeval.drape_binary()
+    u_ref, ts = skfem_stvk(nx, ny)
+    u, td = drape_membrane_stvk(nx, ny)
+    return {"problem": "membrane StVK", "size": f"{nx}x{ny}", "dofs": 2 * (nx + 1) * (ny + 1),
+            "skfem": ts, "drape": td, "difference": _relative(u, u_ref)}
+
+
+def sheet_3d_row(nx, ny, projection) -> dict:
+    """Case 1's 3D sheet (StVK + hinge, 3 unknowns per vertex) at g = G_FINITE with the given Newton
+    projection, against scikit-fem's StVK: why the plane problem and `out-of-plane` need fewer Newton
+    iterations (docs/performance.md, "Static solves against scikit-fem")."""
+    drapeval.drape_binary()
+    text = drapeval.scene_text(
+        "membrane_linear.toml", nx=nx, ny=ny, diagonal="ij", gx=0.0, gy=repr(-case1.G_FINITE), load_steps=1,
+        tolerance=drape_tolerance(nx),
+    ).replace('kind = "static"', f'kind = "static"\nprojection = "{projection}"')
+    t0 = time.perf_counter()
+    r = drapeval.run_scene(text)
+    td = _timing(time.perf_counter() - t0, (r,))
+    td["factorizations"] = r.summary["newton"]["factorizations"]
+    p, tris = case1.grid(nx, ny, "ij")
+    u_ref, _ = case1.Skfem(p, tris, linear=False).stvk(case1.G_FINITE)
+    return {"size": f"{nx}x{ny}", "projection": projection, "drape": td,
+            "difference": _relative(r.displacement[:, :2], u_ref),
+            "out_of_plane": float(np.max(np.abs(r.displacement[:, 2])))}
+
+
+def sheet_3d_table(rows) -> str:
+    out = [[r["size"], r["projection"], r["drape"]["newton"], r["drape"]["factorizations"], r["drape"]["wall"],
+            r["drape"]["assembly"], r["drape"]["factorization"] + r["drape"]["solve"], r["difference"]]
+           for r in rows]
+    return drapeval.markdown_table(
+        ["cells", "projection", "Newton its", "factorisations", "drape wall (s)", "assembly (s)",
+         "factor+solve (s)", "vs scikit-fem StVK (rel.)"],
+        out, fmt={4: "{:.3f}", 5: "{:.3f}", 6: "{:.3f}", 7: "{:.1e}"},
+    )
+
+
+def _relative(u, u_ref) -> float:
+    return float(np.max(np.abs(u - u_ref)) / np.max(np.abs(u_ref)))
 
 
 def plate_row(n) -> dict:
@@ -161,7 +237,9 @@ def plate_row(n) -> dict:
 
 
 def study(membrane_sizes=MEMBRANE_SIZES, plate_sizes=PLATE_SIZES) -> list:
-    return [membrane_row(nx, ny) for nx, ny in membrane_sizes] + [plate_row(n) for n in plate_sizes]
+    return ([membrane_row(nx, ny) for nx, ny in membrane_sizes]
+            + [membrane_stvk_row(nx, ny) for nx, ny in membrane_sizes]
+            + [plate_row(n) for n in plate_sizes])
 
 
 def table(rows) -> str:
@@ -169,16 +247,17 @@ def table(rows) -> str:
     for r in rows:
         s, d = r["skfem"], r["drape"]
         out.append([
-            r["problem"], r["size"], s["mesh"], s["assembly"], s["solve"], s["total"], d["wall"],
-            d["assembly"], d["factorization"] + d["solve"], d["newton"], d["wall"] / s["total"], r["difference"],
+            r["problem"], r["size"], s["mesh"], s["assembly"], s["solve"], s["total"], s.get("newton", 1),
+            d["wall"], d["assembly"], d["factorization"] + d["solve"], d["newton"], d["wall"] / s["total"],
+            r["difference"],
         ])
     return drapeval.markdown_table(
         ["problem", "cells", "skfem mesh (s)", "skfem assembly (s)", "skfem solve (s)", "skfem total (s)",
-         "drape wall (s)", "drape assembly (s)", "drape factor+solve (s)", "drape Newton its",
-         "drape / skfem", "answer difference (rel.)"],
+         "skfem Newton its", "drape wall (s)", "drape assembly (s)", "drape factor+solve (s)",
+         "drape Newton its", "drape / skfem", "answer difference (rel.)"],
         out,
-        fmt={2: "{:.3f}", 3: "{:.3f}", 4: "{:.3f}", 5: "{:.3f}", 6: "{:.3f}", 7: "{:.3f}", 8: "{:.3f}",
-             10: "{:.2f}", 11: "{:.2e}"},
+        fmt={2: "{:.3f}", 3: "{:.3f}", 4: "{:.3f}", 5: "{:.3f}", 7: "{:.3f}", 8: "{:.3f}", 9: "{:.3f}",
+             11: "{:.2f}", 12: "{:.2e}"},
     )
 
 
@@ -198,8 +277,8 @@ def section(figdir=None) -> str:
 {__doc__.split(chr(10), 2)[2].strip()}
 
 Small sizes (as generated for this page; timings from one run on a shared 2-core machine, indicative
-only; drape's wall time includes process start, scene parsing and writing final.vtu and summary.json, and
-for the membrane two static solves):
+only; drape's wall time includes process start, scene parsing and writing final.vtu and summary.json;
+scikit-fem's StVK "solve" is its whole Newton loop, assemblies included):
 
 {table(rows)}
 

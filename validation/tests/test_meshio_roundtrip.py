@@ -8,7 +8,7 @@ their bits (which also tells ``-0.0`` from ``0.0``): drape promises bit-for-bit 
 enough".
 
 Run from the repository root:  ``validation/.venv/bin/pytest validation``
-(the first run builds the example in release mode).
+(the first run builds the example with drapeval's cargo profile: release, or ``$DRAPE_PROFILE``).
 """
 
 import json
@@ -20,13 +20,15 @@ import meshio
 import numpy as np
 import pytest
 
+import drapeval
+
 REPO = Path(__file__).resolve().parents[2]
 
 
 def cargo_example(*args):
     """Runs the write_samples example through cargo from the repository root; returns its stdout."""
     cmd = [
-        "cargo", "run", "--quiet", "--release", "-p", "drape-mesh",
+        "cargo", "run", "--quiet", "--profile", drapeval.cargo_profile(), "-p", "drape-mesh",
         "--example", "write_samples", "--", *map(str, args),
     ]
     done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
@@ -204,7 +206,7 @@ def test_drape_fan_triangulates_quads_written_by_meshio(tmp_path):
 def test_drape_reports_a_bad_obj_with_its_line(tmp_path):
     path = tmp_path / "bad.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n")
-    cmd = ["cargo", "run", "--quiet", "--release", "-p", "drape-mesh", "--example", "write_samples",
+    cmd = ["cargo", "run", "--quiet", "--profile", drapeval.cargo_profile(), "-p", "drape-mesh", "--example", "write_samples",
            "--", "--read-obj", str(path)]
     done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     assert done.returncode == 1

@@ -401,6 +401,8 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
                 .add_linear(r.factorizations as u64, r.linear_iterations as u64);
             outcome.newton.finish(r.load_steps as u64);
             static_report = Some(serde_json::json!({
+                // a linear analysis: one solve, `residual` that of the nonlinear equations at its answer
+                "linear": params.linear,
                 "load_steps": r.load_steps,
                 "load_cuts": r.load_cuts,
                 "load_fraction": r.load_fraction,

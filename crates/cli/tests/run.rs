@@ -361,3 +361,74 @@ fn every_vtu_of_a_run_is_in_the_scenes_output_format_binary_by_default() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A 1 m x 0.5 m StVK sheet pinned along x = 0 under in-plane gravity, `[solve] linear = true`; with
+/// `plane` every vertex's z is held too (the plane-stress problem).
+fn linear_membrane_scene(plane: bool) -> String {
+    let z_pins = if plane {
+        "[[pin]]\nwhere = \"z == 0.0\"\ncomponents = [\"z\"]\n"
+    } else {
+        ""
+    };
+    format!(
+        "[mesh]\ngrid = {{ size = [1.0, 0.5], cells = [8, 4], diagonal = \"ij\", plane = \"xy\" }}\n\
+         [mass]\ndensity = 0.02\n\
+         [[energy]]\nkind = \"stvk\"\nyoung = 500.0\npoisson = 0.25\nthickness = 0.02\n\
+         [[pin]]\nwhere = \"x <= 0.0\"\n{z_pins}\
+         [load]\ngravity = [0.0, -5.0, 0.0]\n\
+         [solve]\nkind = \"static\"\nlinear = true\n"
+    )
+}
+
+#[test]
+fn a_linear_static_run_is_one_solve_and_a_mechanism_fails_naming_the_fix() {
+    let dir = temp_dir("linear");
+    let plane = dir.join("plane.toml");
+    std::fs::write(&plane, linear_membrane_scene(true)).unwrap();
+    let out = dir.join("plane");
+    let o = run(drape()
+        .args(["run", "--quiet"])
+        .arg(&plane)
+        .arg("--out")
+        .arg(&out));
+    assert_exit(&o, 0);
+    let s = summary(&out);
+    let r = &s["static_report"];
+    assert_eq!(s["status"], "completed", "{s:#}");
+    assert_eq!(r["linear"], true, "{r:#}");
+    assert_eq!(
+        (
+            r["newton_iterations"].as_u64(),
+            r["factorizations"].as_u64()
+        ),
+        (Some(1), Some(1)),
+        "{r:#}"
+    );
+    // 2 unknowns per free vertex: 9 x 5 vertices, 5 of them on the pinned edge
+    assert_eq!(
+        s["linear_system"]["unknowns"].as_u64(),
+        Some(2 * 40),
+        "{s:#}"
+    );
+    // the finite load is some way from linear: the nonlinear residual at the answer says how far
+    assert!(r["residual"].as_f64().unwrap() > 1e-3, "{r:#}");
+    let fin = Vtu::read(&out.join("final.vtu"));
+    assert!(fin.points.iter().all(|p| p[2] == 0.0));
+
+    let mechanism = dir.join("mechanism.toml");
+    std::fs::write(&mechanism, linear_membrane_scene(false)).unwrap();
+    let out = dir.join("mechanism");
+    let o = run(drape()
+        .args(["run", "--quiet"])
+        .arg(&mechanism)
+        .arg("--out")
+        .arg(&out));
+    assert_exit(&o, 1);
+    let err = stderr(&o);
+    assert!(
+        err.contains("not positive definite") && err.contains("components = [\"z\"]"),
+        "{err}"
+    );
+    assert!(!out.join("final.vtu").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

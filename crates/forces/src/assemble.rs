@@ -354,7 +354,8 @@ where
         empty,
         |e, slot| {
             let d = &mut slot.d;
-            kernel.hessian_into(e, &gather(x, &term.element_vertices(e)), d);
+            let xs = gather(x, &term.element_vertices(e));
+            kernel.hessian_into(e, &xs, d);
             let bad = if !d.value.is_finite() {
                 Some(Quantity::Energy)
             } else if !all_finite(&d.gradient) {
@@ -365,7 +366,7 @@ where
                 None
             };
             slot.projected = bad.is_none()
-                && <Stencil<N> as SupportedStencil<N>>::project(&mut d.hessian, projection);
+                && crate::projection::project_element(&mut d.hessian, &xs, projection);
             slot.bad = bad;
         },
         |e, slot| {

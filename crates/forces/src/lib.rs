@@ -110,7 +110,9 @@ pub use pattern::{
     ElementBlocks, HessianPattern, HessianSink, SparseHessian, local_pairs, pairs_per_element,
 };
 pub use potential::{Evaluation, Potential, TermValue};
-pub use projection::{Projection, hessian_eigenvalues, project_derivatives, project_hessian};
+pub use projection::{
+    Projection, hessian_eigenvalues, project_derivatives, project_element, project_hessian,
+};
 pub use reduced::{ReducedAd, SparseReducedAd};
 pub use rng::SplitMix64;
 pub use stencil::{CERTIFY_SHIFT, Stencil, SupportedStencil};

@@ -11,7 +11,7 @@
 //! prove `lambda_min > -1e-13 max|H_ij|`, and the matrix is left bit for bit as it was.
 
 use drape_energy::ElementDerivatives;
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::stencil::{Stencil, SupportedStencil};
 
@@ -26,6 +26,22 @@ pub enum Projection {
     /// Replace every eigenvalue by its absolute value (Chen et al. 2024, "Stabler Neo-Hookean simulation:
     /// absolute eigenvalue filtering"): keeps curvature information in compressed directions.
     Abs,
+    /// For a triangle element (3 vertices): keep the Hessian in the triangle's plane exact and replace
+    /// only its out-of-plane block by its absolute-eigenvalue projection; other elements as [`Abs`].
+    ///
+    /// An energy of the triangle's own shape (a membrane: StVK, neo-Hookean, Baraff-Witkin) is invariant
+    /// under the reflection in the triangle's plane, so in the frame `(t1, t2, n)` of that plane its
+    /// Hessian is block diagonal: the in-plane block (6 x 6, the 2D membrane tangent) and the normal block
+    /// `N_ab = n^T H_ab n` (3 x 3, the geometric stiffness `A (grad N)^T S (grad N)` of the stress `S`,
+    /// negative where the triangle is compressed). `Abs` and `Clamp` modify both blocks of a compressed
+    /// triangle, and Newton then loses its quadratic convergence in the plane; this one replaces
+    /// `H_ab` by `H_ab + (|N|_ab - N_ab) n n^T` and leaves the plane alone. The assembled matrix is then
+    /// not guaranteed positive semi-definite (a compressed in-plane block stays indefinite), which
+    /// regularise-and-retry handles where the sum is not definite. Made for sheets loaded in their
+    /// plane (docs/integrators.md, "Flat sheets under in-plane load").
+    ///
+    /// [`Abs`]: Projection::Abs
+    OutOfPlane,
 }
 
 impl Projection {
@@ -35,6 +51,7 @@ impl Projection {
             Projection::None => "none",
             Projection::Clamp => "clamp",
             Projection::Abs => "abs",
+            Projection::OutOfPlane => "out-of-plane",
         }
     }
 }
@@ -51,6 +68,62 @@ where
     Stencil<N>: SupportedStencil<N>,
 {
     <Stencil<N> as SupportedStencil<N>>::project(hessian, projection)
+}
+
+/// [`project_hessian`] of an element whose vertices are at `x` (the Hessian's block order):
+/// [`Projection::OutOfPlane`] needs the triangle's plane; every other projection ignores `x`.
+pub fn project_element<const N: usize>(
+    hessian: &mut [[Matrix3<f64>; N]; N],
+    x: &[Vector3<f64>; N],
+    projection: Projection,
+) -> bool
+where
+    Stencil<N>: SupportedStencil<N>,
+{
+    if projection != Projection::OutOfPlane {
+        return project_hessian(hessian, projection);
+    }
+    if N != 3 {
+        return project_hessian(hessian, Projection::Abs);
+    }
+    let normal = (x[1] - x[0]).cross(&(x[2] - x[0]));
+    let length = normal.norm();
+    if !(length > 0.0 && length.is_finite()) {
+        // a collapsed triangle has no plane
+        return project_hessian(hessian, Projection::Abs);
+    }
+    let n = normal / length;
+    let block = Matrix3::from_fn(|a, b| n.dot(&(hessian[a][b] * n)));
+    let block = (block + block.transpose()) * 0.5;
+    let scale = block.amax();
+    if scale == 0.0
+        || (block + Matrix3::identity() * (crate::stencil::CERTIFY_SHIFT * scale))
+            .cholesky()
+            .is_some()
+    {
+        return false;
+    }
+    let eig = block.symmetric_eigen();
+    let q = eig.eigenvectors;
+    let projected = q * Matrix3::from_diagonal(&eig.eigenvalues.map(f64::abs)) * q.transpose();
+    let delta = projected - block;
+    let nn = n * n.transpose();
+    let old = *hessian;
+    for a in 0..3 {
+        for b in 0..3 {
+            // symmetrised exactly, as the full projection's result is: the scatter reads one triangle
+            let sym = (old[a][b] + old[b][a].transpose()) * 0.5;
+            let d = 0.5 * (delta[(a, b)] + delta[(b, a)]);
+            hessian[a][b] = sym + nn * d;
+        }
+    }
+    for a in 0..3 {
+        for b in 0..a {
+            hessian[b][a] = hessian[a][b].transpose();
+        }
+        hessian[a][a] = (hessian[a][a] + hessian[a][a].transpose()) * 0.5;
+    }
+    true
 }
 
 /// [`project_hessian`] applied to the Hessian of a set of element derivatives.

@@ -132,7 +132,7 @@ macro_rules! supported_stencil {
                     *l = match projection {
                         Projection::None => *l,
                         Projection::Clamp => l.max(0.0),
-                        Projection::Abs => l.abs(),
+                        Projection::Abs | Projection::OutOfPlane => l.abs(),
                     };
                 }
                 let q = eig.eigenvectors;

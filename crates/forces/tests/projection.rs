@@ -212,3 +212,119 @@ fn projected_real_element_hessians_are_psd_and_counted() {
         .projected;
     assert_eq!(n_ad, n_red);
 }
+
+#[test]
+fn out_of_plane_projection_keeps_the_triangles_plane_exact_and_makes_its_normal_block_psd() {
+    let mesh = grid(8);
+    let x = deformed(&mesh, 44);
+    let m = PlaneStress::new("test", 2.0e5, 0.3, 1.0e-3).unwrap();
+    let stvk = Arc::new(StvkMembrane::new(&mesh, m, RestFrame::Flattened).unwrap());
+    let hinge = Arc::new(HingeBending::new(&mesh, m).unwrap());
+    // compressed along x, stretched along y: the normal blocks are indefinite, some in-plane ones too
+    let xc: Vec<_> = x
+        .iter()
+        .map(|p| nalgebra::Vector3::new(0.8 * p.x, 1.1 * p.y, p.z))
+        .collect();
+    let t = ReducedAd::<_, 3, 6>::new(Arc::clone(&stvk));
+    let (mut g, mut h) = (vec![0.0; 9], vec![0.0; 81]);
+    let (mut changed, mut indefinite_in_plane) = (0, 0);
+    for e in 0..t.num_elements() {
+        t.element_derivatives(e, &xc, &mut g, &mut h).unwrap();
+        let blocks: [[Matrix3<f64>; 3]; 3] = std::array::from_fn(|a| {
+            std::array::from_fn(|b| Matrix3::from_fn(|i, j| h[9 * (3 * a + i) + 3 * b + j]))
+        });
+        let v = mesh.triangles()[e];
+        let xs: [nalgebra::Vector3<f64>; 3] = std::array::from_fn(|a| xc[v[a] as usize]);
+        // the triangle's frame (t1, t2, n), and each block in it
+        let n = (xs[1] - xs[0]).cross(&(xs[2] - xs[0])).normalize();
+        let t1 = (xs[1] - xs[0]).normalize();
+        let r = Matrix3::from_rows(&[t1.transpose(), n.cross(&t1).transpose(), n.transpose()]);
+        let local = |b: &[[Matrix3<f64>; 3]; 3]| {
+            DMatrix::from_fn(9, 9, |i, j| {
+                (r * b[i / 3][j / 3] * r.transpose())[(i % 3, j % 3)]
+            })
+        };
+        let before = local(&blocks);
+        let mut p = blocks;
+        let did = drape_forces::project_element(&mut p, &xs, Projection::OutOfPlane);
+        let after = local(&p);
+        let scale = before.amax();
+        let plane = [0, 1, 3, 4, 6, 7];
+        let normal = [2, 5, 8];
+        // in the plane, and between the plane and the normal (zero for a membrane), nothing moved
+        for &i in &plane {
+            for j in 0..9 {
+                assert!(
+                    (after[(i, j)] - before[(i, j)]).abs() <= 1e-12 * scale,
+                    "element {e}: in-plane entry ({i}, {j}) moved"
+                );
+            }
+            for &j in &normal {
+                assert!(
+                    before[(i, j)].abs() <= 1e-10 * scale,
+                    "element {e}: coupled"
+                );
+            }
+        }
+        // the normal block is the absolute-eigenvalue projection of the one before
+        let nb = DMatrix::from_fn(3, 3, |i, j| before[(normal[i], normal[j])]);
+        let na = DMatrix::from_fn(3, 3, |i, j| after[(normal[i], normal[j])]);
+        let want = sorted(
+            SymmetricEigen::new(nb.clone())
+                .eigenvalues
+                .iter()
+                .map(|l| l.abs())
+                .collect(),
+        );
+        let got = sorted(
+            SymmetricEigen::new(na)
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect(),
+        );
+        let nscale = nb.amax();
+        for (g, w) in got.iter().zip(&want) {
+            assert!(
+                (g - w).abs() <= 1e-10 * nscale.max(1e-300),
+                "element {e}: {got:?} vs {want:?}"
+            );
+        }
+        let was_indefinite = SymmetricEigen::new(nb).eigenvalues.min() < -1e-12 * nscale;
+        assert_eq!(did, was_indefinite, "element {e}");
+        if !did {
+            assert_eq!(
+                p, blocks,
+                "element {e}: a PSD normal block must pass bit for bit"
+            );
+        }
+        changed += did as usize;
+        let pin = DMatrix::from_fn(6, 6, |i, j| before[(plane[i], plane[j])]);
+        indefinite_in_plane +=
+            (SymmetricEigen::new(pin).eigenvalues.min() < -1e-12 * scale) as usize;
+        assert!(
+            !did || (0..3).all(|a| (0..3).all(|b| p[a][b] == p[b][a].transpose())),
+            "element {e}: a projected matrix must be exactly symmetric"
+        );
+    }
+    assert!(
+        changed > 0,
+        "the configuration must have compressed triangles"
+    );
+    assert!(
+        indefinite_in_plane > 0,
+        "and in-plane blocks that Abs would have changed"
+    );
+    // elements of other sizes (a hinge) are projected as Abs
+    let pot = |projection| {
+        let terms: Vec<Box<dyn Energy>> =
+            vec![Box::new(ReducedAd::<_, 4, 1>::new(Arc::clone(&hinge)))];
+        Potential::new(xc.len(), terms)
+            .unwrap()
+            .gradient_hessian(&xc, projection)
+            .unwrap()
+            .hessian
+            .to_dense()
+    };
+    assert_eq!(pot(Projection::OutOfPlane), pot(Projection::Abs));
+}

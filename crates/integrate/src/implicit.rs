@@ -249,6 +249,7 @@ fn implicit_step(
         y: &y,
         f_ext: &f_ext,
         step_scale: step_scale(model, state, h),
+        linear: false,
     };
     let setup = t0.elapsed();
     let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;

@@ -134,6 +134,10 @@ pub(crate) struct Problem<'a> {
     pub f_ext: &'a [f64],
     /// The absolute part of the step threshold (m): `V h` for a time step, `1e-12 L` for statics.
     pub step_scale: f64,
+    /// Take the full Newton step without a line search or step criterion (a linear analysis: one
+    /// solve with the tangent at the start; [`crate::StaticParams::linear`]). The iteration after it
+    /// only evaluates the residual, which `max_iterations = 1` makes the last.
+    pub linear: bool,
 }
 
 /// What a minimisation did.
@@ -340,6 +344,13 @@ pub(crate) fn minimise(
             mu_hint = (solved.shift / 10.0).max(params.regularization_start);
         }
         out.iterations += 1;
+        if problem.linear {
+            let dx = &buffers.rhs;
+            for (k, &d) in model.pins().free_dofs().iter().enumerate() {
+                x[d as usize / 3][d as usize % 3] += dx[k];
+            }
+            continue;
+        }
 
         // --- step criterion on the full Newton step
         let t0 = Instant::now();

@@ -33,6 +33,16 @@ pub struct StaticParams {
     /// motions about the pins). With `Projection::None` a buckling cloth needs large shifts and Newton
     /// degrades to slow, gradient-like steps.
     pub newton: NewtonParams,
+    /// A linear static analysis instead of the nonlinear equilibrium: one solve
+    /// `K(x_0) u = s f_ext - grad E(x_0)` with the exact tangent stiffness `K = Hess E` at the starting
+    /// state (normally the rest state, where `grad E = 0`), `x = x_0 + u`: small-displacement
+    /// elasticity (for a membrane, exactly P1 linear elasticity on the same mesh). No load stepping, no
+    /// projection (`newton.projection` is ignored: a projected tangent would change the answer), no
+    /// regularisation: a tangent that is not positive definite on the free DOFs (a mechanism, such as
+    /// the out-of-plane directions of a flat membrane without bending) is an error. The report's
+    /// `residual` is the nonlinear equations' relative residual at `x`, a measure of how far the load
+    /// is from the linear regime; `converged` means the linear solve succeeded.
+    pub linear: bool,
 }
 
 impl StaticParams {
@@ -53,6 +63,7 @@ impl Default for StaticParams {
             load_steps: 1,
             adaptive: true,
             min_increment: 1e-4,
+            linear: false,
             newton: NewtonParams {
                 max_iterations: 100,
                 gradient_tolerance: 1e-10,
@@ -164,6 +175,9 @@ pub fn solve_static_with_load_scale(
             allowed: "0 < min_increment <= 1",
         });
     }
+    if params.linear {
+        return linear_static(model, state, params, &f_unit, load_scale, x, v, step_scale);
+    }
     let largest = 1.0 / params.load_steps as f64;
     let mut f = vec![0.0; 3 * n];
     // the accepted load fraction, the next increment, and the increments taken so far (fixed stepping
@@ -184,6 +198,7 @@ pub fn solve_static_with_load_scale(
             y: &y,
             f_ext: &f,
             step_scale,
+            linear: false,
         };
         let mut trial = x.clone();
         let attempt = minimise(
@@ -247,4 +262,68 @@ pub fn solve_static_with_load_scale(
     next.check_finite(None)?;
     *state = next;
     Ok(report)
+}
+
+/// [`StaticParams::linear`]: one solve with the exact tangent at `x` (pins applied), the load
+/// `load_scale f_unit`.
+#[allow(clippy::too_many_arguments)]
+fn linear_static(
+    model: &mut Model,
+    state: &mut State,
+    params: &StaticParams,
+    f_unit: &[f64],
+    load_scale: f64,
+    mut x: Vec<Vector3<f64>>,
+    v: Vec<Vector3<f64>>,
+    step_scale: f64,
+) -> Result<StaticReport, IntegrateError> {
+    let n = model.num_nodes();
+    let (c, y) = (vec![0.0; n], vec![Vector3::zeros(); n]);
+    let f: Vec<f64> = f_unit.iter().map(|u| load_scale * u).collect();
+    let problem = Problem {
+        c: &c,
+        y: &y,
+        f_ext: &f,
+        step_scale,
+        linear: true,
+    };
+    let newton = NewtonParams {
+        max_iterations: 1,
+        projection: Projection::None,
+        max_regularizations: 0,
+        ..params.newton
+    };
+    let o = minimise(model, &mut x, &problem, &newton, &mut Buffers::default(), None).map_err(|e| {
+        match e {
+            IntegrateError::Solver { solver, step, reason } if reason.contains("indefinite") => {
+                IntegrateError::Solver {
+                    solver,
+                    step,
+                    reason: "linear static analysis: the tangent stiffness at the starting state is not \
+                             positive definite on the free DOFs, so the structure is a mechanism there (a flat \
+                             membrane without bending has no out-of-plane stiffness; a body not held moves \
+                             rigidly): pin those DOFs (a plane problem pins z: components = [\"z\"]), add a \
+                             bending term, or drop linear = true"
+                        .into(),
+                }
+            }
+            e => e,
+        }
+    })?;
+    let next = State { x, v, t: state.t };
+    next.check_finite(None)?;
+    *state = next;
+    Ok(StaticReport {
+        load_steps: 1,
+        load_cuts: 0,
+        load_fraction: 1.0,
+        newton_iterations: o.iterations,
+        residual: o.residual,
+        converged: true,
+        regularizations: o.regularizations,
+        line_search_backtracks: 0,
+        factorizations: o.factorizations,
+        linear_iterations: o.linear_iterations,
+        timings: o.timings,
+    })
 }

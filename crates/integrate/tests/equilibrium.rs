@@ -71,6 +71,33 @@ fn damped_hanging_cloth_settles_to_the_static_equilibrium_for_two_time_steps() -
     Ok(())
 }
 
+/// `K u = f` on the in-plane DOFs (x, z) of the vertices of an XZ sheet that `top` does not hold, with `K`
+/// the Hessian at rest and `f` the model's gravity on its masses: dense and independent of the crate's
+/// solvers. A flat membrane has no out-of-plane stiffness, and an in-plane load moves nothing out of plane.
+fn linear_reference(
+    model: &mut Model,
+    mesh: &drape_mesh::TriMesh,
+    top: &[u32],
+) -> Result<(Vec<usize>, DVector<f64>), Error> {
+    let rest = mesh.positions().to_vec();
+    let k_full = model
+        .potential_mut()
+        .gradient_hessian(&rest, Projection::None)?
+        .hessian
+        .to_dense();
+    let free: Vec<usize> = (0..mesh.num_vertices())
+        .filter(|v| !top.contains(&(*v as u32)))
+        .flat_map(|v| [3 * v, 3 * v + 2])
+        .collect();
+    let k = DMatrix::from_fn(free.len(), free.len(), |i, j| k_full[(free[i], free[j])]);
+    let (masses, gravity) = (model.masses(), model.gravity());
+    let f = DVector::from_fn(free.len(), |i, _| {
+        masses[free[i] / 3] * gravity[free[i] % 3]
+    });
+    let u = k.lu().solve(&f).ok_or("K is singular")?;
+    Ok((free, u))
+}
+
 #[test]
 fn static_membrane_under_a_tiny_load_is_the_linear_elasticity_answer() -> Result<(), Error> {
     // vertical sheet, top row pinned, gravity in plane: a well-posed membrane problem
@@ -96,24 +123,7 @@ fn static_membrane_under_a_tiny_load_is_the_linear_elasticity_answer() -> Result
     let mut minus = State::at_rest(&mesh);
     solve_static_with_load_scale(&mut model, &mut plus, &params, s)?;
     solve_static_with_load_scale(&mut model, &mut minus, &params, -s)?;
-    // K u = f on the free DOFs, K the Hessian at rest (dense, independent of the crate's solvers)
-    let rest = mesh.positions().to_vec();
-    let k_full = model
-        .potential_mut()
-        .gradient_hessian(&rest, Projection::None)?
-        .hessian
-        .to_dense();
-    // in-plane DOFs (x, z) of the free vertices: a flat membrane has no out-of-plane stiffness, and the
-    // in-plane load moves nothing out of plane
-    let free: Vec<usize> = (0..n)
-        .filter(|v| !top.contains(&(*v as u32)))
-        .flat_map(|v| [3 * v, 3 * v + 2])
-        .collect();
-    let k = DMatrix::from_fn(free.len(), free.len(), |i, j| k_full[(free[i], free[j])]);
-    let f = DVector::from_fn(free.len(), |i, _| {
-        masses[free[i] / 3] * gravity[free[i] % 3]
-    });
-    let u = k.lu().solve(&f).ok_or("K is singular")?;
+    let (free, u) = linear_reference(&mut model, &mesh, &top)?;
     let mut err = 0.0f64;
     for v in 0..n {
         assert!(
@@ -305,5 +315,152 @@ fn adaptive_load_stepping_stops_at_its_smallest_increment_and_says_how_far_it_go
         .unwrap_err();
         assert!(e.to_string().contains("min_increment"), "{e}");
     }
+    Ok(())
+}
+
+/// The vertical sheet of the tiny-load test as a plane problem (every vertex's out-of-plane `y` held)
+/// or as the 3D sheet (only the top row held, all three components).
+fn plane_sheet(plane: bool) -> Result<(drape_mesh::TriMesh, Model, Vec<u32>), Error> {
+    let (g, mesh) = grid(4, 1.0, Plane::XZ);
+    let n = mesh.num_vertices();
+    let top: Vec<u32> = (0..=4).map(|i| g.vertex(i, 4)).collect();
+    let y_only = drape_integrate::Components::new(false, true, false).ok_or("components")?;
+    let pins = (0..n as u32)
+        .filter_map(|v| {
+            if top.contains(&v) {
+                Some(drape_integrate::Pin::fixed(v))
+            } else if plane {
+                Some(drape_integrate::Pin::fixed_components(v, y_only))
+            } else {
+                None
+            }
+        })
+        .collect();
+    let model = Model::new(lumped_masses(&mesh, 0.2)?, stvk(&mesh, cloth())?)?
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .with_pins(Pins::new(n, pins)?)?;
+    Ok((mesh, model, top))
+}
+
+#[test]
+fn a_linear_static_analysis_is_one_solve_of_the_tangent_at_rest() -> Result<(), Error> {
+    let (mesh, mut model, top) = plane_sheet(true)?;
+    let n = mesh.num_vertices();
+    let linear = StaticParams {
+        linear: true,
+        ..StaticParams::default()
+    };
+    let mut state = State::at_rest(&mesh);
+    let report = solve_static(&mut model, &mut state, &linear)?;
+    assert!(report.converged, "{report:?}");
+    assert_eq!(
+        (
+            report.newton_iterations,
+            report.factorizations,
+            report.load_steps
+        ),
+        (1, 1, 1),
+        "{report:?}"
+    );
+    let (free, u) = linear_reference(&mut model, &mesh, &top)?;
+    let rest = mesh.positions().to_vec();
+    let scale = u.amax();
+    for (i, &d) in free.iter().enumerate() {
+        let du = state.x[d / 3][d % 3] - rest[d / 3][d % 3];
+        assert!(
+            (du - u[i]).abs() <= 1e-10 * scale,
+            "DOF {d}: {du:e} against K^-1 f = {:e}",
+            u[i]
+        );
+    }
+    for v in 0..n {
+        assert_eq!(state.x[v].y, rest[v].y, "the held y of vertex {v} moved");
+    }
+    // the full load is far from linear for this soft cloth: the residual says so, and the nonlinear
+    // equilibrium differs; at a thousandth of the load the two agree to O(s)
+    assert!(report.residual > 1e-3, "{report:?}");
+    let mut nonlinear = State::at_rest(&mesh);
+    solve_static(&mut model, &mut nonlinear, &StaticParams::default())?;
+    let d = max_distance(&nonlinear.x, &state.x);
+    assert!(
+        d > 1e-3 * scale,
+        "nonlinear and linear answers agree to {d:e}"
+    );
+    let s = 1e-3;
+    let mut small = State::at_rest(&mesh);
+    let r = solve_static_with_load_scale(&mut model, &mut small, &linear, s)?;
+    assert!(
+        r.residual < 1e-2 * report.residual,
+        "{r:?} against {report:?}"
+    );
+    Ok(())
+}
+
+#[test]
+fn a_linear_static_analysis_of_a_mechanism_is_an_error_that_says_what_to_pin() -> Result<(), Error>
+{
+    // the 3D flat membrane: no stiffness out of its plane at rest
+    let (mesh, mut model, _) = plane_sheet(false)?;
+    let mut state = State::at_rest(&mesh);
+    let before = state.x.clone();
+    let linear = StaticParams {
+        linear: true,
+        ..StaticParams::default()
+    };
+    let e = solve_static(&mut model, &mut state, &linear).expect_err("a mechanism");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("not positive definite") && msg.contains("components = [\"z\"]"),
+        "{msg}"
+    );
+    assert_eq!(state.x, before, "the state changed on error");
+    Ok(())
+}
+
+#[test]
+fn the_out_of_plane_projection_solves_a_sheet_loaded_in_its_plane_in_fewer_newton_iterations()
+-> Result<(), Error> {
+    // validation case 1's membrane (1 m x 0.5 m, StVK + hinge, pinned along x = 0, g = 5 in its plane):
+    // compressed near the lower pinned corner, so its out-of-plane block is indefinite
+    let grid = drape_mesh::Grid::new([64, 32], [1.0, 0.5]);
+    let mesh = grid.build()?;
+    let n = mesh.num_vertices();
+    let left: Vec<u32> = (0..=32).map(|j| grid.vertex(0, j)).collect();
+    let sheet = drape_energy::PlaneStress::new("sheet", 500.0, 0.25, 0.02)?;
+    let mut model = Model::new(lumped_masses(&mesh, 0.02)?, stvk_hinge(&mesh, sheet)?)?
+        .with_gravity(Vector3::new(0.0, -5.0, 0.0))
+        .with_pins(Pins::fixed(n, &left)?)?;
+    let solve = |model: &mut Model, projection| -> Result<(State, usize), Error> {
+        let mut state = State::at_rest(&mesh);
+        let params = StaticParams {
+            newton: NewtonParams {
+                projection,
+                gradient_tolerance: 1e-10,
+                // as the validation scene: stop on force balance, not on a small step
+                step_tolerance: 1e-13,
+                max_iterations: 200,
+                ..StaticParams::default().newton
+            },
+            ..StaticParams::default()
+        };
+        let r = solve_static(model, &mut state, &params)?;
+        assert!(r.converged && r.load_cuts == 0, "{projection:?}: {r:?}");
+        Ok((state, r.newton_iterations))
+    };
+    let (abs, abs_iterations) = solve(&mut model, Projection::Abs)?;
+    let (oop, oop_iterations) = solve(&mut model, Projection::OutOfPlane)?;
+    // measured: 4 against 9 (and clamp 8)
+    assert!(
+        oop_iterations <= 5 && oop_iterations + 3 <= abs_iterations,
+        "out-of-plane {oop_iterations} Newton iterations, abs {abs_iterations}"
+    );
+    let scale = max_distance(&abs.x, mesh.positions());
+    let d = max_distance(&oop.x, &abs.x);
+    assert!(
+        d <= 1e-8 * scale,
+        "the answers differ by {:e} relative",
+        d / scale
+    );
+    assert!(oop.x.iter().all(|p| p.z.abs() <= 1e-12), "left the plane");
     Ok(())
 }

@@ -305,6 +305,13 @@ impl<'d, 'a> Value<'d, 'a> {
         }
     }
 
+    pub fn bool(&self) -> Result<bool, SceneError> {
+        match self.value.get_ref() {
+            DeValue::Boolean(b) => Ok(*b),
+            _ => Err(self.wrong_type("true or false")),
+        }
+    }
+
     pub fn str(&self) -> Result<&'a str, SceneError> {
         match self.value.get_ref() {
             DeValue::String(s) => Ok(s.as_ref()),

@@ -413,6 +413,7 @@ impl Scene {
         Some(drape_integrate::StaticParams {
             load_steps: solve.load_steps.unwrap_or(base.load_steps),
             adaptive: solve.adaptive_load.unwrap_or(base.adaptive),
+            linear: solve.linear,
             newton: newton_params(&solve.newton, base.newton),
             ..base
         })
@@ -591,6 +592,7 @@ pub fn newton_params(
             ProjectionSpec::None => drape_forces::Projection::None,
             ProjectionSpec::Clamp => drape_forces::Projection::Clamp,
             ProjectionSpec::Abs => drape_forces::Projection::Abs,
+            ProjectionSpec::OutOfPlane => drape_forces::Projection::OutOfPlane,
         };
     }
     if let Some(o) = spec.ordering {

@@ -299,6 +299,8 @@ pub enum ProjectionSpec {
     #[default]
     Clamp,
     Abs,
+    /// `"out-of-plane"`: [`drape_forces::Projection::OutOfPlane`].
+    OutOfPlane,
 }
 
 /// `solve.solver`.
@@ -338,6 +340,8 @@ pub struct SolveSpec {
     pub load_steps: Option<usize>,
     /// `load_stepping = "adaptive"` (`Some(true)`, the default) or `"fixed"` (`Some(false)`).
     pub adaptive_load: Option<bool>,
+    /// `linear = true`: a linear static analysis ([`drape_integrate::StaticParams::linear`]).
+    pub linear: bool,
     pub newton: NewtonSpec,
 }
 
@@ -1460,7 +1464,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
     ];
     let mut keys: Vec<&str> = vec!["kind"];
     if kind == SolveKind::Static {
-        keys.extend(["load_steps", "load_stepping"]);
+        keys.extend(["load_steps", "load_stepping", "linear"]);
     } else {
         keys.extend(["dt", "duration", "steps"]);
     }
@@ -1517,11 +1521,12 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         projection: t
             .get("projection")
             .map(|v| {
-                v.name("projection", &["none", "clamp", "abs"])
+                v.name("projection", &["none", "clamp", "abs", "out-of-plane"])
                     .map(|n| match n {
                         "none" => ProjectionSpec::None,
                         "clamp" => ProjectionSpec::Clamp,
-                        _ => ProjectionSpec::Abs,
+                        "abs" => ProjectionSpec::Abs,
+                        _ => ProjectionSpec::OutOfPlane,
                     })
             })
             .transpose()?,
@@ -1544,6 +1549,32 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
             })
             .transpose()?,
     };
+    let linear = t
+        .get("linear")
+        .map(|v| v.bool())
+        .transpose()?
+        .unwrap_or(false);
+    if linear {
+        // a linear analysis is one solve with the exact tangent: nothing to step, project or iterate
+        for key in [
+            "load_steps",
+            "load_stepping",
+            "projection",
+            "max_iterations",
+            "tolerance",
+            "step_tolerance",
+        ] {
+            if t.has(key) {
+                return Err(t.conflict(
+                    key,
+                    "linear",
+                    "linear = true is one solve with the exact tangent stiffness at rest (no load steps, \
+                     projection or Newton iterations): remove this key, or drop linear = true for the nonlinear \
+                     equilibrium",
+                ));
+            }
+        }
+    }
     if newton.ordering.is_some() && newton.solver == Some(LinearSolverSpec::Cg) {
         let v = t.get("ordering").expect("read above");
         return Err(v.error(SceneErrorKind::Conflict {
@@ -1560,6 +1591,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         steps,
         load_steps,
         adaptive_load,
+        linear,
         newton,
     })
 }

@@ -714,3 +714,39 @@ fn the_reused_cholesky_solver_is_read_takes_an_ordering_and_a_typo_is_named() {
     );
     assert_eq!(e.line(), Some(line_of(&text, "reused-cholesk")));
 }
+
+#[test]
+fn a_linear_static_analysis_is_read_and_refuses_the_keys_it_has_no_use_for() {
+    let static_scene = |extra: &str| {
+        edit(
+            "kind = \"backward-euler\"\ndt = 0.01\nsteps = 10\n",
+            &format!("kind = \"static\"\n{extra}"),
+        )
+    };
+    let scene = parse(&static_scene("linear = true\n")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(scene.static_params().expect("static").linear);
+    let scene = parse(&static_scene("")).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!scene.static_params().expect("static").linear);
+    for key in [
+        "projection = \"abs\"",
+        "load_steps = 4",
+        "load_stepping = \"fixed\"",
+        "max_iterations = 3",
+        "tolerance = 1e-6",
+        "step_tolerance = 1e-6",
+    ] {
+        let text = static_scene(&format!("linear = true\n{key}\n"));
+        let e = fail(&text);
+        assert!(
+            matches!(e.kind(), SceneErrorKind::Conflict { .. }),
+            "{key}: {e}"
+        );
+        assert!(e.to_string().contains("exact tangent"), "{key}: {e}");
+        assert_eq!(e.line(), Some(line_of(&text, key)), "{key}: {e}");
+    }
+    // a wrong type, and a dynamic scene, are named too
+    let e = fail(&static_scene("linear = \"yes\"\n"));
+    assert!(e.to_string().contains("true or false"), "{e}");
+    let e = fail(&edit("steps = 10\n", "steps = 10\nlinear = true\n"));
+    assert!(matches!(e.kind(), SceneErrorKind::UnknownKey { .. }), "{e}");
+}
