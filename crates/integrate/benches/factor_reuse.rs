@@ -14,9 +14,9 @@ mod common;
 
 use std::time::Instant;
 
-use common::{default_scene_model, peak_rss_mb};
+use common::{DT, after_first_step, peak_rss_mb};
 use drape_forces::Projection;
-use drape_integrate::{BackwardEuler, Integrator, NewtonParams, SolverKind, StepReport};
+use drape_integrate::{Integrator, NewtonParams, SolverKind, StepReport};
 use drape_mesh::Diagonal;
 use nalgebra::Vector3;
 
@@ -32,15 +32,15 @@ fn run(
     drop_every: Option<usize>,
     steps: usize,
 ) -> Result<Run, Box<dyn std::error::Error>> {
-    let (mut model, mut state) = default_scene_model("hinge", Diagonal::Alternating, cells)?;
-    let mut be = BackwardEuler::new(NewtonParams {
+    let newton = NewtonParams {
         projection: Projection::None,
         solver,
         ..NewtonParams::default()
-    });
-    let dt = 1.0 / 60.0;
+    };
     // the first step pays the analysis (and the first factorisation) for every solver alike
-    be.step(&mut model, &mut state, dt)?;
+    let (mut model, mut state, mut be) =
+        after_first_step("hinge", Diagonal::Alternating, cells, newton)?;
+    let dt = DT;
     let mut total = StepReport::default();
     let start = Instant::now();
     for k in 0..steps {

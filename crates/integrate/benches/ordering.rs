@@ -11,9 +11,9 @@ mod common;
 
 use std::time::Instant;
 
-use common::default_scene_model;
+use common::{DT, after_first_step};
 use drape_forces::Projection;
-use drape_integrate::{BackwardEuler, Integrator, NewtonParams, Ordering, StepReport};
+use drape_integrate::{Integrator, NewtonParams, Ordering, StepReport};
 use drape_mesh::Diagonal;
 use nalgebra::Vector3;
 
@@ -34,15 +34,13 @@ fn run(
     ordering: Ordering,
     steps: usize,
 ) -> Result<(usize, Run), Box<dyn std::error::Error>> {
-    let (mut model, mut state) = default_scene_model(bending, diagonal, cells)?;
-    let mut be = BackwardEuler::new(NewtonParams {
+    let newton = NewtonParams {
         projection: Projection::None,
         ordering,
         ..NewtonParams::default()
-    });
-    let dt = 1.0 / 60.0;
-    // the first step pays the analysis
-    be.step(&mut model, &mut state, dt)?;
+    };
+    let (mut model, mut state, mut be) = after_first_step(bending, diagonal, cells, newton)?;
+    let dt = DT;
     let info = model.factor_info().ok_or("no factor was analysed")?;
     let mut total = StepReport::default();
     let start = Instant::now();

@@ -11,9 +11,9 @@ mod common;
 
 use std::time::Instant;
 
-use common::{default_scene_model, peak_rss_mb};
+use common::{DT, after_first_step, peak_rss_mb};
 use drape_forces::Projection;
-use drape_integrate::{BackwardEuler, Integrator, NewtonParams, StepReport};
+use drape_integrate::{Integrator, NewtonParams, StepReport};
 use drape_mesh::Diagonal;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -29,14 +29,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("hinge", 256, 2),
         ("midedge", 256, 2),
     ] {
-        let (mut model, mut state) = default_scene_model(bending, Diagonal::Alternating, cells)?;
-        let mut be = BackwardEuler::new(NewtonParams {
+        let newton = NewtonParams {
             projection: Projection::None,
             ..NewtonParams::default()
-        });
-        let dt = 1.0 / 60.0;
-        // the first step pays the symbolic analysis
-        be.step(&mut model, &mut state, dt)?;
+        };
+        let (mut model, mut state, mut be) =
+            after_first_step(bending, Diagonal::Alternating, cells, newton)?;
+        let dt = DT;
         let symbolic = model.symbolic_time().unwrap_or_default();
         let mut total = StepReport::default();
         let start = Instant::now();

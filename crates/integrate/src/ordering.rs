@@ -124,12 +124,9 @@ pub(crate) fn permutation(
     Ok(Permutation::from_fwd(fwd))
 }
 
-/// A postorder of the elimination tree of the upper-CSC pattern (`post[new] = old`): each subtree's
-/// columns consecutive, children before their parent, in increasing order. Reordering by it leaves the
-/// fill unchanged and makes every chain of the tree a run of consecutive columns, which is what faer's
-/// supernode detection looks for; faer composes no postorder with a custom or identity ordering, and
-/// METIS's order (separators last, leaves by minimum degree) is not one.
-pub(crate) fn postorder(col_ptr: &[u32], row_idx: &[u32]) -> Vec<u32> {
+/// The elimination tree of the upper-CSC pattern: `parent[j]`, or `-1` for a root (faer's simplicial
+/// symbolic pre-factorisation).
+fn elimination_tree(col_ptr: &[u32], row_idx: &[u32]) -> Vec<i32> {
     let n = col_ptr.len() - 1;
     let mut parent = vec![0i32; n];
     let mut counts = vec![0u32; n];
@@ -146,6 +143,17 @@ pub(crate) fn postorder(col_ptr: &[u32], row_idx: &[u32]) -> Vec<u32> {
         a,
         MemStack::new(&mut mem),
     );
+    parent
+}
+
+/// A postorder of the elimination tree of the upper-CSC pattern (`post[new] = old`): each subtree's
+/// columns consecutive, children before their parent, in increasing order. Reordering by it leaves the
+/// fill unchanged and makes every chain of the tree a run of consecutive columns, which is what faer's
+/// supernode detection looks for; faer composes no postorder with a custom or identity ordering, and
+/// METIS's order (separators last, leaves by minimum degree) is not one.
+pub(crate) fn postorder(col_ptr: &[u32], row_idx: &[u32]) -> Vec<u32> {
+    let n = col_ptr.len() - 1;
+    let parent = elimination_tree(col_ptr, row_idx);
     // children lists in increasing order (CSR by parent)
     let mut first = vec![0u32; n + 1];
     for &p in &parent {
@@ -447,21 +455,7 @@ mod tests {
         sorted.sort_unstable();
         assert_eq!(sorted, (0..n as u32).collect::<Vec<_>>());
         // parent of each column from faer, then: parent's position after the child's
-        let mut parent = vec![0i32; n];
-        let mut counts = vec![0u32; n];
-        let a = SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
-        let mut mem = MemBuffer::new(
-            faer::sparse::linalg::cholesky::simplicial::prefactorize_symbolic_cholesky_scratch::<u32>(
-                n,
-                row_idx.len(),
-            ),
-        );
-        faer::sparse::linalg::cholesky::simplicial::prefactorize_symbolic_cholesky(
-            &mut parent,
-            &mut counts,
-            a,
-            MemStack::new(&mut mem),
-        );
+        let parent = elimination_tree(&col_ptr, &row_idx);
         let mut at = vec![0usize; n];
         for (new, &old) in post.iter().enumerate() {
             at[old as usize] = new;

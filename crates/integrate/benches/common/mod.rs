@@ -8,9 +8,27 @@ use drape_energy::{
     lumped_masses,
 };
 use drape_forces::{Energy, Potential, ReducedAd, SparseReducedAd};
-use drape_integrate::{Model, Pins, State};
+use drape_integrate::{BackwardEuler, Integrator, Model, NewtonParams, Pins, State};
 use drape_mesh::{Diagonal, Grid};
 use nalgebra::Vector3;
+
+/// The default scene's time step (s).
+pub const DT: f64 = 1.0 / 60.0;
+
+/// [`default_scene_model`] with backward Euler on `newton` (`projection = "none"`, the shipped dynamic
+/// scenes' choice, unless `newton` says otherwise) after its first step of [`DT`]: the step that pays the
+/// symbolic analysis and the first factorisation, which no benchmark times.
+pub fn after_first_step(
+    bending: &str,
+    diagonal: Diagonal,
+    cells: usize,
+    newton: NewtonParams,
+) -> Result<(Model, State, BackwardEuler), Box<dyn std::error::Error>> {
+    let (mut model, mut state) = default_scene_model(bending, diagonal, cells)?;
+    let mut be = BackwardEuler::new(newton);
+    be.step(&mut model, &mut state, DT)?;
+    Ok((model, state, be))
+}
 
 /// The default scene's constants (StVK E = 5e5 Pa, nu = 0.3, h = 1 mm, 0.2 kg/m^2, drag 0.002, two
 /// pinned corners) on a 1 m square `cells x cells` grid, with `bending` = `"hinge"` or `"midedge"`;
