@@ -383,14 +383,19 @@ fn linear_membrane_scene(plane: bool) -> String {
 #[test]
 fn a_linear_static_run_is_one_solve_and_a_mechanism_fails_naming_the_fix() {
     let dir = temp_dir("linear");
-    let plane = dir.join("plane.toml");
-    std::fs::write(&plane, linear_membrane_scene(true)).unwrap();
-    let out = dir.join("plane");
-    let o = run(drape()
-        .args(["run", "--quiet"])
-        .arg(&plane)
-        .arg("--out")
-        .arg(&out));
+    // writes the scene and runs it into dir/NAME; the output and the run's output directory
+    let run_linear = |name: &str, plane: bool| {
+        let scene = dir.join(format!("{name}.toml"));
+        std::fs::write(&scene, linear_membrane_scene(plane)).unwrap();
+        let out = dir.join(name);
+        let o = run(drape()
+            .args(["run", "--quiet"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out));
+        (o, out)
+    };
+    let (o, out) = run_linear("plane", true);
     assert_exit(&o, 0);
     let s = summary(&out);
     let r = &s["static_report"];
@@ -415,14 +420,7 @@ fn a_linear_static_run_is_one_solve_and_a_mechanism_fails_naming_the_fix() {
     let fin = Vtu::read(&out.join("final.vtu"));
     assert!(fin.points.iter().all(|p| p[2] == 0.0));
 
-    let mechanism = dir.join("mechanism.toml");
-    std::fs::write(&mechanism, linear_membrane_scene(false)).unwrap();
-    let out = dir.join("mechanism");
-    let o = run(drape()
-        .args(["run", "--quiet"])
-        .arg(&mechanism)
-        .arg("--out")
-        .arg(&out));
+    let (o, out) = run_linear("mechanism", false);
     assert_exit(&o, 1);
     let err = stderr(&o);
     assert!(

@@ -93,35 +93,22 @@ where
         return project_hessian(hessian, Projection::Abs);
     }
     let n = normal / length;
+    // the normal block as a one-vertex Hessian: `Abs` certifies it or projects it, exactly symmetric
     let block = Matrix3::from_fn(|a, b| n.dot(&(hessian[a][b] * n)));
     let block = (block + block.transpose()) * 0.5;
-    let scale = block.amax();
-    if scale == 0.0
-        || (block + Matrix3::identity() * (crate::stencil::CERTIFY_SHIFT * scale))
-            .cholesky()
-            .is_some()
-    {
+    let mut projected = [[block]];
+    if !project_hessian::<1>(&mut projected, Projection::Abs) {
         return false;
     }
-    let eig = block.symmetric_eigen();
-    let q = eig.eigenvectors;
-    let projected = q * Matrix3::from_diagonal(&eig.eigenvalues.map(f64::abs)) * q.transpose();
-    let delta = projected - block;
+    let delta = projected[0][0] - block;
     let nn = n * n.transpose();
     let old = *hessian;
     for a in 0..3 {
         for b in 0..3 {
-            // symmetrised exactly, as the full projection's result is: the scatter reads one triangle
-            let sym = (old[a][b] + old[b][a].transpose()) * 0.5;
-            let d = 0.5 * (delta[(a, b)] + delta[(b, a)]);
-            hessian[a][b] = sym + nn * d;
+            // symmetrised as the full projection's result is (the scatter reads one triangle); `delta`
+            // and `nn` are exactly symmetric, so block (b, a) is bit for bit the transpose of (a, b)
+            hessian[a][b] = (old[a][b] + old[b][a].transpose()) * 0.5 + nn * delta[(a, b)];
         }
-    }
-    for a in 0..3 {
-        for b in 0..a {
-            hessian[b][a] = hessian[a][b].transpose();
-        }
-        hessian[a][a] = (hessian[a][a] + hessian[a][a].transpose()) * 0.5;
     }
     true
 }

@@ -176,7 +176,15 @@ pub fn solve_static_with_load_scale(
         });
     }
     if params.linear {
-        return linear_static(model, state, params, &f_unit, load_scale, x, v, step_scale);
+        let f: Vec<f64> = f_unit.iter().map(|u| load_scale * u).collect();
+        let problem = Problem {
+            c: &c,
+            y: &y,
+            f_ext: &f,
+            step_scale,
+            linear: true,
+        };
+        return linear_static(model, state, &params.newton, &problem, x, v);
     }
     let largest = 1.0 / params.load_steps as f64;
     let mut f = vec![0.0; 3 * n];
@@ -264,36 +272,23 @@ pub fn solve_static_with_load_scale(
     Ok(report)
 }
 
-/// [`StaticParams::linear`]: one solve with the exact tangent at `x` (pins applied), the load
-/// `load_scale f_unit`.
-#[allow(clippy::too_many_arguments)]
+/// [`StaticParams::linear`]: one solve with the exact tangent at `x` (pins applied) for `problem`
+/// (built with `linear: true`).
 fn linear_static(
     model: &mut Model,
     state: &mut State,
-    params: &StaticParams,
-    f_unit: &[f64],
-    load_scale: f64,
+    newton: &NewtonParams,
+    problem: &Problem,
     mut x: Vec<Vector3<f64>>,
     v: Vec<Vector3<f64>>,
-    step_scale: f64,
 ) -> Result<StaticReport, IntegrateError> {
-    let n = model.num_nodes();
-    let (c, y) = (vec![0.0; n], vec![Vector3::zeros(); n]);
-    let f: Vec<f64> = f_unit.iter().map(|u| load_scale * u).collect();
-    let problem = Problem {
-        c: &c,
-        y: &y,
-        f_ext: &f,
-        step_scale,
-        linear: true,
-    };
     let newton = NewtonParams {
         max_iterations: 1,
         projection: Projection::None,
         max_regularizations: 0,
-        ..params.newton
+        ..*newton
     };
-    let o = minimise(model, &mut x, &problem, &newton, &mut Buffers::default(), None).map_err(|e| {
+    let o = minimise(model, &mut x, problem, &newton, &mut Buffers::default(), None).map_err(|e| {
         match e {
             IntegrateError::Solver { solver, step, reason } if reason.contains("indefinite") => {
                 IntegrateError::Solver {
@@ -315,15 +310,14 @@ fn linear_static(
     *state = next;
     Ok(StaticReport {
         load_steps: 1,
-        load_cuts: 0,
         load_fraction: 1.0,
         newton_iterations: o.iterations,
         residual: o.residual,
         converged: true,
         regularizations: o.regularizations,
-        line_search_backtracks: 0,
         factorizations: o.factorizations,
         linear_iterations: o.linear_iterations,
         timings: o.timings,
+        ..StaticReport::default()
     })
 }
