@@ -127,6 +127,27 @@ pub struct LinearSystemRecord {
     pub factor_mib: f64,
     /// The ordering and symbolic analysis (s, once per run).
     pub analysis_seconds: f64,
+    /// `"cholesky"` (the factor above is the system's) or `"pcg"` (the system is solved by CG and
+    /// the factor above is its preconditioner's, on one unknown per node: `unknowns` and
+    /// `matrix_entries` are that matrix's; `"component-factor"` holds three such factors).
+    pub solver: &'static str,
+    /// The preconditioner under `"pcg"`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub preconditioner: Option<&'static str>,
+    /// What `solver = "auto"` weighed and picked.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub auto: Option<AutoRecord>,
+}
+
+/// `solver = "auto"`'s choice: Cholesky when its predicted factor takes at most half the budget.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AutoRecord {
+    /// `"cholesky"` or `"pcg"`.
+    pub picked: &'static str,
+    /// The predicted Cholesky factor (MiB, 8 bytes an entry).
+    pub predicted_factor_mib: f64,
+    /// The memory budget (GB): `memory_budget`, else the memory available when it chose.
+    pub budget_gb: f64,
 }
 
 impl LinearSystemRecord {
@@ -139,6 +160,13 @@ impl LinearSystemRecord {
             factor_entries: info.factor_entries,
             factor_mib: info.factor_entries as f64 * 8.0 / (1024.0 * 1024.0),
             analysis_seconds: info.analysis_time.as_secs_f64(),
+            solver: info.solver,
+            preconditioner: info.preconditioner,
+            auto: info.auto.map(|a| AutoRecord {
+                picked: if a.picked_cholesky { "cholesky" } else { "pcg" },
+                predicted_factor_mib: a.predicted_factor_entries * 8.0 / (1024.0 * 1024.0),
+                budget_gb: a.budget_bytes / 1e9,
+            }),
         }
     }
 }
@@ -156,10 +184,11 @@ pub struct NewtonStats {
     /// Largest final residual over the steps (the integrator's own measure).
     pub residual_max: f64,
     /// Numeric Cholesky factorisations over the run (one per Newton iteration with `solver =
-    /// "cholesky"`, fewer with `"reused-cholesky"`, 0 with `"cg"`); their time is `timing.factorization`.
+    /// "cholesky"`, fewer with `"reused-cholesky"`, 0 with `"cg"`; with `"pcg"` the preconditioner's
+    /// builds that factor); their time is `timing.factorization`.
     pub factorizations: u64,
-    /// Conjugate-gradient iterations over the run (`"cg"`, or on a reused factor); their time is
-    /// `timing.solve`.
+    /// Conjugate-gradient iterations over the run (`"cg"`, `"pcg"`, or on a reused factor); their time
+    /// is `timing.solve`.
     pub cg_iterations: u64,
 }
 

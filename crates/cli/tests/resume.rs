@@ -72,8 +72,15 @@ fn write_scene(dir: &Path, kind: &str) -> PathBuf {
             "duration = 1.0\n",
             "duration = 1.0\nsolver = \"reused-cholesky\"\n",
         ),
+        // the iterative path: CG preconditioned by the component factor, on a midedge shell
+        "bdf2-midedge-pcg" => scene_text_with("bdf2", 1e-2, 5e5, "midedge-bending")
+            .replace("duration = 1.0\n", "duration = 1.0\nsolver = \"pcg\"\n"),
         _ => scene_text(kind, 1e-2, 5e5),
     };
+    assert!(
+        !kind.ends_with("pcg") || text.contains("solver = \"pcg\""),
+        "the scene asks for pcg"
+    );
     let path = dir.join("scene.toml");
     std::fs::write(&path, text).unwrap();
     path
@@ -226,6 +233,14 @@ fn resumed_equals_uninterrupted(kind: &str) {
             "{:#}",
             sw["newton"]
         );
+    } else if kind.ends_with("pcg") {
+        // CG ran, preconditioned by a factor built at every Newton iteration
+        assert!(
+            count("cg_iterations") > 0 && count("factorizations") >= count("iterations_total"),
+            "{:#}",
+            sw["newton"]
+        );
+        assert_eq!(sw["linear_system"]["solver"], "pcg");
     } else if kind.starts_with("backward-euler") || kind.starts_with("bdf2") {
         assert_eq!(count("cg_iterations"), 0);
         assert!(count("factorizations") >= count("iterations_total"));
@@ -254,6 +269,11 @@ fn bdf2_resumed_equals_uninterrupted_bit_for_bit() {
 #[test]
 fn a_midedge_shell_with_bdf2_resumed_equals_uninterrupted_bit_for_bit() {
     resumed_equals_uninterrupted("bdf2-midedge");
+}
+
+#[test]
+fn a_midedge_shell_on_the_iterative_path_resumed_equals_uninterrupted_bit_for_bit() {
+    resumed_equals_uninterrupted("bdf2-midedge-pcg");
 }
 
 #[test]

@@ -430,3 +430,92 @@ fn a_linear_static_run_is_one_solve_and_a_mechanism_fails_naming_the_fix() {
     assert!(!out.join("final.vtu").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The default scene at 12^2 cells with `solve_keys` added to `[solve]`.
+fn default_scene_with(solve_keys: &str) -> String {
+    let text = include_str!("../../../docs/scenes/default.toml")
+        .replace("cells = [24, 24]", "cells = [12, 12]")
+        .replace("duration = 3.0\n", &format!("duration = 3.0\n{solve_keys}"));
+    assert!(text.contains(solve_keys) && text.contains("[12, 12]"));
+    text
+}
+
+#[test]
+fn the_iterative_path_and_auto_report_what_ran_and_a_starved_cg_fails_by_name() {
+    let dir = temp_dir("pcg");
+    let go = |name: &str, keys: &str| {
+        let scene = dir.join(format!("{name}.toml"));
+        std::fs::write(&scene, default_scene_with(keys)).unwrap();
+        let out = dir.join(name);
+        let o = run(drape()
+            .args(["run", "--quiet", "--steps", "4"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(&out));
+        (o, out)
+    };
+    let final_u = |out: &std::path::Path| Vtu::read(&out.join("final.vtu")).vectors("displacement");
+
+    let (o, chol) = go("cholesky", "");
+    assert_exit(&o, 0);
+    let (o, pcg) = go("pcg", "solver = \"pcg\"\n");
+    assert_exit(&o, 0);
+    let s = summary(&pcg);
+    let ls = &s["linear_system"];
+    assert_eq!(ls["solver"], "pcg", "{ls:#}");
+    assert_eq!(ls["preconditioner"], "component-factor", "{ls:#}");
+    // the preconditioner's factor is on the node graph: one unknown per free vertex
+    assert_eq!(ls["unknowns"].as_u64(), Some(13 * 13 - 2), "{ls:#}");
+    assert!(
+        s["newton"]["cg_iterations"].as_u64().unwrap() > 0,
+        "{:#}",
+        s["newton"]
+    );
+    let (a, b) = (final_u(&chol), final_u(&pcg));
+    let moved = a.iter().map(|p| p[1].abs()).fold(0.0, f64::max);
+    assert!(moved > 1e-3, "the cloth fell ({moved})");
+    let d = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    assert!(d < 1e-5 * moved, "pcg and cholesky differ by {d:e}");
+
+    // auto with room picks Cholesky; with a tiny budget PCG; and says why
+    for (budget, picked) in [("1000.0", "cholesky"), ("1e-6", "pcg")] {
+        let (o, out) = go(
+            &format!("auto-{picked}"),
+            &format!("solver = \"auto\"\nmemory_budget = {budget}\n"),
+        );
+        assert_exit(&o, 0);
+        let s = summary(&out);
+        let auto = &s["linear_system"]["auto"];
+        assert_eq!(auto["picked"], picked, "{auto:#}");
+        assert_eq!(s["linear_system"]["solver"], picked, "{auto:#}");
+        assert_eq!(
+            auto["budget_gb"].as_f64(),
+            budget.parse::<f64>().ok(),
+            "{auto:#}"
+        );
+        assert!(
+            auto["predicted_factor_mib"].as_f64().unwrap() > 0.0,
+            "{auto:#}"
+        );
+    }
+
+    // a CG that runs out of iterations is a failed run naming the fix, not a converged step
+    let (o, out) = go(
+        "starved",
+        "solver = \"pcg\"\npreconditioner = \"jacobi\"\npcg_max_iterations = 1\n",
+    );
+    assert_ne!(o.status.code(), Some(0));
+    let err = String::from_utf8_lossy(&o.stderr);
+    for want in ["pcg", "step 0", "pcg_max_iterations"] {
+        assert!(err.contains(want), "{want:?} missing from: {err}");
+    }
+    assert!(
+        !out.join("final.vtu").exists(),
+        "no final state from a failed step"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -512,6 +512,7 @@ impl Integrator for BaraffWitkin {
                 forcing: 1e-10,
                 caller: "baraff-witkin",
                 step: Some(step),
+                iteration: 0,
             },
             &mut self.solve,
             &mut timings,

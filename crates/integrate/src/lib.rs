@@ -91,6 +91,7 @@ mod model;
 mod newton;
 mod ordering;
 mod pins;
+mod precond;
 mod report;
 mod run;
 mod solve;
@@ -104,11 +105,12 @@ pub use field::{
     Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, ForceField, PointLoads,
 };
 pub use implicit::{BackwardEuler, BaraffWitkin, Bdf2, LinearParams};
-pub use linear::{FactorInfo, SolverKind};
+pub use linear::{AutoInfo, FactorInfo, SolverKind, available_memory};
 pub use model::{Energies, Model};
 pub use newton::{NewtonParams, bounding_diagonal};
 pub use ordering::Ordering;
 pub use pins::{Components, Motion, Pin, Pins};
+pub use precond::Preconditioner;
 pub use report::{Integrator, StepReport, Timings};
 pub use run::{RunSummary, run};
 pub use stability::{POWER_ITERATIONS, critical_time_step};

@@ -23,6 +23,7 @@ use faer::{Conj, MatMut, Par, Side};
 use crate::error::IntegrateError;
 use crate::ordering::{self, Ordering, Permutation};
 use crate::pins::Pins;
+use crate::precond::{Built, Preconditioner, ScalarFactor, block_jacobi};
 
 /// Which linear solver a Newton iteration uses.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -57,9 +58,40 @@ pub enum SolverKind {
         /// Newton iteration of a step accepts.
         forcing_max: f64,
     },
+    /// Inexact Newton by preconditioned conjugate gradients that never factors the system: the path
+    /// for meshes whose factor does not fit (docs/integrators.md, "The iterative path"). Each Newton
+    /// iteration builds `preconditioner` from its matrix and runs CG from zero to the relative residual
+    /// of an Eisenstat-Walker forcing term (`1e-10` for a single solve per step: Baraff-Witkin, a linear
+    /// analysis). Negative curvature, or a preconditioner that cannot be built on an indefinite matrix,
+    /// regularises and retries as a failed factorisation does; reaching `max_iterations` first is an
+    /// error naming the step, the iteration and the residual reached, never an accepted step. Nothing
+    /// carries over between iterations, so a resumed run repeats the uninterrupted one bit for bit.
+    Pcg {
+        /// What CG is preconditioned with.
+        preconditioner: Preconditioner,
+        /// CG iterations allowed per solve.
+        max_iterations: usize,
+        /// The largest forcing term `eta_max` (`0 < eta_max < 1`).
+        forcing_max: f64,
+    },
+    /// [`SolverKind::Cholesky`] when the system's factor is predicted to fit in half of the memory
+    /// budget, else [`SolverKind::PCG`] (see `ReducedSystem::auto_pick`); chosen at the first solve and
+    /// reported in [`FactorInfo::auto`].
+    Auto {
+        /// The memory budget in bytes; `None` for the memory the machine has available then.
+        memory_budget: Option<f64>,
+    },
 }
 
 impl SolverKind {
+    /// [`SolverKind::Pcg`]'s defaults: the component-factor preconditioner, 1000 CG iterations, `eta_max =
+    /// 0.1`.
+    pub const PCG: SolverKind = SolverKind::Pcg {
+        preconditioner: Preconditioner::ComponentFactor,
+        max_iterations: 1000,
+        forcing_max: 0.1,
+    };
+
     /// [`SolverKind::ReusedCholesky`]'s defaults: 12 CG iterations, `eta_max = 0.1`.
     pub const REUSED_CHOLESKY: SolverKind = SolverKind::ReusedCholesky {
         max_iterations: 12,
@@ -112,12 +144,38 @@ impl SolverKind {
                 }
                 Ok(())
             }
+            SolverKind::Pcg {
+                max_iterations,
+                forcing_max,
+                ..
+            } => {
+                if !(forcing_max > 0.0 && forcing_max < 1.0) {
+                    return bad("pcg forcing_max", forcing_max, "0 < eta_max < 1");
+                }
+                if max_iterations == 0 {
+                    return bad("pcg max_iterations", 0.0, ">= 1");
+                }
+                Ok(())
+            }
+            SolverKind::Auto { memory_budget } => match memory_budget {
+                Some(b) if !(b > 0.0 && b.is_finite()) => {
+                    bad("auto memory_budget", b, "a positive number of bytes")
+                }
+                _ => Ok(()),
+            },
         }
     }
 
     /// Whether this solver factors the matrix (and so reads the ordering).
     pub fn factors(&self) -> bool {
-        !matches!(self, SolverKind::ConjugateGradient { .. })
+        match self {
+            SolverKind::ConjugateGradient { .. } => false,
+            SolverKind::Pcg { preconditioner, .. } => matches!(
+                preconditioner,
+                Preconditioner::ScalarFactor | Preconditioner::ComponentFactor
+            ),
+            _ => true,
+        }
     }
 }
 
@@ -146,6 +204,43 @@ pub struct FactorInfo {
     pub factor_flops: f64,
     /// The time of the ordering and the symbolic analysis together (once per model).
     pub analysis_time: Duration,
+    /// `"cholesky"` (the factor is of the system: `cholesky`, `reused-cholesky`) or `"pcg"` (the factor
+    /// is [`Preconditioner::ScalarFactor`]'s, of the scalar node matrix, and `dim`, `matrix_entries`
+    /// are that matrix's).
+    pub solver: &'static str,
+    /// The preconditioner's name under `"pcg"`.
+    pub preconditioner: Option<&'static str>,
+    /// What [`SolverKind::Auto`] weighed, when it chose.
+    pub auto: Option<AutoInfo>,
+}
+
+/// What [`SolverKind::Auto`] weighed: the Cholesky factor it predicted and the memory it had.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutoInfo {
+    /// Predicted entries of the system's Cholesky factor (from the node graph's factor).
+    pub predicted_factor_entries: f64,
+    /// The memory budget in bytes (the scene's `memory_budget`, else the memory the machine had
+    /// available when the choice was made).
+    pub budget_bytes: f64,
+    /// Whether it picked Cholesky (`8 * predicted_factor_entries <= budget / 2`), else PCG.
+    pub picked_cholesky: bool,
+}
+
+/// The entries of each column of the factor `symbolic` describes, diagonal included (supernodal
+/// padding counted, as the factor stores it).
+pub(crate) fn column_counts(symbolic: &SymbolicCholesky<u32>) -> Vec<u32> {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => {
+            let mut out = Vec::with_capacity(symbolic.nrows());
+            for n in 0..s.n_supernodes() {
+                let k = s.supernode_end()[n] - s.supernode_begin()[n];
+                let r = s.col_ptr_for_row_idx()[n + 1] - s.col_ptr_for_row_idx()[n];
+                out.extend((0..k).map(|i| k - i + r));
+            }
+            out
+        }
+        SymbolicCholeskyRaw::Simplicial(s) => s.col_ptr().windows(2).map(|w| w[1] - w[0]).collect(),
+    }
 }
 
 /// `sum_j c_j^2` over the columns of the factor `symbolic` describes, `c_j` the column's entries
@@ -188,6 +283,14 @@ pub(crate) struct ReducedSystem {
     diag_pos: Vec<u32>,
     /// The node (vertex or director) of each unknown, in the natural order.
     node: Vec<u32>,
+    /// The component (slot 0, 1, 2) of each unknown, in the natural order.
+    comp: Vec<u8>,
+    /// Right-hand sides one solve takes (1; 3 for a scalar node matrix).
+    rhs_columns: usize,
+    /// [`SolverKind::Pcg`]'s preconditioner, its structure kept between solves.
+    pre: Option<Built>,
+    /// What [`SolverKind::Auto`] picked, once it has.
+    auto: Option<(SolverKind, AutoInfo)>,
     /// The stored order (`fwd[stored] = natural`); `None` is the natural order.
     perm: Option<Permutation>,
     /// The lower triangle is stored (else the upper).
@@ -248,6 +351,7 @@ impl ReducedSystem {
         // upper triangle, rows ascending: the diagonal is last
         let diag_pos = col_ptr[1..].iter().map(|&e| e - 1).collect();
         let node = dofs.iter().map(|&d| d / 3).collect();
+        let comp = dofs.iter().map(|&d| (d % 3) as u8).collect();
         ReducedSystem {
             dim,
             col_ptr,
@@ -256,6 +360,42 @@ impl ReducedSystem {
             values,
             diag_pos,
             node,
+            comp,
+            rhs_columns: 1,
+            pre: None,
+            auto: None,
+            perm: None,
+            lower: false,
+            cholesky: None,
+            info: None,
+            work: Vec::new(),
+            cg: CgBuffers::default(),
+        }
+    }
+
+    /// A system of one unknown per node from its upper-CSC pattern (rows ascending, diagonal last),
+    /// values set by [`ReducedSystem::fill`] from a vector of `row_idx.len()` values in this order;
+    /// solves take `rhs_columns` right-hand sides ([`ReducedSystem::solve_columns`]).
+    pub(crate) fn from_upper(
+        col_ptr: Vec<u32>,
+        row_idx: Vec<u32>,
+        rhs_columns: usize,
+    ) -> ReducedSystem {
+        let dim = col_ptr.len() - 1;
+        let nnz = row_idx.len();
+        let diag_pos = col_ptr[1..].iter().map(|&e| e - 1).collect();
+        ReducedSystem {
+            dim,
+            col_ptr,
+            row_idx,
+            src: (0..nnz as u32).collect(),
+            values: vec![0.0; nnz],
+            diag_pos,
+            node: (0..dim as u32).collect(),
+            comp: vec![0; dim],
+            rhs_columns,
+            pre: None,
+            auto: None,
             perm: None,
             lower: false,
             cholesky: None,
@@ -275,9 +415,35 @@ impl ReducedSystem {
         self.row_idx.len()
     }
 
-    /// The last symbolic analysis's choices and cost (`None` before the first).
+    /// The last symbolic analysis's choices and cost (`None` before the first): of the system's own
+    /// factor, else of a scalar-factor preconditioner's; with [`SolverKind::Auto`]'s reasons.
     pub fn info(&self) -> Option<FactorInfo> {
-        self.info
+        let auto = self.auto.map(|a| a.1);
+        if let Some(info) = self.info {
+            return Some(FactorInfo { auto, ..info });
+        }
+        if let Some(Built::ScalarFactor(s)) = &self.pre {
+            let p = if s.per_component() {
+                Preconditioner::ComponentFactor
+            } else {
+                Preconditioner::ScalarFactor
+            };
+            return s.p.info.map(|i| FactorInfo {
+                solver: "pcg",
+                preconditioner: Some(p.name()),
+                auto,
+                ..i
+            });
+        }
+        None
+    }
+
+    /// The factor's column counts (diagonal included) under the last analysis.
+    pub(crate) fn column_counts(&self) -> Vec<u32> {
+        self.cholesky
+            .as_ref()
+            .map(|c| column_counts(&c.symbolic))
+            .unwrap_or_default()
     }
 
     /// The natural index of stored unknown `j`.
@@ -420,7 +586,7 @@ impl ReducedSystem {
         }
         let req = StackReq::any_of(&[
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+            symbolic.solve_in_place_scratch::<f64>(self.rhs_columns, Par::Seq),
         ]);
         let l_values = vec![0.0; symbolic.len_val()];
         let mem = MemBuffer::new(req);
@@ -431,6 +597,9 @@ impl ReducedSystem {
             factor_entries: symbolic.len_val(),
             factor_flops: factor_flops(&symbolic),
             analysis_time: start.elapsed(),
+            solver: "cholesky",
+            preconditioner: None,
+            auto: None,
         });
         self.cholesky = Some(Cholesky {
             symbolic,
@@ -509,6 +678,179 @@ impl ReducedSystem {
             stack,
         );
         self.scatter(w, b);
+    }
+
+    /// Solves `A X = B` in place with the last factor, `B` the `k` columns of `b` (each `dim` long,
+    /// natural order).
+    pub fn solve_columns(&mut self, b: &mut [f64], k: usize) {
+        let n = self.dim;
+        debug_assert!(b.len() == n * k && k <= self.rhs_columns);
+        let mut w = std::mem::take(&mut self.work);
+        w.clear();
+        for c in 0..k {
+            let col = &b[c * n..(c + 1) * n];
+            w.extend((0..n).map(|j| col[self.natural(j)]));
+        }
+        let chol = self
+            .cholesky
+            .as_mut()
+            .expect("factor() succeeded before solve_columns()");
+        debug_assert!(chol.factored);
+        let stack = MemStack::new(&mut chol.mem);
+        let llt = LltRef::<'_, u32, f64>::new(&chol.symbolic, &chol.l_values);
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(&mut w, n, k),
+            Par::Seq,
+            stack,
+        );
+        for c in 0..k {
+            for j in 0..n {
+                b[c * n + self.natural(j)] = w[c * n + j];
+            }
+        }
+        self.work = w;
+    }
+
+    /// Exchanges the factor's values with `other` (a factor of the same analysis, a buffer of its
+    /// size to factor into, or empty), marking the held factor valid when a whole one came in.
+    pub(crate) fn swap_factor(&mut self, other: &mut Vec<f64>) {
+        let chol = self.cholesky.as_mut().expect("analysed before a swap");
+        std::mem::swap(&mut chol.l_values, other);
+        chol.factored = chol.l_values.len() == chol.symbolic.len_val();
+    }
+
+    /// The entries of the factor the last analysis describes (0 before one).
+    pub(crate) fn factor_len(&self) -> usize {
+        self.cholesky.as_ref().map_or(0, |c| c.symbolic.len_val())
+    }
+
+    /// Returns the matrix to the natural order, upper triangle, for the iterative path (which needs no
+    /// permutation), dropping a Cholesky analysis of it.
+    fn restore_natural(&mut self) {
+        if self.perm.is_some() || self.lower {
+            self.restore(None, false);
+            self.cholesky = None;
+            self.info = None;
+        }
+    }
+
+    /// The scalar- or component-factor preconditioner's structure, built on first use.
+    fn scalar_factor(&mut self, per_component: bool) -> &mut ScalarFactor {
+        self.restore_natural();
+        if !matches!(&self.pre, Some(Built::ScalarFactor(s)) if s.per_component() == per_component)
+        {
+            self.pre = Some(Built::ScalarFactor(Box::new(ScalarFactor::new(
+                &self.col_ptr,
+                &self.row_idx,
+                &self.node,
+                &self.comp,
+                per_component,
+            ))));
+        }
+        match self.pre.as_mut() {
+            Some(Built::ScalarFactor(s)) => s,
+            _ => unreachable!("built above"),
+        }
+    }
+
+    /// What [`SolverKind::Auto`] stands for on this system: Cholesky when its factor's predicted
+    /// values (8 bytes an entry) take at most half of `budget` bytes (the other half left for the
+    /// Hessian, the matrix, faer's workspace and the rest of the run), else PCG with the scalar-factor
+    /// preconditioner. The prediction expands the node graph's factor under `ordering` (the analysis
+    /// PCG would need anyway). Chosen once per system; `budget` `None` reads the machine's available
+    /// memory ([`available_memory`]).
+    pub fn auto_pick(
+        &mut self,
+        budget: Option<f64>,
+        ordering: Ordering,
+    ) -> Result<SolverKind, IntegrateError> {
+        if let Some((kind, _)) = self.auto {
+            return Ok(kind);
+        }
+        let budget_bytes = budget.unwrap_or_else(available_memory);
+        // the node graph is ordered as the full system's would be (the ordering resolved by its size)
+        let ordering = ordering.resolve(self.dim);
+        let s = self.scalar_factor(true);
+        s.p.analyse(ordering)?;
+        let predicted = s.predicted_full_entries();
+        let picked_cholesky = 8.0 * predicted <= budget_bytes / 2.0;
+        let kind = if picked_cholesky {
+            // the scalar structure is not needed: free it before the full factor is allocated
+            self.pre = None;
+            SolverKind::Cholesky
+        } else {
+            SolverKind::PCG
+        };
+        self.auto = Some((
+            kind,
+            AutoInfo {
+                predicted_factor_entries: predicted,
+                budget_bytes,
+                picked_cholesky,
+            },
+        ));
+        Ok(kind)
+    }
+
+    /// Solves `A x = b` (natural order, `x` into `b`) by CG from `x = 0` preconditioned by
+    /// `preconditioner` built from the current `A` (a scalar factor under `ordering`), to `|r| <=
+    /// tolerance |b|` within `max_iterations`. Negative curvature, or a preconditioner that cannot be
+    /// built because `A` is not positive definite, is [`Pcg::NegativeCurvature`] (`0` iterations for the
+    /// latter). Also returns whether a factorisation was attempted and the time of building the
+    /// preconditioner.
+    pub fn solve_pcg(
+        &mut self,
+        b: &mut [f64],
+        preconditioner: Preconditioner,
+        ordering: Ordering,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<(Pcg, bool, Duration), IntegrateError> {
+        self.restore_natural();
+        let t = Instant::now();
+        let mut factored = false;
+        let ok = match preconditioner {
+            Preconditioner::Jacobi => {
+                let inv: Option<Vec<f64>> = self
+                    .diag_pos
+                    .iter()
+                    .map(|&k| {
+                        let d = self.values[k as usize];
+                        (d > 0.0 && d.is_finite()).then(|| 1.0 / d)
+                    })
+                    .collect();
+                self.pre = inv.map(Built::Jacobi);
+                self.pre.is_some()
+            }
+            Preconditioner::BlockJacobi => {
+                self.pre = block_jacobi(&self.col_ptr, &self.row_idx, &self.values, &self.node);
+                self.pre.is_some()
+            }
+            Preconditioner::ScalarFactor | Preconditioner::ComponentFactor => {
+                factored = true;
+                let values = std::mem::take(&mut self.values);
+                let per_component = preconditioner == Preconditioner::ComponentFactor;
+                let ordering = ordering.resolve(self.dim);
+                let r = self.scalar_factor(per_component).factor(&values, ordering);
+                self.values = values;
+                r?
+            }
+        };
+        let setup = t.elapsed();
+        if !ok {
+            return Ok((Pcg::NegativeCurvature(0), factored, setup));
+        }
+        let mut pre = self.pre.take().expect("built above");
+        let outcome = self.pcg_stored(
+            b,
+            &mut |r: &[f64], z: &mut [f64], _: &mut Option<Cholesky>| pre.apply(r, z),
+            tolerance,
+            max_iterations,
+            false,
+        );
+        self.pre = Some(pre);
+        Ok((outcome, factored, setup))
     }
 
     /// Solves `A x = b` by Jacobi-preconditioned CG from `x = 0`, writing `x` into `b`. Returns
@@ -623,7 +965,7 @@ impl ReducedSystem {
     fn pcg_stored(
         &mut self,
         b: &mut [f64],
-        precond: &mut Preconditioner<'_>,
+        precond: &mut PrecondFn<'_>,
         tolerance: f64,
         max_iterations: usize,
         give_up_early: bool,
@@ -693,7 +1035,7 @@ impl ReducedSystem {
 }
 
 /// `precond(r, z, factor)` writes `z = M^-1 r`, reading the held factor if it uses one.
-type Preconditioner<'a> = dyn FnMut(&[f64], &mut [f64], &mut Option<Cholesky>) + 'a;
+type PrecondFn<'a> = dyn FnMut(&[f64], &mut [f64], &mut Option<Cholesky>) + 'a;
 
 /// How a preconditioned CG solve ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -704,6 +1046,19 @@ pub(crate) enum Pcg {
     NegativeCurvature(usize),
     /// The iteration limit was reached at this relative residual.
     NotConverged { iterations: usize, residual: f64 },
+}
+
+/// The memory this machine has available, in bytes: `MemAvailable` of `/proc/meminfo`, else 4 GiB
+/// (where that file does not exist).
+pub fn available_memory() -> f64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|m| {
+            m.lines()
+                .find(|l| l.starts_with("MemAvailable:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(4.0 * (1u64 << 30) as f64, |kib| kib * 1024.0)
 }
 
 /// `y = A x` from one stored triangle of the symmetric `A` (either one: an entry off the diagonal

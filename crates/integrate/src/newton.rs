@@ -307,8 +307,17 @@ pub(crate) fn minimise(
         out.timings.assembly += t0.elapsed();
 
         // --- factorise (with regularise-and-retry) and solve, or reuse a held factor
-        let forcing = match params.solver {
-            SolverKind::ReusedCholesky { forcing_max, .. } => {
+        let solver = match params.solver {
+            SolverKind::Auto { memory_budget } => {
+                system.auto_pick(memory_budget, params.ordering)?
+            }
+            s => s,
+        };
+        let forcing = match solver {
+            // a linear analysis's one solve is its answer, not a Newton iterate
+            SolverKind::ReusedCholesky { .. } | SolverKind::Pcg { .. } if problem.linear => 1e-10,
+            SolverKind::ReusedCholesky { forcing_max, .. }
+            | SolverKind::Pcg { forcing_max, .. } => {
                 let floor = 0.5 * params.gradient_tolerance * force_scale / g_norm;
                 let eta = forcing_term(forcing_max, previous, g_norm, floor);
                 previous = Some((g_norm, eta));
@@ -325,13 +334,14 @@ pub(crate) fn minimise(
             system,
             rhs,
             &SolveParams {
-                solver: params.solver,
+                solver,
                 ordering: params.ordering,
                 max_regularizations: params.max_regularizations,
                 mu_start: mu_hint,
                 forcing,
                 caller: "newton",
                 step,
+                iteration,
             },
             solve,
             &mut out.timings,

@@ -34,6 +34,8 @@ pub(crate) struct SolveParams {
     /// Who is solving, for errors (`"newton"`, `"baraff-witkin"`).
     pub caller: &'static str,
     pub step: Option<usize>,
+    /// The Newton iteration (0-based) within the step, for errors.
+    pub iteration: usize,
 }
 
 /// What one solve did.
@@ -74,7 +76,11 @@ pub(crate) fn solve(
     let mut out = Solved::default();
     buffers.rhs.clear();
     buffers.rhs.extend_from_slice(x);
-    if let SolverKind::ReusedCholesky { max_iterations, .. } = params.solver
+    let solver = match params.solver {
+        SolverKind::Auto { memory_budget } => system.auto_pick(memory_budget, params.ordering)?,
+        s => s,
+    };
+    if let SolverKind::ReusedCholesky { max_iterations, .. } = solver
         && system.has_factor()
     {
         let t = Instant::now();
@@ -96,8 +102,8 @@ pub(crate) fn solve(
     }
     let mut tries = 0;
     loop {
-        let ok = match params.solver {
-            SolverKind::Cholesky | SolverKind::ReusedCholesky { .. } => {
+        let ok = match solver {
+            SolverKind::Cholesky | SolverKind::ReusedCholesky { .. } | SolverKind::Auto { .. } => {
                 let t = Instant::now();
                 let ok = system.factor(params.ordering)?;
                 out.factorizations += 1;
@@ -127,6 +133,56 @@ pub(crate) fn solve(
                 timings.solve += t.elapsed();
                 out.linear_iterations += r.unwrap_or(0);
                 r.is_some()
+            }
+            SolverKind::Pcg {
+                preconditioner,
+                max_iterations,
+                ..
+            } => {
+                let t = Instant::now();
+                let (outcome, factored, setup) = system.solve_pcg(
+                    x,
+                    preconditioner,
+                    params.ordering,
+                    params.forcing,
+                    max_iterations,
+                )?;
+                out.factorizations += usize::from(factored);
+                timings.factorization += setup;
+                timings.solve += t.elapsed().saturating_sub(setup);
+                match outcome {
+                    Pcg::Converged(it) => {
+                        out.linear_iterations += it;
+                        // from x = 0 on a positive definite system CG's iterate descends; on an
+                        // indefinite one that CG did not detect it may not: then regularise
+                        let descent: f64 =
+                            buffers.rhs.iter().zip(x.iter()).map(|(b, x)| b * x).sum();
+                        descent > 0.0 || it == 0
+                    }
+                    Pcg::NegativeCurvature(it) => {
+                        out.linear_iterations += it;
+                        false
+                    }
+                    Pcg::NotConverged {
+                        iterations,
+                        residual,
+                    } => {
+                        return Err(IntegrateError::Solver {
+                            solver: "pcg",
+                            step: params.step,
+                            reason: format!(
+                                "{} iteration {}: CG preconditioned by {} reached the relative residual \
+                                 {residual:.3e} after {iterations} iterations, not the {:.3e} asked: raise \
+                                 pcg_max_iterations, use preconditioner = \"scalar-factor\", a smaller time \
+                                 step, or solver = \"cholesky\" if its factor fits",
+                                params.caller,
+                                params.iteration,
+                                preconditioner.name(),
+                                params.forcing
+                            ),
+                        });
+                    }
+                }
             }
         };
         if ok {

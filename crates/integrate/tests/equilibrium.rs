@@ -373,8 +373,8 @@ fn a_linear_static_analysis_is_one_solve_of_the_tangent_at_rest() -> Result<(), 
             u[i]
         );
     }
-    for v in 0..n {
-        assert_eq!(state.x[v].y, rest[v].y, "the held y of vertex {v} moved");
+    for (v, (x, r)) in state.x.iter().zip(rest).enumerate().take(n) {
+        assert_eq!(x.y, r.y, "the held y of vertex {v} moved");
     }
     // the full load is far from linear for this soft cloth: the residual says so, and the nonlinear
     // equilibrium differs; at a thousandth of the load the two agree to O(s)

@@ -606,6 +606,24 @@ pub fn newton_params(
                 tolerance: 1e-10,
                 max_iterations: 10_000,
             },
+            LinearSolverSpec::Pcg => {
+                let drape_integrate::SolverKind::Pcg {
+                    preconditioner,
+                    max_iterations,
+                    forcing_max,
+                } = drape_integrate::SolverKind::PCG
+                else {
+                    unreachable!("SolverKind::PCG is a Pcg")
+                };
+                drape_integrate::SolverKind::Pcg {
+                    preconditioner: spec.preconditioner.unwrap_or(preconditioner),
+                    max_iterations: spec.pcg_max_iterations.unwrap_or(max_iterations),
+                    forcing_max,
+                }
+            }
+            LinearSolverSpec::Auto => drape_integrate::SolverKind::Auto {
+                memory_budget: spec.memory_budget.map(|gb| gb * 1e9),
+            },
         };
     }
     p

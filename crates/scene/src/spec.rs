@@ -311,6 +311,10 @@ pub enum LinearSolverSpec {
     Cg,
     /// Inexact Newton on a reused factor ([`drape_integrate::SolverKind::ReusedCholesky`]).
     ReusedCholesky,
+    /// Inexact Newton by preconditioned CG ([`drape_integrate::SolverKind::Pcg`]).
+    Pcg,
+    /// Cholesky or PCG by the predicted factor memory ([`drape_integrate::SolverKind::Auto`]).
+    Auto,
 }
 
 /// Newton options of `[solve]`; `None` keeps drape-integrate's default.
@@ -325,6 +329,12 @@ pub struct NewtonSpec {
     pub solver: Option<LinearSolverSpec>,
     /// The Cholesky factor's ordering (`[solve] ordering`).
     pub ordering: Option<Ordering>,
+    /// `solver = "pcg"`'s preconditioner.
+    pub preconditioner: Option<drape_integrate::Preconditioner>,
+    /// `solver = "pcg"`'s CG iteration limit per solve.
+    pub pcg_max_iterations: Option<usize>,
+    /// `solver = "auto"`'s memory budget (GB, 1e9 bytes).
+    pub memory_budget: Option<f64>,
 }
 
 /// `[solve]`: the solver, its time stepping and its Newton options.
@@ -1461,6 +1471,9 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         "projection",
         "solver",
         "ordering",
+        "preconditioner",
+        "pcg_max_iterations",
+        "memory_budget",
     ];
     let mut keys: Vec<&str> = vec!["kind"];
     if kind == SolveKind::Static {
@@ -1533,12 +1546,17 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         solver: t
             .get("solver")
             .map(|v| {
-                v.name("linear solver", &["cholesky", "reused-cholesky", "cg"])
-                    .map(|n| match n {
-                        "cholesky" => LinearSolverSpec::Cholesky,
-                        "reused-cholesky" => LinearSolverSpec::ReusedCholesky,
-                        _ => LinearSolverSpec::Cg,
-                    })
+                v.name(
+                    "linear solver",
+                    &["cholesky", "reused-cholesky", "cg", "pcg", "auto"],
+                )
+                .map(|n| match n {
+                    "cholesky" => LinearSolverSpec::Cholesky,
+                    "reused-cholesky" => LinearSolverSpec::ReusedCholesky,
+                    "pcg" => LinearSolverSpec::Pcg,
+                    "auto" => LinearSolverSpec::Auto,
+                    _ => LinearSolverSpec::Cg,
+                })
             })
             .transpose()?,
         ordering: t
@@ -1548,6 +1566,23 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
                     .map(|n| Ordering::from_name(n).expect("one of Ordering::NAMES"))
             })
             .transpose()?,
+        preconditioner: t
+            .get("preconditioner")
+            .map(|v| {
+                v.name("preconditioner", &drape_integrate::Preconditioner::NAMES)
+                    .map(|n| {
+                        drape_integrate::Preconditioner::from_name(n)
+                            .expect("one of Preconditioner::NAMES")
+                    })
+            })
+            .transpose()?,
+        pcg_max_iterations: count(t, "pcg_max_iterations", 1, 10_000_000)?,
+        memory_budget: check(
+            t,
+            "memory_budget",
+            |v| v > 0.0 && v.is_finite(),
+            "a positive number of gigabytes (1e9 bytes)",
+        )?,
     };
     let linear = t
         .get("linear")
@@ -1574,6 +1609,40 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
                 ));
             }
         }
+    }
+    let solver = newton.solver.unwrap_or_default();
+    for (key, wants, hint) in [
+        (
+            "preconditioner",
+            LinearSolverSpec::Pcg,
+            "preconditioner chooses what solver = \"pcg\" preconditions with: add solver = \"pcg\", or \
+             remove preconditioner",
+        ),
+        (
+            "pcg_max_iterations",
+            LinearSolverSpec::Pcg,
+            "pcg_max_iterations limits solver = \"pcg\"'s CG: add solver = \"pcg\", or remove it",
+        ),
+        (
+            "memory_budget",
+            LinearSolverSpec::Auto,
+            "memory_budget is what solver = \"auto\" weighs the Cholesky factor against: add solver = \
+             \"auto\", or remove memory_budget",
+        ),
+    ] {
+        if t.has(key) && solver != wants {
+            return Err(t.conflict(key, "solver", hint));
+        }
+    }
+    let unfactored_pcg =
+        solver == LinearSolverSpec::Pcg && newton.preconditioner.is_some_and(|p| !p.factors());
+    if newton.ordering.is_some() && unfactored_pcg {
+        return Err(t.conflict(
+            "ordering",
+            "preconditioner",
+            "ordering orders a sparse factor, and this preconditioner factors nothing: remove ordering, or \
+             use preconditioner = \"component-factor\"",
+        ));
     }
     if newton.ordering.is_some() && newton.solver == Some(LinearSolverSpec::Cg) {
         let v = t.get("ordering").expect("read above");

@@ -750,3 +750,92 @@ fn a_linear_static_analysis_is_read_and_refuses_the_keys_it_has_no_use_for() {
     let e = fail(&edit("steps = 10\n", "steps = 10\nlinear = true\n"));
     assert!(matches!(e.kind(), SceneErrorKind::UnknownKey { .. }), "{e}");
 }
+
+#[test]
+fn the_iterative_solvers_are_read_and_their_keys_need_their_solver() {
+    use drape_integrate::{NewtonParams, Preconditioner, SolverKind};
+    let with = |keys: &str| edit("steps = 10\n", &format!("steps = 10\n{keys}"));
+    let params = |keys: &str| {
+        let scene = parse(&with(keys)).unwrap_or_else(|e| panic!("{keys}: {e}"));
+        drape_scene::newton_params(&scene.spec().solve.newton, NewtonParams::default())
+    };
+    assert_eq!(params("solver = \"pcg\"\n").solver, SolverKind::PCG);
+    assert_eq!(
+        params("solver = \"pcg\"\npreconditioner = \"block-jacobi\"\npcg_max_iterations = 50\n")
+            .solver,
+        SolverKind::Pcg {
+            preconditioner: Preconditioner::BlockJacobi,
+            max_iterations: 50,
+            forcing_max: 0.1,
+        }
+    );
+    assert_eq!(
+        params("solver = \"auto\"\nmemory_budget = 8\n").solver,
+        SolverKind::Auto {
+            memory_budget: Some(8e9)
+        }
+    );
+    assert_eq!(
+        params("solver = \"auto\"\n").solver,
+        SolverKind::Auto {
+            memory_budget: None
+        }
+    );
+    // a factoring preconditioner takes an ordering; one that factors nothing does not
+    params("solver = \"pcg\"\nordering = \"metis\"\n");
+    let text = with("solver = \"pcg\"\npreconditioner = \"jacobi\"\nordering = \"metis\"\n");
+    let e = fail(&text);
+    assert!(matches!(e.kind(), SceneErrorKind::Conflict { .. }), "{e}");
+    assert_eq!(e.line(), Some(line_of(&text, "ordering")));
+    // each key names the solver it belongs to
+    for (keys, key, needs) in [
+        ("preconditioner = \"jacobi\"\n", "preconditioner", "pcg"),
+        (
+            "solver = \"auto\"\npcg_max_iterations = 5\n",
+            "pcg_max_iterations",
+            "pcg",
+        ),
+        (
+            "solver = \"pcg\"\nmemory_budget = 4\n",
+            "memory_budget",
+            "auto",
+        ),
+    ] {
+        let text = with(keys);
+        let e = fail(&text);
+        assert!(
+            matches!(e.kind(), SceneErrorKind::Conflict { .. }),
+            "{keys}: {e}"
+        );
+        assert!(
+            e.to_string().contains(&format!("solver = \"{needs}\"")),
+            "{keys}: {e}"
+        );
+        assert_eq!(e.line(), Some(line_of(&text, key)), "{keys}: {e}");
+    }
+    // impossible values and typos
+    for (keys, says) in [
+        (
+            "solver = \"auto\"\nmemory_budget = -1\n",
+            "positive number of gigabytes",
+        ),
+        (
+            "solver = \"auto\"\nmemory_budget = 0\n",
+            "positive number of gigabytes",
+        ),
+        (
+            "solver = \"pcg\"\npcg_max_iterations = 0\n",
+            "pcg_max_iterations",
+        ),
+    ] {
+        let e = fail(&with(keys));
+        assert!(e.to_string().contains(says), "{keys}: {e}");
+    }
+    let e = fail(&with(
+        "solver = \"pcg\"\npreconditioner = \"component-factr\"\n",
+    ));
+    let SceneErrorKind::UnknownName { suggestion, .. } = e.kind() else {
+        panic!("{e}")
+    };
+    assert_eq!(suggestion.as_deref(), Some("component-factor"));
+}
