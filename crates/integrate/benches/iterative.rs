@@ -58,7 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         });
     println!(
         "cells  solver            per-step  newton/step  cg/step  setup-s/step  solve-s/step  factor MB  \
-         predicted MB  peak RSS MB  max|x - x_first|"
+         predicted MB  peak RSS MB  max|x - x_first|  state bits"
     );
     for &cells in &sizes {
         let mut reference: Option<Vec<Vector3<f64>>> = None;
@@ -83,6 +83,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 total.timings += r.timings;
             }
             let per_step = start.elapsed().as_secs_f64() / steps as f64;
+            // a fingerprint of the final state's bits, to compare runs (thread counts) bit for bit
+            let bits = state.x.iter().fold(0u64, |h, p| {
+                p.iter()
+                    .fold(h, |h, v| (h ^ v.to_bits()).wrapping_mul(0x100_0000_01b3))
+            });
             let diff = reference.as_ref().map_or(0.0, |a| {
                 a.iter()
                     .zip(&state.x)
@@ -106,7 +111,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let s = steps as f64;
             println!(
                 "{cells:>5}  {name:<16}  {per_step:>7.3}s  {:>11.2}  {:>7.1}  {:>11.3}s  {:>11.3}s  {factor:>9.0}  \
-                 {predicted:>12.0}  {:>11.0}  {diff:>10.1e}",
+                 {predicted:>12.0}  {:>11.0}  {diff:>10.1e}  {bits:016x}",
                 total.newton_iterations as f64 / s,
                 total.linear_iterations as f64 / s,
                 total.timings.factorization.as_secs_f64() / s,

@@ -585,7 +585,7 @@ impl ReducedSystem {
             self.restore(Some(perm), true);
         }
         let req = StackReq::any_of(&[
-            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.factorize_numeric_llt_scratch::<f64>(factor_par(), Default::default()),
             symbolic.solve_in_place_scratch::<f64>(self.rhs_columns, Par::Seq),
         ]);
         let l_values = vec![0.0; symbolic.len_val()];
@@ -628,7 +628,7 @@ impl ReducedSystem {
             a,
             side,
             Default::default(),
-            Par::Seq,
+            factor_par(),
             stack,
             Default::default(),
         );
@@ -642,6 +642,56 @@ impl ReducedSystem {
                 Ok(false)
             }
         }
+    }
+
+    /// The stored-order values of a matrix of this pattern whose natural-order values are `natural`
+    /// (a gather through `src`, no diagonal added), into `out`.
+    pub(crate) fn gather_values(&self, natural: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.src.iter().map(|&k| natural[k as usize]));
+    }
+
+    /// The factor's scratch requirement (for [`ReducedSystem::factor_values_into`]).
+    pub(crate) fn factor_scratch(&self) -> MemBuffer {
+        let chol = self.cholesky.as_ref().expect("analysed");
+        MemBuffer::new(
+            chol.symbolic
+                .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+        )
+    }
+
+    /// Factors the matrix of this pattern with stored-order `values` into `l` (one thread, scratch
+    /// `mem`), leaving the system's own factor alone: several matrices of one pattern factored side by
+    /// side. `false` on a non-positive pivot.
+    pub(crate) fn factor_values_into(
+        &self,
+        values: &[f64],
+        l: &mut [f64],
+        mem: &mut MemBuffer,
+    ) -> bool {
+        let chol = self.cholesky.as_ref().expect("analysed");
+        let a = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(
+                self.dim,
+                self.dim,
+                &self.col_ptr,
+                None,
+                &self.row_idx,
+            ),
+            values,
+        );
+        let side = if self.lower { Side::Lower } else { Side::Upper };
+        chol.symbolic
+            .factorize_numeric_llt::<f64>(
+                l,
+                a,
+                side,
+                Default::default(),
+                Par::Seq,
+                MemStack::new(mem),
+                Default::default(),
+            )
+            .is_ok()
     }
 
     /// Copies `b` (natural order) into the stored-order work buffer.
@@ -1046,6 +1096,19 @@ pub(crate) enum Pcg {
     NegativeCurvature(usize),
     /// The iteration limit was reached at this relative residual.
     NotConverged { iterations: usize, residual: f64 },
+}
+
+/// The numeric factorisation's parallelism: rayon's current pool (all cores unless the caller installs a
+/// smaller pool). faer's supernodal factor walks its supernodes in sequence and runs the dense work of
+/// each (the diagonal block's Cholesky, the panel's triangular solve, the update products) on the pool;
+/// its dense kernels split the output, not the sums, so the factor is the same bits on any number of
+/// threads (tests/iterative.rs checks 1, 2 and 3). Measured: 9-12% faster on 2 cores at 256^2-512^2
+/// (docs/performance.md, "Both cores").
+fn factor_par() -> Par {
+    match rayon::current_num_threads() {
+        n if n > 1 => Par::rayon(n),
+        _ => Par::Seq,
+    }
 }
 
 /// The memory this machine has available, in bytes: `MemAvailable` of `/proc/meminfo`, else 4 GiB

@@ -309,7 +309,12 @@ pub(crate) fn minimise(
         // --- factorise (with regularise-and-retry) and solve, or reuse a held factor
         let solver = match params.solver {
             SolverKind::Auto { memory_budget } => {
-                system.auto_pick(memory_budget, params.ordering)?
+                // the first call analyses the node graph: counted with the factorisations, as the
+                // Cholesky path's analysis is
+                let t = Instant::now();
+                let kind = system.auto_pick(memory_budget, params.ordering)?;
+                out.timings.factorization += t.elapsed();
+                kind
             }
             s => s,
         };

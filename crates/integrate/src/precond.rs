@@ -16,6 +16,9 @@
 //!   has the node graph's pattern, 9x fewer entries than `A`'s factor for the same ordering, and one
 //!   application solves the three components as three right-hand sides of one triangular pass.
 
+use faer::dyn_stack::MemBuffer;
+use rayon::prelude::*;
+
 use crate::error::IntegrateError;
 use crate::linear::ReducedSystem;
 use crate::ordering::Ordering;
@@ -129,6 +132,9 @@ pub(crate) struct ScalarFactor {
     missing: Vec<Vec<u32>>,
     /// Per column: its factor's values while another column's is in `p` (`ComponentFactor`).
     factors: Vec<Vec<f64>>,
+    /// Per column: the factorisation's scratch, and the matrix `P_c` in `p`'s stored order.
+    scratch: Vec<MemBuffer>,
+    values: Vec<Vec<f64>>,
     p_natural: Vec<f64>,
     zeros: Vec<f64>,
     /// `P` itself, its ordering and factor managed as for `A`.
@@ -243,6 +249,8 @@ impl ScalarFactor {
             } else {
                 Vec::new()
             },
+            scratch: Vec::new(),
+            values: Vec::new(),
             p_natural: vec![0.0; p_entries],
             zeros: vec![0.0; nodes],
             p,
@@ -255,54 +263,53 @@ impl ScalarFactor {
     }
 
     /// Fills `P` (each `P_c`) from `A`'s values (natural order) and factors it; `Ok(false)` when it is
-    /// not positive definite (so neither is `A`).
+    /// not positive definite (so neither is `A`). The three `P_c` are factored side by side on rayon's
+    /// pool, each on one thread: each factor is the same bits on any number of threads.
     pub fn factor(&mut self, a_values: &[f64], ordering: Ordering) -> Result<bool, IntegrateError> {
-        let groups = if self.per_component { self.columns } else { 1 };
-        if self.per_component {
-            // three buffers, not four: the analysis's own factor buffer is given up, and each
-            // component is factored into its own buffer, swapped in
-            self.p.analyse(ordering)?;
-            let len = self.p.factor_len();
-            if self.factors.iter().any(|f| f.len() != len) {
-                let mut own = Vec::new();
-                self.p.swap_factor(&mut own);
-                drop(own);
-                for f in &mut self.factors {
-                    f.clear();
-                    f.resize(len, 0.0);
-                }
+        if !self.per_component {
+            self.p_natural.fill(0.0);
+            for &(_, p, a, w) in &self.contrib {
+                self.p_natural[p as usize] += w * a_values[a as usize];
             }
+            self.p.fill(&self.p_natural, &self.zeros, 0.0, &[]);
+            return self.p.factor(ordering);
+        }
+        self.p.analyse(ordering)?;
+        let len = self.p.factor_len();
+        if self.factors.iter().any(|f| f.len() != len) {
+            // three factor buffers, not four: the analysis's own is given up
+            let mut own = Vec::new();
+            self.p.swap_factor(&mut own);
+            drop(own);
+            for f in &mut self.factors {
+                f.clear();
+                f.resize(len, 0.0);
+            }
+            self.scratch = (0..self.columns).map(|_| self.p.factor_scratch()).collect();
+            self.values = vec![Vec::new(); self.columns];
         }
         let mut start = 0;
-        for c in 0..groups {
+        for c in 0..self.columns {
+            let end = start + self.contrib[start..].partition_point(|e| e.0 as usize == c);
             self.p_natural.fill(0.0);
-            let end = if self.per_component {
-                start + self.contrib[start..].partition_point(|e| e.0 as usize == c)
-            } else {
-                self.contrib.len()
-            };
             for &(_, p, a, w) in &self.contrib[start..end] {
                 self.p_natural[p as usize] += w * a_values[a as usize];
             }
+            for &d in &self.missing[c] {
+                self.p_natural[d as usize] = 1.0;
+            }
+            self.p.gather_values(&self.p_natural, &mut self.values[c]);
             start = end;
-            if self.per_component {
-                for &d in &self.missing[c] {
-                    self.p_natural[d as usize] = 1.0;
-                }
-            }
-            self.p.fill(&self.p_natural, &self.zeros, 0.0, &[]);
-            if self.per_component {
-                self.p.swap_factor(&mut self.factors[c]);
-            }
-            let ok = self.p.factor(ordering)?;
-            if self.per_component {
-                self.p.swap_factor(&mut self.factors[c]);
-            }
-            if !ok {
-                return Ok(false);
-            }
         }
-        Ok(true)
+        let p = &self.p;
+        let ok = self
+            .factors
+            .par_iter_mut()
+            .zip(self.scratch.par_iter_mut())
+            .zip(self.values.par_iter())
+            .map(|((l, mem), values)| p.factor_values_into(values, l, mem))
+            .collect::<Vec<bool>>();
+        Ok(ok.iter().all(|&ok| ok))
     }
 
     /// `z = sum_c S_c P^-1 S_c^T r` (each column by its own `P_c^-1` per component).

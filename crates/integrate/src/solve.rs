@@ -77,7 +77,12 @@ pub(crate) fn solve(
     buffers.rhs.clear();
     buffers.rhs.extend_from_slice(x);
     let solver = match params.solver {
-        SolverKind::Auto { memory_budget } => system.auto_pick(memory_budget, params.ordering)?,
+        SolverKind::Auto { memory_budget } => {
+            let t = Instant::now();
+            let kind = system.auto_pick(memory_budget, params.ordering)?;
+            timings.factorization += t.elapsed();
+            kind
+        }
         s => s,
     };
     if let SolverKind::ReusedCholesky { max_iterations, .. } = solver

@@ -279,3 +279,42 @@ fn impossible_pcg_parameters_are_refused() {
         );
     }
 }
+
+#[test]
+fn factors_and_steps_are_the_same_bits_on_any_number_of_threads() -> Result<(), Error> {
+    // large enough that the top separators' dense blocks go parallel in faer
+    let cells = 96;
+    let (g, mesh) = grid(cells, 1.0, Plane::XY);
+    let n = mesh.num_vertices();
+    for solver in [SolverKind::Cholesky, SolverKind::PCG] {
+        let mut answers = Vec::new();
+        for threads in [1, 2, 3] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a thread pool");
+            let x = pool.install(|| -> Result<Vec<[u64; 3]>, String> {
+                let mut model =
+                    hinge_model(&mesh, corner_pins(&g, n, cells).map_err(|e| e.to_string())?)
+                        .map_err(|e| e.to_string())?;
+                let (state, _) =
+                    run(&mut model, &mesh, newton(solver), 2).map_err(|e| e.to_string())?;
+                Ok(state
+                    .x
+                    .iter()
+                    .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+                    .collect())
+            })?;
+            answers.push(x);
+        }
+        assert!(
+            answers[0] == answers[1],
+            "{solver:?}: 1 and 2 threads differ"
+        );
+        assert!(
+            answers[0] == answers[2],
+            "{solver:?}: 1 and 3 threads differ"
+        );
+    }
+    Ok(())
+}
