@@ -6,15 +6,19 @@
 //! `DRAPE_BENCH_CELLS=64,128` picks the sizes (default 64,128,256); `DRAPE_BENCH_STEPS` the steps timed
 //! (default 6); `DRAPE_BENCH_SOLVERS=cholesky,component-factor,...` the rows (default all: cholesky,
 //! reused-cholesky, component-factor, scalar-factor, block-jacobi, jacobi); one solver per process
-//! gives its peak RSS. Plain harness: `cargo bench -p drape-integrate --bench iterative`.
+//! gives its peak RSS. `DRAPE_BENCH_STIFF=1` runs the stiff cloth of issue 10's comparison with NVIDIA
+//! Warp instead (E = 2.6e7 Pa, h = 1 mm, 0.1 kg/m^2, no drag; the first step timed too, since Warp's
+//! figure is per step from rest). Plain harness: `cargo bench -p drape-integrate --bench iterative`.
 
 mod common;
 
 use std::time::Instant;
 
-use common::{DT, after_first_step, peak_rss_mb};
+use common::{DT, after_first_step, peak_rss_mb, stiff_cloth_model};
 use drape_forces::Projection;
-use drape_integrate::{Integrator, NewtonParams, Preconditioner, SolverKind, StepReport};
+use drape_integrate::{
+    BackwardEuler, Integrator, NewtonParams, Preconditioner, SolverKind, StepReport,
+};
 use drape_mesh::Diagonal;
 use nalgebra::Vector3;
 
@@ -69,8 +73,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 solver: kind,
                 ..NewtonParams::default()
             };
-            let (mut model, mut state, mut be) =
-                after_first_step("hinge", Diagonal::Alternating, cells, newton)?;
+            let stiff = std::env::var("DRAPE_BENCH_STIFF").is_ok_and(|v| v == "1");
+            let (mut model, mut state, mut be) = if stiff {
+                let (model, state) = stiff_cloth_model(cells)?;
+                (model, state, BackwardEuler::new(newton))
+            } else {
+                after_first_step("hinge", Diagonal::Alternating, cells, newton)?
+            };
             let mut total = StepReport::default();
             let start = Instant::now();
             for k in 0..steps {

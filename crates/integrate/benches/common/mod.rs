@@ -30,6 +30,30 @@ pub fn after_first_step(
     Ok((model, state, be))
 }
 
+/// The cloth of issue 10's comparison with NVIDIA Warp: 1 m x 1 m, `cells x cells` (alternating),
+/// 0.1 kg/m^2, StVK + hinge with E = 2.6e7 Pa, nu = 0.3, h = 1 mm, two corners pinned, gravity, no
+/// drag; the model and its rest state.
+pub fn stiff_cloth_model(cells: usize) -> Result<(Model, State), Box<dyn std::error::Error>> {
+    let grid = Grid::new([cells, cells], [1.0, 1.0]).diagonal(Diagonal::Alternating);
+    let mesh = grid.build()?;
+    let n = mesh.num_vertices();
+    let material = PlaneStress::new("stiff", 2.6e7, 0.3, 1.0e-3)?;
+    let terms: Vec<Box<dyn Energy>> = vec![
+        Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+            &mesh,
+            material,
+            RestFrame::Flattened,
+        )?))),
+        Box::new(ReducedAd::new(Arc::new(HingeBending::new(&mesh, material)?))),
+    ];
+    let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
+    let model = Model::new(lumped_masses(&mesh, 0.1)?, Potential::new(n, terms)?)?
+        .with_gravity(Vector3::new(0.0, 0.0, -9.81))
+        .with_pins(pins)?;
+    let state = model.state(mesh.positions().to_vec())?;
+    Ok((model, state))
+}
+
 /// The default scene's constants (StVK E = 5e5 Pa, nu = 0.3, h = 1 mm, 0.2 kg/m^2, drag 0.002, two
 /// pinned corners) on a 1 m square `cells x cells` grid, with `bending` = `"hinge"` or `"midedge"`;
 /// the model and its rest state.
