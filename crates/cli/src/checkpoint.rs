@@ -90,6 +90,9 @@ pub struct Header {
     pub history_len: usize,
     /// The run so far, for the summary of the whole run.
     pub record: Record,
+    /// What `solver = "auto"` picked (`"cholesky"` or `"pcg"`), once it has: a resume keeps it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub auto_picked: Option<String>,
 }
 
 /// Which scene the run is of.
@@ -512,6 +515,7 @@ mod tests {
                     newton: RecordNewton::new(&newton),
                     timing: Timing::default(),
                 },
+                auto_picked: Some("pcg".into()),
             },
             x,
             v,

@@ -263,6 +263,10 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         Pipeline::Energy { dt } => {
             let mut integrator = integrator.expect("built above");
             let scene = &mut loaded.scene;
+            if let Some(picked) = &h.auto_picked {
+                // solver = "auto" chose by the memory the first run had: keep its choice
+                scene.model_mut().set_auto_choice(picked == "cholesky");
+            }
             if k > 0 {
                 // Rebuild what the model derives from the run's first state (pins' anchors, the
                 // explicit energy monitor) by the very step that built it, then restore the history

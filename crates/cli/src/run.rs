@@ -296,6 +296,10 @@ impl CheckpointPlan {
                 scene: self.scene.clone(),
                 history_len: history.len(),
                 record: log.record(&outcome.newton, &timing),
+                auto_picked: stepper
+                    .factor_info()
+                    .and_then(|i| i.auto)
+                    .map(|a| if a.picked_cholesky { "cholesky" } else { "pcg" }.into()),
             },
             x: stepper.state_positions().to_vec(),
             v: stepper.state_velocities().to_vec(),

@@ -148,6 +148,9 @@ pub struct AutoRecord {
     pub predicted_factor_mib: f64,
     /// The memory budget (GB): `memory_budget`, else the memory available when it chose.
     pub budget_gb: f64,
+    /// The pick was kept from the run this one resumes (its memory may have differed), not made
+    /// from `budget_gb`.
+    pub kept: bool,
 }
 
 impl LinearSystemRecord {
@@ -166,6 +169,7 @@ impl LinearSystemRecord {
                 picked: if a.picked_cholesky { "cholesky" } else { "pcg" },
                 predicted_factor_mib: a.predicted_factor_entries * 8.0 / (1024.0 * 1024.0),
                 budget_gb: a.budget_bytes / 1e9,
+                kept: a.kept,
             }),
         }
     }

@@ -75,6 +75,9 @@ fn write_scene(dir: &Path, kind: &str) -> PathBuf {
         // the iterative path: CG preconditioned by the component factor, on a midedge shell
         "bdf2-midedge-pcg" => scene_text_with("bdf2", 1e-2, 5e5, "midedge-bending")
             .replace("duration = 1.0\n", "duration = 1.0\nsolver = \"pcg\"\n"),
+        // auto chooses by the memory available, which a resume may not have
+        "backward-euler-auto" => scene_text("backward-euler", 1e-2, 5e5)
+            .replace("duration = 1.0\n", "duration = 1.0\nsolver = \"auto\"\n"),
         _ => scene_text(kind, 1e-2, 5e5),
     };
     assert!(
@@ -539,5 +542,49 @@ fn resume_conflicts_with_a_scene_an_out_and_force() {
         0,
         "nothing written"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn auto_keeps_its_choice_when_a_run_resumes_on_a_machine_with_other_memory() {
+    let dir = temp_dir("resume-auto");
+    let scene = write_scene(&dir, "backward-euler-auto");
+    let go = |memory_gb: &str, out: &Path, steps: u64, resume: bool| {
+        let mut cmd = drape();
+        cmd.env("DRAPE_MEMORY_AVAILABLE", memory_gb).args([
+            "run",
+            "-q",
+            "--steps",
+            &steps.to_string(),
+        ]);
+        if resume {
+            cmd.arg("--resume").arg(out);
+        } else {
+            cmd.arg("--out").arg(out).arg(&scene);
+        }
+        let o = run(&mut cmd);
+        assert_exit(&o, 0);
+    };
+    let picked = |out: &Path| {
+        let s = summary(out);
+        (
+            s["linear_system"]["auto"]["picked"]
+                .as_str()
+                .unwrap()
+                .to_string(),
+            s["linear_system"]["auto"]["kept"].as_bool().unwrap(),
+        )
+    };
+    // the memory decides: a roomy machine picks Cholesky, a tiny one PCG
+    let (whole, tiny, parts) = (dir.join("whole"), dir.join("tiny"), dir.join("parts"));
+    go("1000", &whole, 22, false);
+    assert_eq!(picked(&whole), ("cholesky".into(), false));
+    go("1e-9", &tiny, 4, false);
+    assert_eq!(picked(&tiny), ("pcg".into(), false));
+    // stopped on the roomy machine, resumed on the tiny one: Cholesky still, bit for bit
+    go("1000", &parts, 9, false);
+    go("1e-9", &parts, 22, true);
+    assert_same_final_state(&whole, &parts);
+    assert_eq!(picked(&parts), ("cholesky".into(), true));
     std::fs::remove_dir_all(&dir).unwrap();
 }

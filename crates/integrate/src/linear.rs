@@ -224,6 +224,9 @@ pub struct AutoInfo {
     pub budget_bytes: f64,
     /// Whether it picked Cholesky (`8 * predicted_factor_entries <= budget / 2`), else PCG.
     pub picked_cholesky: bool,
+    /// Whether the pick was kept from an earlier run ([`crate::Model::set_auto_choice`]) rather than
+    /// made from the budget.
+    pub kept: bool,
 }
 
 /// The entries of each column of the factor `symbolic` describes, diagonal included (supernodal
@@ -291,6 +294,8 @@ pub(crate) struct ReducedSystem {
     pre: Option<Built>,
     /// What [`SolverKind::Auto`] picked, once it has.
     auto: Option<(SolverKind, AutoInfo)>,
+    /// What [`SolverKind::Auto`] must pick (`Some(true)`: Cholesky), whatever the memory.
+    forced_auto: Option<bool>,
     /// The stored order (`fwd[stored] = natural`); `None` is the natural order.
     perm: Option<Permutation>,
     /// The lower triangle is stored (else the upper).
@@ -364,6 +369,7 @@ impl ReducedSystem {
             rhs_columns: 1,
             pre: None,
             auto: None,
+            forced_auto: None,
             perm: None,
             lower: false,
             cholesky: None,
@@ -396,6 +402,7 @@ impl ReducedSystem {
             rhs_columns,
             pre: None,
             auto: None,
+            forced_auto: None,
             perm: None,
             lower: false,
             cholesky: None,
@@ -824,7 +831,9 @@ impl ReducedSystem {
         let s = self.scalar_factor(true);
         s.p.analyse(ordering)?;
         let predicted = s.predicted_full_entries();
-        let picked_cholesky = 8.0 * predicted <= budget_bytes / 2.0;
+        let picked_cholesky = self
+            .forced_auto
+            .unwrap_or(8.0 * predicted <= budget_bytes / 2.0);
         let kind = if picked_cholesky {
             // the scalar structure is not needed: free it before the full factor is allocated
             self.pre = None;
@@ -838,9 +847,17 @@ impl ReducedSystem {
                 predicted_factor_entries: predicted,
                 budget_bytes,
                 picked_cholesky,
+                kept: self.forced_auto.is_some(),
             },
         ));
         Ok(kind)
+    }
+
+    /// Makes [`SolverKind::Auto`] pick Cholesky (`true`) or PCG from now on, forgetting an earlier
+    /// pick.
+    pub fn force_auto(&mut self, cholesky: bool) {
+        self.forced_auto = Some(cholesky);
+        self.auto = None;
     }
 
     /// Solves `A x = b` (natural order, `x` into `b`) by CG from `x = 0` preconditioned by
@@ -1111,9 +1128,17 @@ fn factor_par() -> Par {
     }
 }
 
-/// The memory this machine has available, in bytes: `MemAvailable` of `/proc/meminfo`, else 4 GiB
+/// The memory this machine has available, in bytes: the environment variable `DRAPE_MEMORY_AVAILABLE`
+/// (GB, 1e9 bytes) if it is set to a positive number, else `MemAvailable` of `/proc/meminfo`, else 4 GiB
 /// (where that file does not exist).
 pub fn available_memory() -> f64 {
+    if let Some(gb) = std::env::var("DRAPE_MEMORY_AVAILABLE")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|gb| *gb > 0.0 && gb.is_finite())
+    {
+        return gb * 1e9;
+    }
     std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|m| {

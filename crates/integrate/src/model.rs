@@ -60,6 +60,8 @@ pub struct Model {
     fields: Vec<Box<dyn ForceField>>,
     pins: Pins,
     system: Option<ReducedSystem>,
+    /// `SolverKind::Auto`'s choice, fixed by the caller (`Some(true)`: Cholesky).
+    auto_choice: Option<bool>,
     steps: usize,
     pub(crate) monitor: Option<Monitor>,
 }
@@ -127,6 +129,7 @@ impl Model {
             fields: Vec::new(),
             pins: Pins::none(n),
             system: None,
+            auto_choice: None,
             steps: 0,
             monitor: None,
         };
@@ -310,6 +313,17 @@ impl Model {
         self.system.as_ref().and_then(|s| s.info())
     }
 
+    /// Fixes what [`crate::SolverKind::Auto`] picks on this model (`true`: Cholesky, `false`: PCG),
+    /// whatever the memory: a resumed run keeps the choice of the run it continues (the memory
+    /// available may differ), so that it repeats it bit for bit. The prediction is still made and
+    /// reported, with [`crate::AutoInfo::kept`] set.
+    pub fn set_auto_choice(&mut self, cholesky: bool) {
+        self.auto_choice = Some(cholesky);
+        if let Some(s) = self.system.as_mut() {
+            s.force_auto(cholesky);
+        }
+    }
+
     /// Forgets the held Cholesky factor (the symbolic analysis stays), so that the next implicit solve
     /// factors afresh. With [`crate::SolverKind::ReusedCholesky`] a step depends on the factor it
     /// inherits; a driver that checkpoints calls this at every checkpoint, so that a run resumed there
@@ -455,7 +469,11 @@ impl Model {
         &mut self,
     ) -> (&mut ReducedSystem, &mut Potential, &Pins, &[f64]) {
         if self.system.is_none() {
-            self.system = Some(ReducedSystem::new(self.potential.pattern(), &self.pins));
+            let mut system = ReducedSystem::new(self.potential.pattern(), &self.pins);
+            if let Some(c) = self.auto_choice {
+                system.force_auto(c);
+            }
+            self.system = Some(system);
         }
         (
             self.system.as_mut().expect("built above"),

@@ -44,7 +44,9 @@ pub fn stiff_cloth_model(cells: usize) -> Result<(Model, State), Box<dyn std::er
             material,
             RestFrame::Flattened,
         )?))),
-        Box::new(ReducedAd::new(Arc::new(HingeBending::new(&mesh, material)?))),
+        Box::new(ReducedAd::new(Arc::new(HingeBending::new(
+            &mesh, material,
+        )?))),
     ];
     let pins = Pins::fixed(n, &[grid.vertex(0, cells), grid.vertex(cells, cells)])?;
     let model = Model::new(lumped_masses(&mesh, 0.1)?, Potential::new(n, terms)?)?
