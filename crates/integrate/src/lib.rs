@@ -43,7 +43,8 @@
 //! system: CG is preconditioned by three sparse Cholesky factors on the node graph, one per component
 //! ([`Preconditioner::ComponentFactor`]: the xx, yy, zz parts of the tangent, 1/3 of the full factor's
 //! memory), to the same Eisenstat-Walker forcing terms. It carries a 1M-vertex cloth's backward-Euler
-//! step in 6.6 GB where the factor alone would take 8.9 GB. [`SolverKind::Auto`] predicts the full
+//! step in 6.9 GB where the factor alone would take 8.7 GB (and is faster than Cholesky from 128^2
+//! cells on the default cloth). [`SolverKind::Auto`] predicts the full
 //! factor from the node graph's and picks Cholesky only if it fits half the memory budget.
 //!
 //! **Stopping is scale-free.** Newton stops when the force imbalance is small relative to the forces in

@@ -658,13 +658,39 @@ impl ReducedSystem {
         out.extend(self.src.iter().map(|&k| natural[k as usize]));
     }
 
-    /// The factor's scratch requirement (for [`ReducedSystem::factor_values_into`]).
+    /// Scratch for [`ReducedSystem::factor_values_into`] and [`ReducedSystem::solve_with`].
     pub(crate) fn factor_scratch(&self) -> MemBuffer {
         let chol = self.cholesky.as_ref().expect("analysed");
-        MemBuffer::new(
+        MemBuffer::new(StackReq::any_of(&[
             chol.symbolic
                 .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
-        )
+            chol.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]))
+    }
+
+    /// Solves `L L^T x = b` in place (`b` natural order) with the factor values `l` of this analysis
+    /// (one thread; `work` and `mem` scratch): several factors of one pattern solved side by side.
+    pub(crate) fn solve_with(
+        &self,
+        l: &[f64],
+        b: &mut [f64],
+        work: &mut Vec<f64>,
+        mem: &mut MemBuffer,
+    ) {
+        let chol = self.cholesky.as_ref().expect("analysed");
+        work.clear();
+        work.extend((0..self.dim).map(|j| b[self.natural(j)]));
+        let llt = LltRef::<'_, u32, f64>::new(&chol.symbolic, l);
+        let n = self.dim;
+        llt.solve_in_place_with_conj(
+            Conj::No,
+            MatMut::from_column_major_slice_mut(work, n, 1),
+            Par::Seq,
+            MemStack::new(mem),
+        );
+        for (j, &v) in work.iter().enumerate() {
+            b[self.natural(j)] = v;
+        }
     }
 
     /// Factors the matrix of this pattern with stored-order `values` into `l` (one thread, scratch

@@ -132,9 +132,11 @@ pub(crate) struct ScalarFactor {
     missing: Vec<Vec<u32>>,
     /// Per column: its factor's values while another column's is in `p` (`ComponentFactor`).
     factors: Vec<Vec<f64>>,
-    /// Per column: the factorisation's scratch, and the matrix `P_c` in `p`'s stored order.
+    /// Per column: the factorisation's (and solve's) scratch, the matrix `P_c` in `p`'s stored
+    /// order, and a right-hand side in that order.
     scratch: Vec<MemBuffer>,
     values: Vec<Vec<f64>>,
+    work: Vec<Vec<f64>>,
     p_natural: Vec<f64>,
     zeros: Vec<f64>,
     /// `P` itself, its ordering and factor managed as for `A`.
@@ -251,6 +253,7 @@ impl ScalarFactor {
             },
             scratch: Vec::new(),
             values: Vec::new(),
+            work: Vec::new(),
             p_natural: vec![0.0; p_entries],
             zeros: vec![0.0; nodes],
             p,
@@ -287,6 +290,7 @@ impl ScalarFactor {
             }
             self.scratch = (0..self.columns).map(|_| self.p.factor_scratch()).collect();
             self.values = vec![Vec::new(); self.columns];
+            self.work = vec![Vec::new(); self.columns];
         }
         let mut start = 0;
         for c in 0..self.columns {
@@ -315,18 +319,23 @@ impl ScalarFactor {
     /// `z = sum_c S_c P^-1 S_c^T r` (each column by its own `P_c^-1` per component).
     fn apply(&mut self, r: &[f64], z: &mut [f64]) {
         let nodes = self.zeros.len();
+        if nodes == 0 {
+            return;
+        }
         self.rhs.clear();
         self.rhs.resize(nodes * self.columns, 0.0);
         for (j, &v) in r.iter().enumerate() {
             self.rhs[self.column[j] as usize * nodes + self.pnode[j] as usize] = v;
         }
         if self.per_component {
-            for c in 0..self.columns {
-                self.p.swap_factor(&mut self.factors[c]);
-                self.p
-                    .solve_columns(&mut self.rhs[c * nodes..(c + 1) * nodes], 1);
-                self.p.swap_factor(&mut self.factors[c]);
-            }
+            // the components' solves side by side, each on one thread (the same bits on any number)
+            let p = &self.p;
+            self.rhs
+                .par_chunks_mut(nodes)
+                .zip(self.factors.par_iter())
+                .zip(self.scratch.par_iter_mut())
+                .zip(self.work.par_iter_mut())
+                .for_each(|(((rhs, l), mem), work)| p.solve_with(l, rhs, work, mem));
         } else {
             self.p.solve_columns(&mut self.rhs, self.columns);
         }
