@@ -464,3 +464,36 @@ fn the_out_of_plane_projection_solves_a_sheet_loaded_in_its_plane_in_fewer_newto
     assert!(oop.x.iter().all(|p| p.z.abs() <= 1e-12), "left the plane");
     Ok(())
 }
+
+#[test]
+fn a_linear_analysis_on_the_iterative_path_solves_the_same_system() -> Result<(), Error> {
+    let (mesh, mut model, top) = plane_sheet(true)?;
+    let params = StaticParams {
+        linear: true,
+        newton: NewtonParams {
+            solver: drape_integrate::SolverKind::PCG,
+            ..StaticParams::default().newton
+        },
+        ..StaticParams::default()
+    };
+    let mut state = State::at_rest(&mesh);
+    let report = solve_static(&mut model, &mut state, &params)?;
+    assert!(
+        report.converged && report.newton_iterations == 1,
+        "{report:?}"
+    );
+    assert!(report.linear_iterations > 0, "CG ran: {report:?}");
+    // one solve to the relative residual 1e-10: the dense K^-1 f to about that
+    let (free, u) = linear_reference(&mut model, &mesh, &top)?;
+    let rest = mesh.positions().to_vec();
+    let scale = u.amax();
+    for (i, &d) in free.iter().enumerate() {
+        let du = state.x[d / 3][d % 3] - rest[d / 3][d % 3];
+        assert!(
+            (du - u[i]).abs() <= 1e-7 * scale,
+            "DOF {d}: {du:e} against K^-1 f = {:e}",
+            u[i]
+        );
+    }
+    Ok(())
+}

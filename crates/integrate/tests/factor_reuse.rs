@@ -47,24 +47,6 @@ fn run(
     Ok(out)
 }
 
-fn newton(solver: SolverKind) -> NewtonParams {
-    NewtonParams {
-        solver,
-        ..NewtonParams::default()
-    }
-}
-
-/// The answers of the two solvers, compared against how far the cloth moved.
-fn assert_same(a: &State, b: &State, rest: &TriMesh, tolerance: f64, what: &str) {
-    let moved = max_distance(&a.x[..rest.num_vertices()], rest.positions());
-    assert!(moved > 1e-3, "{what}: the cloth moved ({moved})");
-    let d = max_distance(&a.x, &b.x);
-    assert!(
-        d <= tolerance * moved,
-        "{what}: reused and fresh factors differ by {d:e} (moved {moved:e})"
-    );
-}
-
 #[test]
 fn a_reused_factor_gives_the_refactored_answer_with_fewer_factorisations() -> Result<(), Error> {
     let cells = 16;

@@ -25,13 +25,6 @@ fn pcg(preconditioner: Preconditioner) -> SolverKind {
     }
 }
 
-fn newton(solver: SolverKind) -> NewtonParams {
-    NewtonParams {
-        solver,
-        ..NewtonParams::default()
-    }
-}
-
 /// `steps` backward-Euler steps from rest; the state and the summed CG iterations.
 fn run(
     model: &mut Model,
@@ -48,16 +41,6 @@ fn run(
         cg += r.linear_iterations;
     }
     Ok((state, cg))
-}
-
-fn assert_same(a: &State, b: &State, rest: &TriMesh, tolerance: f64, what: &str) {
-    let moved = max_distance(&a.x[..rest.num_vertices()], rest.positions());
-    assert!(moved > 1e-3, "{what}: the cloth moved ({moved})");
-    let d = max_distance(&a.x, &b.x);
-    assert!(
-        d <= tolerance * moved,
-        "{what}: PCG and Cholesky differ by {d:e} (moved {moved:e})"
-    );
 }
 
 #[test]

@@ -8,7 +8,7 @@ use drape_energy::{
     Spring, SpringEnergy, StvkMembrane, lumped_masses,
 };
 use drape_forces::{Energy, Hand, Potential, ReducedAd, SparseReducedAd};
-use drape_integrate::{Components, Model, Pin, Pins};
+use drape_integrate::{Components, Model, NewtonParams, Pin, Pins, SolverKind, State};
 use drape_mesh::{Grid, TriMesh};
 use nalgebra::Vector3;
 
@@ -135,4 +135,24 @@ pub fn corner_pins(g: &Grid, n: usize, cells: usize) -> Result<Pins, Error> {
             },
         ],
     )?)
+}
+
+/// Newton's defaults with `solver`.
+pub fn newton(solver: SolverKind) -> NewtonParams {
+    NewtonParams {
+        solver,
+        ..NewtonParams::default()
+    }
+}
+
+/// Panics unless the two solvers' answers `a` and `b` are within `tolerance` of how far the cloth
+/// moved from `rest` (and it moved).
+pub fn assert_same(a: &State, b: &State, rest: &TriMesh, tolerance: f64, what: &str) {
+    let moved = max_distance(&a.x[..rest.num_vertices()], rest.positions());
+    assert!(moved > 1e-3, "{what}: the cloth moved ({moved})");
+    let d = max_distance(&a.x, &b.x);
+    assert!(
+        d <= tolerance * moved,
+        "{what}: the two solvers differ by {d:e} (moved {moved:e})"
+    );
 }
