@@ -8,7 +8,7 @@
 //! reused-cholesky, component-factor, scalar-factor, block-jacobi, jacobi); one solver per process
 //! gives its peak RSS. `DRAPE_BENCH_STIFF=1` runs the stiff cloth of issue 10's comparison with NVIDIA
 //! Warp instead (E = 2.6e7 Pa, h = 1 mm, 0.1 kg/m^2, no drag; the first step timed too, since Warp's
-//! figure is per step from rest). Plain harness: `cargo bench -p drape-integrate --bench iterative`.
+//! figure is per step from rest); `DRAPE_BENCH_TOL` sets Newton's relative force tolerance. Plain harness: `cargo bench -p drape-integrate --bench iterative`.
 
 mod common;
 
@@ -46,6 +46,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(6);
+    // DRAPE_BENCH_TOL: Newton's relative force tolerance (default NewtonParams's, 1e-8)
+    let tolerance: Option<f64> = std::env::var("DRAPE_BENCH_TOL")
+        .ok()
+        .and_then(|s| s.parse().ok());
     let names: Vec<String> = std::env::var("DRAPE_BENCH_SOLVERS")
         .map(|s| s.split(',').map(|n| n.trim().to_string()).collect())
         .unwrap_or_else(|_| {
@@ -68,10 +72,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut reference: Option<Vec<Vector3<f64>>> = None;
         for name in &names {
             let kind = solver(name).ok_or_else(|| format!("unknown solver {name}"))?;
+            let defaults = NewtonParams::default();
             let newton = NewtonParams {
                 projection: Projection::None,
                 solver: kind,
-                ..NewtonParams::default()
+                gradient_tolerance: tolerance.unwrap_or(defaults.gradient_tolerance),
+                ..defaults
             };
             let stiff = std::env::var("DRAPE_BENCH_STIFF").is_ok_and(|v| v == "1");
             let (mut model, mut state, mut be) = if stiff {
