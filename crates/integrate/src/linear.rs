@@ -75,8 +75,9 @@ pub enum SolverKind {
         forcing_max: f64,
     },
     /// [`SolverKind::Cholesky`] when the system's factor is predicted to fit in half of the memory
-    /// budget, else [`SolverKind::PCG`] (see `ReducedSystem::auto_pick`); chosen at the first solve and
-    /// reported in [`FactorInfo::auto`].
+    /// budget, else [`SolverKind::PCG`] (see `ReducedSystem::auto_pick`); chosen at the first solve, kept
+    /// for the model's life (through rebuilds of its system when a pin lets go) and reported in
+    /// [`FactorInfo::auto`].
     Auto {
         /// The memory budget in bytes; `None` for the memory the machine has available then.
         memory_budget: Option<f64>,
@@ -229,8 +230,9 @@ pub struct AutoInfo {
     pub kept: bool,
 }
 
-/// The entries of each column of the factor `symbolic` describes, diagonal included (supernodal
-/// padding counted, as the factor stores it).
+/// The entries of each column of the factor `symbolic` describes, diagonal included, below-diagonal
+/// rows as the supernode's structure lists them (supernodal relaxation counted; the dense upper
+/// triangle of each supernode's block, which faer also stores, is not).
 pub(crate) fn column_counts(symbolic: &SymbolicCholesky<u32>) -> Vec<u32> {
     match symbolic.raw() {
         SymbolicCholeskyRaw::Supernodal(s) => {
@@ -294,8 +296,9 @@ pub(crate) struct ReducedSystem {
     pre: Option<Built>,
     /// What [`SolverKind::Auto`] picked, once it has.
     auto: Option<(SolverKind, AutoInfo)>,
-    /// What [`SolverKind::Auto`] must pick (`Some(true)`: Cholesky), whatever the memory.
-    forced_auto: Option<bool>,
+    /// What [`SolverKind::Auto`] must pick (`true`: Cholesky), whatever the memory, and whether that
+    /// pick was kept from an earlier run.
+    forced_auto: Option<(bool, bool)>,
     /// The stored order (`fwd[stored] = natural`); `None` is the natural order.
     perm: Option<Permutation>,
     /// The lower triangle is stored (else the upper).
@@ -839,8 +842,8 @@ impl ReducedSystem {
 
     /// What [`SolverKind::Auto`] stands for on this system: Cholesky when its factor's predicted
     /// values (8 bytes an entry) take at most half of `budget` bytes (the other half left for the
-    /// Hessian, the matrix, faer's workspace and the rest of the run), else PCG with the scalar-factor
-    /// preconditioner. The prediction expands the node graph's factor under `ordering` (the analysis
+    /// Hessian, the matrix, faer's workspace and the rest of the run), else [`SolverKind::PCG`] (the
+    /// component-factor preconditioner). The prediction expands the node graph's factor under `ordering` (the analysis
     /// PCG would need anyway). Chosen once per system; `budget` `None` reads the machine's available
     /// memory ([`available_memory`]).
     pub fn auto_pick(
@@ -859,7 +862,7 @@ impl ReducedSystem {
         let predicted = s.predicted_full_entries();
         let picked_cholesky = self
             .forced_auto
-            .unwrap_or(8.0 * predicted <= budget_bytes / 2.0);
+            .map_or(8.0 * predicted <= budget_bytes / 2.0, |f| f.0);
         let kind = if picked_cholesky {
             // the scalar structure is not needed: free it before the full factor is allocated
             self.pre = None;
@@ -873,17 +876,22 @@ impl ReducedSystem {
                 predicted_factor_entries: predicted,
                 budget_bytes,
                 picked_cholesky,
-                kept: self.forced_auto.is_some(),
+                kept: self.forced_auto.is_some_and(|f| f.1),
             },
         ));
         Ok(kind)
     }
 
     /// Makes [`SolverKind::Auto`] pick Cholesky (`true`) or PCG from now on, forgetting an earlier
-    /// pick.
-    pub fn force_auto(&mut self, cholesky: bool) {
-        self.forced_auto = Some(cholesky);
+    /// pick; `kept` marks a pick kept from an earlier run (reported in [`AutoInfo::kept`]).
+    pub fn force_auto(&mut self, cholesky: bool, kept: bool) {
+        self.forced_auto = Some((cholesky, kept));
         self.auto = None;
+    }
+
+    /// What [`SolverKind::Auto`] picked on this system (`true`: Cholesky), once it has.
+    pub fn auto_picked(&self) -> Option<bool> {
+        self.auto.map(|a| a.1.picked_cholesky)
     }
 
     /// Solves `A x = b` (natural order, `x` into `b`) by CG from `x = 0` preconditioned by
@@ -1155,8 +1163,9 @@ fn factor_par() -> Par {
 }
 
 /// The memory this machine has available, in bytes: the environment variable `DRAPE_MEMORY_AVAILABLE`
-/// (GB, 1e9 bytes) if it is set to a positive number, else `MemAvailable` of `/proc/meminfo`, else 4 GiB
-/// (where that file does not exist).
+/// (GB, 1e9 bytes) if it is set to a positive number, else `MemAvailable` of `/proc/meminfo` (4 GiB
+/// where that file does not exist), or less where a cgroup limit (`memory.max` less `memory.current`,
+/// or cgroup v1's `memory.limit_in_bytes` less its usage) leaves less.
 pub fn available_memory() -> f64 {
     if let Some(gb) = std::env::var("DRAPE_MEMORY_AVAILABLE")
         .ok()
@@ -1165,14 +1174,26 @@ pub fn available_memory() -> f64 {
     {
         return gb * 1e9;
     }
-    std::fs::read_to_string("/proc/meminfo")
+    let machine = std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|m| {
             m.lines()
                 .find(|l| l.starts_with("MemAvailable:"))
                 .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
         })
-        .map_or(4.0 * (1u64 << 30) as f64, |kib| kib * 1024.0)
+        .map_or(4.0 * (1u64 << 30) as f64, |kib| kib * 1024.0);
+    // in a container or a CI job the limit is the cgroup's, not the host's
+    let read = |p: &str| -> Option<f64> { std::fs::read_to_string(p).ok()?.trim().parse().ok() };
+    let cgroup = read("/sys/fs/cgroup/memory.max")
+        .map(|max| max - read("/sys/fs/cgroup/memory.current").unwrap_or(0.0))
+        .or_else(|| {
+            read("/sys/fs/cgroup/memory/memory.limit_in_bytes")
+                .map(|max| max - read("/sys/fs/cgroup/memory/memory.usage_in_bytes").unwrap_or(0.0))
+        });
+    match cgroup {
+        Some(c) if c > 0.0 => machine.min(c),
+        _ => machine,
+    }
 }
 
 /// `y = A x` from one stored triangle of the symmetric `A` (either one: an entry off the diagonal

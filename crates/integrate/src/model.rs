@@ -62,6 +62,8 @@ pub struct Model {
     system: Option<ReducedSystem>,
     /// `SolverKind::Auto`'s choice, fixed by the caller (`Some(true)`: Cholesky).
     auto_choice: Option<bool>,
+    /// `SolverKind::Auto`'s own first choice, kept when the reduced system is rebuilt (a pin let go).
+    auto_made: Option<bool>,
     steps: usize,
     pub(crate) monitor: Option<Monitor>,
 }
@@ -130,6 +132,7 @@ impl Model {
             pins: Pins::none(n),
             system: None,
             auto_choice: None,
+            auto_made: None,
             steps: 0,
             monitor: None,
         };
@@ -285,7 +288,7 @@ impl Model {
         let restarted = self.pins.restarted();
         if restarted.free_dofs() != self.pins.free_dofs() {
             // a pin released during the last run holds again: the free set changed
-            self.system = None;
+            self.drop_system();
         }
         self.pins = restarted;
     }
@@ -313,6 +316,15 @@ impl Model {
         self.system.as_ref().and_then(|s| s.info())
     }
 
+    /// Drops the reduced system (the free set changed; the next implicit step rebuilds it). What
+    /// [`crate::SolverKind::Auto`] picked survives: it is chosen once per model.
+    fn drop_system(&mut self) {
+        if let Some(picked) = self.system.as_ref().and_then(ReducedSystem::auto_picked) {
+            self.auto_made = Some(picked);
+        }
+        self.system = None;
+    }
+
     /// Fixes what [`crate::SolverKind::Auto`] picks on this model (`true`: Cholesky, `false`: PCG),
     /// whatever the memory: a resumed run keeps the choice of the run it continues (the memory
     /// available may differ), so that it repeats it bit for bit. The prediction is still made and
@@ -320,7 +332,7 @@ impl Model {
     pub fn set_auto_choice(&mut self, cholesky: bool) {
         self.auto_choice = Some(cholesky);
         if let Some(s) = self.system.as_mut() {
-            s.force_auto(cholesky);
+            s.force_auto(cholesky, true);
         }
     }
 
@@ -408,7 +420,7 @@ impl Model {
         self.check_state(state)?;
         state.check_finite(Some(self.steps))?;
         if self.pins.release_due(state.t, dt) {
-            self.system = None;
+            self.drop_system();
         }
         self.pins.ensure_anchors(&state.x, state.t)?;
         Ok(self.steps)
@@ -471,7 +483,9 @@ impl Model {
         if self.system.is_none() {
             let mut system = ReducedSystem::new(self.potential.pattern(), &self.pins);
             if let Some(c) = self.auto_choice {
-                system.force_auto(c);
+                system.force_auto(c, true);
+            } else if let Some(c) = self.auto_made {
+                system.force_auto(c, false);
             }
             self.system = Some(system);
         }

@@ -1,6 +1,6 @@
 //! One linear solve of an implicit step, `A dx = b` on the free DOFs: the solver's choice, the reuse of
 //! a held factor, and regularise-and-retry. Newton's iterations and Baraff-Witkin's single solve both
-//! come here, so the three solvers ([`SolverKind`]) behave the same in every integrator.
+//! come here, so the solvers ([`SolverKind`]) behave the same in every integrator.
 //!
 //! **Regularise and retry.** A non-positive pivot (or negative curvature met by CG) means `A` is not
 //! positive definite: the solve is retried on `A + mu diag(max(|A_jj|, 1e-3 mean|A_jj|))`, `mu` from
@@ -29,7 +29,7 @@ pub(crate) struct SolveParams {
     pub max_regularizations: usize,
     /// The first relative shift after a failed factorisation.
     pub mu_start: f64,
-    /// The relative residual a reused factor's CG must reach (ignored by the other solvers).
+    /// The relative residual the CG of a reused factor or of PCG must reach (ignored by the others).
     pub forcing: f64,
     /// Who is solving, for errors (`"newton"`, `"baraff-witkin"`).
     pub caller: &'static str,
@@ -178,8 +178,9 @@ pub(crate) fn solve(
                             reason: format!(
                                 "{} iteration {}: CG preconditioned by {} reached the relative residual \
                                  {residual:.3e} after {iterations} iterations, not the {:.3e} asked: raise \
-                                 pcg_max_iterations, use preconditioner = \"scalar-factor\", a smaller time \
-                                 step, or solver = \"cholesky\" if its factor fits",
+                                 pcg_max_iterations (with solver = \"pcg\"), use preconditioner = \
+                                 \"component-factor\" if it is another, a smaller time step, or solver = \
+                                 \"cholesky\" if its factor fits",
                                 params.caller,
                                 params.iteration,
                                 preconditioner.name(),
@@ -250,7 +251,8 @@ pub(crate) fn forcing_term(
             eta
         }
     };
-    eta.max(floor).min(eta_max)
+    // no relative residual below 1e-12 is reachable in double precision on these systems
+    eta.max(floor).max(1e-12).min(eta_max)
 }
 
 #[cfg(test)]

@@ -301,3 +301,60 @@ fn factors_and_steps_are_the_same_bits_on_any_number_of_threads() -> Result<(), 
     }
     Ok(())
 }
+
+#[test]
+fn auto_chooses_once_per_model_even_when_a_pin_lets_go() -> Result<(), Error> {
+    let cells = 24;
+    let (g, mesh) = grid(cells, 1.0, Plane::XY);
+    let n = mesh.num_vertices();
+    // a whole edge pinned; all but its corners let go during the second step: the free set grows
+    let edge: Vec<u32> = (0..=cells).map(|i| g.vertex(i, cells)).collect();
+    let corners = [g.vertex(0, cells), g.vertex(cells, cells)];
+    // auto's prediction for a model held by `pins`
+    let predict = |pins: Pins| -> Result<f64, Error> {
+        let mut model = hinge_model(&mesh, pins)?;
+        let mut state = model.state(mesh.positions().to_vec())?;
+        BackwardEuler::new(newton(SolverKind::Auto {
+            memory_budget: Some(1e15),
+        }))
+        .step(&mut model, &mut state, DT)?;
+        Ok(model
+            .factor_info()
+            .and_then(|i| i.auto)
+            .ok_or("auto reported")?
+            .predicted_factor_entries)
+    };
+    let before = predict(Pins::fixed(n, &edge)?)?;
+    let after = predict(Pins::fixed(n, &corners)?)?;
+    assert!(after > 1.01 * before, "{after} against {before}");
+    // a budget between the two: Cholesky fits the first system, not the one after the release
+    let budget = 16.0 * 0.5 * (before + after);
+    let release = edge
+        .iter()
+        .map(|v| (!corners.contains(v)).then_some(1.5 * DT))
+        .collect();
+    let mut model = hinge_model(&mesh, Pins::fixed(n, &edge)?.with_release_times(release)?)?;
+    let mut state = model.state(mesh.positions().to_vec())?;
+    let mut be = BackwardEuler::new(newton(SolverKind::Auto {
+        memory_budget: Some(budget),
+    }));
+    for k in 0..4 {
+        let r = be.step(&mut model, &mut state, DT)?;
+        assert!(r.converged, "step {k}");
+        let info = model.factor_info().ok_or("reported")?;
+        let auto = info.auto.ok_or("auto reported")?;
+        assert!(
+            auto.picked_cholesky && !auto.kept && r.linear_iterations == 0,
+            "step {k}: {auto:?}"
+        );
+        if k >= 2 {
+            // the system after the release, its own prediction over the budget's half
+            assert_eq!(info.dim, 3 * (n - 2), "step {k}");
+            assert!(
+                8.0 * auto.predicted_factor_entries > budget / 2.0,
+                "step {k}: {auto:?}"
+            );
+        }
+    }
+    Ok(())
+}
