@@ -152,7 +152,7 @@ fn resumed_equals_uninterrupted(kind: &str) {
     // (docs/cli.md).
     let (n, m) = (
         22,
-        if kind == "backward-euler-reused" {
+        if kind == "backward-euler-reused" || kind.ends_with("pcg") {
             8
         } else {
             9
@@ -237,9 +237,9 @@ fn resumed_equals_uninterrupted(kind: &str) {
             sw["newton"]
         );
     } else if kind.ends_with("pcg") {
-        // CG ran, preconditioned by a factor built at every Newton iteration
+        // CG ran, on component factors rebuilt only when a held one no longer serves
         assert!(
-            count("cg_iterations") > 0 && count("factorizations") >= count("iterations_total"),
+            count("cg_iterations") > 0 && count("factorizations") > 0,
             "{:#}",
             sw["newton"]
         );

@@ -22,17 +22,25 @@ use drape_integrate::{
 use drape_mesh::Diagonal;
 use nalgebra::Vector3;
 
-fn solver(name: &str) -> Option<SolverKind> {
+/// The solver of a row; `reuse` is the `component-factor-reuse` row's bound.
+fn solver(name: &str, reuse: usize) -> Option<SolverKind> {
     match name {
         "cholesky" => Some(SolverKind::Cholesky),
         "reused-cholesky" => Some(SolverKind::REUSED_CHOLESKY),
         "auto" => Some(SolverKind::Auto {
             memory_budget: None,
         }),
+        "component-factor-reuse" => Some(SolverKind::Pcg {
+            preconditioner: Preconditioner::ComponentFactor,
+            max_iterations: 20_000,
+            forcing_max: 0.1,
+            reuse_iterations: reuse,
+        }),
         p => Preconditioner::from_name(p).map(|preconditioner| SolverKind::Pcg {
             preconditioner,
             max_iterations: 20_000,
             forcing_max: 0.1,
+            reuse_iterations: 0,
         }),
     }
 }
@@ -50,6 +58,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tolerance: Option<f64> = std::env::var("DRAPE_BENCH_TOL")
         .ok()
         .and_then(|s| s.parse().ok());
+    // DRAPE_BENCH_REUSE: the component-factor-reuse row's CG bound on a held factor (default 12)
+    let reuse: usize = std::env::var("DRAPE_BENCH_REUSE")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(12);
     let names: Vec<String> = std::env::var("DRAPE_BENCH_SOLVERS")
         .map(|s| s.split(',').map(|n| n.trim().to_string()).collect())
         .unwrap_or_else(|_| {
@@ -71,7 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for &cells in &sizes {
         let mut reference: Option<Vec<Vector3<f64>>> = None;
         for name in &names {
-            let kind = solver(name).ok_or_else(|| format!("unknown solver {name}"))?;
+            let kind = solver(name, reuse).ok_or_else(|| format!("unknown solver {name}"))?;
             let defaults = NewtonParams::default();
             let newton = NewtonParams {
                 projection: Projection::None,

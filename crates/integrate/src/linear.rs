@@ -59,13 +59,16 @@ pub enum SolverKind {
         forcing_max: f64,
     },
     /// Inexact Newton by preconditioned conjugate gradients that never factors the system: the path
-    /// for meshes whose factor does not fit (docs/integrators.md, "The iterative path"). Each Newton
-    /// iteration builds `preconditioner` from its matrix and runs CG from zero to the relative residual
+    /// for meshes whose factor does not fit (docs/integrators.md, "The iterative path"). A Newton
+    /// iteration builds `preconditioner` from its matrix (or reuses one held) and runs CG from zero to
+    /// the relative residual
     /// of an Eisenstat-Walker forcing term (`1e-10` for a single solve per step: Baraff-Witkin, a linear
     /// analysis). Negative curvature, or a preconditioner that cannot be built on an indefinite matrix,
     /// regularises and retries as a failed factorisation does; reaching `max_iterations` first is an
-    /// error naming the step, the iteration and the residual reached, never an accepted step. Nothing
-    /// carries over between iterations, so a resumed run repeats the uninterrupted one bit for bit.
+    /// error naming the step, the iteration and the residual reached, never an accepted step. A
+    /// factoring preconditioner is kept across iterations and steps while CG needs at most
+    /// `reuse_iterations` on it (as [`SolverKind::ReusedCholesky`] keeps its factor), and dropped
+    /// with [`crate::Model::drop_factor`], which `drape run` calls at every frame.
     Pcg {
         /// What CG is preconditioned with.
         preconditioner: Preconditioner,
@@ -73,6 +76,10 @@ pub enum SolverKind {
         max_iterations: usize,
         /// The largest forcing term `eta_max` (`0 < eta_max < 1`).
         forcing_max: f64,
+        /// CG iterations allowed on the preconditioner factor of an earlier iteration or step before
+        /// it is rebuilt (deterministic; 0 rebuilds it at every Newton iteration). Factoring
+        /// preconditioners only; a held factor is dropped with [`crate::Model::drop_factor`].
+        reuse_iterations: usize,
     },
     /// [`SolverKind::Cholesky`] when the system's factor is predicted to fit in half of the memory
     /// budget, else [`SolverKind::PCG`] (see `ReducedSystem::auto_pick`); chosen at the first solve, kept
@@ -86,11 +93,12 @@ pub enum SolverKind {
 
 impl SolverKind {
     /// [`SolverKind::Pcg`]'s defaults: the component-factor preconditioner, 1000 CG iterations, `eta_max =
-    /// 0.1`.
+    /// 0.1`, a held factor reused while CG needs at most 12 iterations on it.
     pub const PCG: SolverKind = SolverKind::Pcg {
         preconditioner: Preconditioner::ComponentFactor,
         max_iterations: 1000,
         forcing_max: 0.1,
+        reuse_iterations: 12,
     };
 
     /// [`SolverKind::ReusedCholesky`]'s defaults: 12 CG iterations, `eta_max = 0.1`.
@@ -907,8 +915,42 @@ impl ReducedSystem {
         ordering: Ordering,
         tolerance: f64,
         max_iterations: usize,
-    ) -> Result<(Pcg, bool, Duration), IntegrateError> {
+        reuse: usize,
+    ) -> Result<PcgSolve, IntegrateError> {
         self.restore_natural();
+        let mut wasted = 0;
+        if reuse > 0
+            && let Some(Built::ScalarFactor(s)) = &self.pre
+            && s.held()
+            && s.per_component() == (preconditioner == Preconditioner::ComponentFactor)
+        {
+            // a factor of an earlier matrix: CG on it first, given up as soon as it would need more
+            // than `reuse` iterations
+            let rhs = b.to_vec();
+            let mut pre = self.pre.take().expect("matched above");
+            let outcome = self.pcg_stored(
+                b,
+                &mut |r: &[f64], z: &mut [f64], _: &mut Option<Cholesky>| pre.apply(r, z),
+                tolerance,
+                reuse,
+                true,
+            );
+            self.pre = Some(pre);
+            match outcome {
+                Pcg::Converged(_) => {
+                    return Ok(PcgSolve {
+                        outcome,
+                        factored: false,
+                        setup: Duration::ZERO,
+                        wasted: 0,
+                    });
+                }
+                Pcg::NegativeCurvature(it) | Pcg::NotConverged { iterations: it, .. } => {
+                    wasted = it;
+                    b.copy_from_slice(&rhs);
+                }
+            }
+        }
         let t = Instant::now();
         let mut factored = false;
         let ok = match preconditioner {
@@ -940,7 +982,12 @@ impl ReducedSystem {
         };
         let setup = t.elapsed();
         if !ok {
-            return Ok((Pcg::NegativeCurvature(0), factored, setup));
+            return Ok(PcgSolve {
+                outcome: Pcg::NegativeCurvature(0),
+                factored,
+                setup,
+                wasted,
+            });
         }
         let mut pre = self.pre.take().expect("built above");
         let outcome = self.pcg_stored(
@@ -951,7 +998,12 @@ impl ReducedSystem {
             false,
         );
         self.pre = Some(pre);
-        Ok((outcome, factored, setup))
+        Ok(PcgSolve {
+            outcome,
+            factored,
+            setup,
+            wasted,
+        })
     }
 
     /// Solves `A x = b` by Jacobi-preconditioned CG from `x = 0`, writing `x` into `b`. Returns
@@ -1019,6 +1071,9 @@ impl ReducedSystem {
     pub fn drop_factor(&mut self) {
         if let Some(c) = self.cholesky.as_mut() {
             c.factored = false;
+        }
+        if let Some(Built::ScalarFactor(s)) = self.pre.as_mut() {
+            s.drop_held();
         }
     }
 
@@ -1137,6 +1192,18 @@ impl ReducedSystem {
 
 /// `precond(r, z, factor)` writes `z = M^-1 r`, reading the held factor if it uses one.
 type PrecondFn<'a> = dyn FnMut(&[f64], &mut [f64], &mut Option<Cholesky>) + 'a;
+
+/// What [`ReducedSystem::solve_pcg`] did.
+pub(crate) struct PcgSolve {
+    /// The last CG run's outcome.
+    pub outcome: Pcg,
+    /// Whether a preconditioner factor was built.
+    pub factored: bool,
+    /// The time building the preconditioner.
+    pub setup: Duration,
+    /// CG iterations of a held factor's attempt that gave up.
+    pub wasted: usize,
+}
 
 /// How a preconditioned CG solve ended.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -132,6 +132,8 @@ pub(crate) struct ScalarFactor {
     missing: Vec<Vec<u32>>,
     /// Per column: its factor's values while another column's is in `p` (`ComponentFactor`).
     factors: Vec<Vec<f64>>,
+    /// A whole factor is held (the last [`ScalarFactor::factor`] succeeded, and no drop since).
+    held: bool,
     /// Per column: the factorisation's (and solve's) scratch, the matrix `P_c` in `p`'s stored
     /// order, and a right-hand side in that order.
     scratch: Vec<MemBuffer>,
@@ -251,6 +253,7 @@ impl ScalarFactor {
             } else {
                 Vec::new()
             },
+            held: false,
             scratch: Vec::new(),
             values: Vec::new(),
             work: Vec::new(),
@@ -265,6 +268,16 @@ impl ScalarFactor {
         self.per_component
     }
 
+    /// Whether a whole factor (of some earlier matrix) is held.
+    pub fn held(&self) -> bool {
+        self.held
+    }
+
+    /// Forgets the held factor (its buffers stay): the next solve builds afresh.
+    pub fn drop_held(&mut self) {
+        self.held = false;
+    }
+
     /// Fills `P` (each `P_c`) from `A`'s values (natural order) and factors it; `Ok(false)` when it is
     /// not positive definite (so neither is `A`). The three `P_c` are factored side by side on rayon's
     /// pool, each on one thread: each factor is the same bits on any number of threads.
@@ -275,7 +288,8 @@ impl ScalarFactor {
                 self.p_natural[p as usize] += w * a_values[a as usize];
             }
             self.p.fill(&self.p_natural, &self.zeros, 0.0, &[]);
-            return self.p.factor(ordering);
+            self.held = self.p.factor(ordering)?;
+            return Ok(self.held);
         }
         self.p.analyse(ordering)?;
         let len = self.p.factor_len();
@@ -313,7 +327,8 @@ impl ScalarFactor {
             .zip(self.values.par_iter())
             .map(|((l, mem), values)| p.factor_values_into(values, l, mem))
             .collect::<Vec<bool>>();
-        Ok(ok.iter().all(|&ok| ok))
+        self.held = ok.iter().all(|&ok| ok);
+        Ok(self.held)
     }
 
     /// `z = sum_c S_c P^-1 S_c^T r` (each column by its own `P_c^-1` per component).

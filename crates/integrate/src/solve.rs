@@ -142,16 +142,25 @@ pub(crate) fn solve(
             SolverKind::Pcg {
                 preconditioner,
                 max_iterations,
+                reuse_iterations,
                 ..
             } => {
                 let t = Instant::now();
-                let (outcome, factored, setup) = system.solve_pcg(
+                let crate::linear::PcgSolve {
+                    outcome,
+                    factored,
+                    setup,
+                    wasted,
+                } = system.solve_pcg(
                     x,
                     preconditioner,
                     params.ordering,
                     params.forcing,
                     max_iterations,
+                    // a regularised retry builds afresh from its shifted matrix
+                    if tries == 0 { reuse_iterations } else { 0 },
                 )?;
+                out.linear_iterations += wasted;
                 out.factorizations += usize::from(factored);
                 timings.factorization += setup;
                 timings.solve += t.elapsed().saturating_sub(setup);

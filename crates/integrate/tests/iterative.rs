@@ -22,6 +22,7 @@ fn pcg(preconditioner: Preconditioner) -> SolverKind {
         preconditioner,
         max_iterations: 5000,
         forcing_max: 0.1,
+        reuse_iterations: 0,
     }
 }
 
@@ -177,6 +178,7 @@ fn a_cg_out_of_iterations_is_an_error_naming_step_and_iteration() -> Result<(), 
         preconditioner: Preconditioner::Jacobi,
         max_iterations: 2,
         forcing_max: 1e-3,
+        reuse_iterations: 0,
     }));
     let e = be.step(&mut model, &mut state, DT).unwrap_err();
     let text = e.to_string();
@@ -242,11 +244,13 @@ fn impossible_pcg_parameters_are_refused() {
             preconditioner: Preconditioner::ScalarFactor,
             max_iterations: 0,
             forcing_max: 0.1,
+            reuse_iterations: 0,
         },
         SolverKind::Pcg {
             preconditioner: Preconditioner::ScalarFactor,
             max_iterations: 10,
             forcing_max: 1.0,
+            reuse_iterations: 0,
         },
         SolverKind::Auto {
             memory_budget: Some(-1.0),
@@ -356,5 +360,36 @@ fn auto_chooses_once_per_model_even_when_a_pin_lets_go() -> Result<(), Error> {
             );
         }
     }
+    Ok(())
+}
+
+#[test]
+fn a_held_component_factor_is_reused_across_steps_and_dropped_on_request() -> Result<(), Error> {
+    let cells = 16;
+    let (g, mesh) = grid(cells, 1.0, Plane::XY);
+    let n = mesh.num_vertices();
+    let steps = 20;
+    let mut fresh = hinge_model(&mesh, corner_pins(&g, n, cells)?)?;
+    let (want, _) = run(&mut fresh, &mesh, newton(SolverKind::Cholesky), steps)?;
+    let mut model = hinge_model(&mesh, corner_pins(&g, n, cells)?)?;
+    let mut state = model.state(mesh.positions().to_vec())?;
+    let mut be = BackwardEuler::new(newton(SolverKind::PCG));
+    let (mut newton_its, mut factorizations) = (0, 0);
+    for k in 0..steps {
+        let r = be.step(&mut model, &mut state, DT)?;
+        assert!(r.converged, "step {k}");
+        newton_its += r.newton_iterations;
+        factorizations += r.factorizations;
+    }
+    // without reuse there is one build per Newton iteration (or more, with regularised retries)
+    assert!(
+        factorizations < newton_its,
+        "{factorizations} preconditioner builds for {newton_its} Newton iterations"
+    );
+    assert_same(&want, &state, &mesh, 1e-5, "reused component factor");
+    // dropped: the next step builds one
+    model.drop_factor();
+    let r = be.step(&mut model, &mut state, DT)?;
+    assert!(r.factorizations >= 1, "{r:?}");
     Ok(())
 }

@@ -611,6 +611,7 @@ pub fn newton_params(
                     preconditioner,
                     max_iterations,
                     forcing_max,
+                    reuse_iterations,
                 } = drape_integrate::SolverKind::PCG
                 else {
                     unreachable!("SolverKind::PCG is a Pcg")
@@ -619,6 +620,7 @@ pub fn newton_params(
                     preconditioner: spec.preconditioner.unwrap_or(preconditioner),
                     max_iterations: spec.pcg_max_iterations.unwrap_or(max_iterations),
                     forcing_max,
+                    reuse_iterations: spec.pcg_reuse_iterations.unwrap_or(reuse_iterations),
                 }
             }
             LinearSolverSpec::Auto => drape_integrate::SolverKind::Auto {

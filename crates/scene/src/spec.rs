@@ -333,6 +333,8 @@ pub struct NewtonSpec {
     pub preconditioner: Option<drape_integrate::Preconditioner>,
     /// `solver = "pcg"`'s CG iteration limit per solve.
     pub pcg_max_iterations: Option<usize>,
+    /// `solver = "pcg"`'s CG iterations on a held preconditioner factor before it is rebuilt.
+    pub pcg_reuse_iterations: Option<usize>,
     /// `solver = "auto"`'s memory budget (GB, 1e9 bytes).
     pub memory_budget: Option<f64>,
 }
@@ -1473,6 +1475,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
         "ordering",
         "preconditioner",
         "pcg_max_iterations",
+        "pcg_reuse_iterations",
         "memory_budget",
     ];
     let mut keys: Vec<&str> = vec!["kind"];
@@ -1577,6 +1580,7 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
             })
             .transpose()?,
         pcg_max_iterations: count(t, "pcg_max_iterations", 1, 10_000_000)?,
+        pcg_reuse_iterations: count(t, "pcg_reuse_iterations", 0, 10_000_000)?,
         memory_budget: check(
             t,
             "memory_budget",
@@ -1624,6 +1628,12 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
             "pcg_max_iterations limits solver = \"pcg\"'s CG: add solver = \"pcg\", or remove it",
         ),
         (
+            "pcg_reuse_iterations",
+            LinearSolverSpec::Pcg,
+            "pcg_reuse_iterations bounds solver = \"pcg\"'s CG on a held preconditioner factor: add \
+             solver = \"pcg\", or remove it",
+        ),
+        (
             "memory_budget",
             LinearSolverSpec::Auto,
             "memory_budget is what solver = \"auto\" weighs the Cholesky factor against: add solver = \
@@ -1636,6 +1646,14 @@ fn parse_solve(t: &Table<'_, '_>) -> Result<SolveSpec, SceneError> {
     }
     let unfactored_pcg =
         solver == LinearSolverSpec::Pcg && newton.preconditioner.is_some_and(|p| !p.factors());
+    if newton.pcg_reuse_iterations.is_some() && unfactored_pcg {
+        return Err(t.conflict(
+            "pcg_reuse_iterations",
+            "preconditioner",
+            "pcg_reuse_iterations bounds CG on a held preconditioner factor, and this preconditioner \
+             factors nothing: remove pcg_reuse_iterations, or use preconditioner = \"component-factor\"",
+        ));
+    }
     if newton.ordering.is_some() && unfactored_pcg {
         return Err(t.conflict(
             "ordering",

@@ -767,6 +767,8 @@ fn the_iterative_solvers_are_read_and_their_keys_need_their_solver() {
             preconditioner: Preconditioner::BlockJacobi,
             max_iterations: 50,
             forcing_max: 0.1,
+            // the default, which a preconditioner that factors nothing ignores
+            reuse_iterations: 12,
         }
     );
     assert_eq!(
@@ -781,6 +783,18 @@ fn the_iterative_solvers_are_read_and_their_keys_need_their_solver() {
             memory_budget: None
         }
     );
+    let SolverKind::Pcg {
+        reuse_iterations, ..
+    } = params("solver = \"pcg\"\npcg_reuse_iterations = 0\n").solver
+    else {
+        panic!("pcg")
+    };
+    assert_eq!(reuse_iterations, 0);
+    let text =
+        with("solver = \"pcg\"\npreconditioner = \"block-jacobi\"\npcg_reuse_iterations = 4\n");
+    let e = fail(&text);
+    assert!(matches!(e.kind(), SceneErrorKind::Conflict { .. }), "{e}");
+    assert_eq!(e.line(), Some(line_of(&text, "pcg_reuse_iterations")));
     // a factoring preconditioner takes an ordering; one that factors nothing does not
     params("solver = \"pcg\"\nordering = \"metis\"\n");
     let text = with("solver = \"pcg\"\npreconditioner = \"jacobi\"\nordering = \"metis\"\n");
