@@ -179,10 +179,7 @@ impl SolverKind {
     pub fn factors(&self) -> bool {
         match self {
             SolverKind::ConjugateGradient { .. } => false,
-            SolverKind::Pcg { preconditioner, .. } => matches!(
-                preconditioner,
-                Preconditioner::ScalarFactor | Preconditioner::ComponentFactor
-            ),
+            SolverKind::Pcg { preconditioner, .. } => preconditioner.factors(),
             _ => true,
         }
     }
@@ -363,13 +360,26 @@ impl ReducedSystem {
             }
             col_ptr.push(row_idx.len() as u32);
         }
-        let values = vec![0.0; row_idx.len()];
-        // upper triangle, rows ascending: the diagonal is last
-        let diag_pos = col_ptr[1..].iter().map(|&e| e - 1).collect();
+        debug_assert_eq!(col_ptr.len(), dim + 1);
         let node = dofs.iter().map(|&d| d / 3).collect();
         let comp = dofs.iter().map(|&d| (d % 3) as u8).collect();
+        Self::with_pattern(col_ptr, row_idx, src, node, comp, 1)
+    }
+
+    /// The system of an upper-CSC pattern in the natural order (rows ascending, so the diagonal last),
+    /// `src` the value each entry copies, `node` and `comp` per unknown.
+    fn with_pattern(
+        col_ptr: Vec<u32>,
+        row_idx: Vec<u32>,
+        src: Vec<u32>,
+        node: Vec<u32>,
+        comp: Vec<u8>,
+        rhs_columns: usize,
+    ) -> ReducedSystem {
+        let values = vec![0.0; row_idx.len()];
+        let diag_pos = col_ptr[1..].iter().map(|&e| e - 1).collect();
         ReducedSystem {
-            dim,
+            dim: col_ptr.len() - 1,
             col_ptr,
             row_idx,
             src,
@@ -377,7 +387,7 @@ impl ReducedSystem {
             diag_pos,
             node,
             comp,
-            rhs_columns: 1,
+            rhs_columns,
             pre: None,
             auto: None,
             forced_auto: None,
@@ -399,28 +409,15 @@ impl ReducedSystem {
         rhs_columns: usize,
     ) -> ReducedSystem {
         let dim = col_ptr.len() - 1;
-        let nnz = row_idx.len();
-        let diag_pos = col_ptr[1..].iter().map(|&e| e - 1).collect();
-        ReducedSystem {
-            dim,
+        let src = (0..row_idx.len() as u32).collect();
+        Self::with_pattern(
             col_ptr,
             row_idx,
-            src: (0..nnz as u32).collect(),
-            values: vec![0.0; nnz],
-            diag_pos,
-            node: (0..dim as u32).collect(),
-            comp: vec![0; dim],
+            src,
+            (0..dim as u32).collect(),
+            vec![0; dim],
             rhs_columns,
-            pre: None,
-            auto: None,
-            forced_auto: None,
-            perm: None,
-            lower: false,
-            cholesky: None,
-            info: None,
-            work: Vec::new(),
-            cg: CgBuffers::default(),
-        }
+        )
     }
 
     /// The number of unknowns (the free DOFs).
@@ -806,12 +803,12 @@ impl ReducedSystem {
         self.work = w;
     }
 
-    /// Exchanges the factor's values with `other` (a factor of the same analysis, a buffer of its
-    /// size to factor into, or empty), marking the held factor valid when a whole one came in.
-    pub(crate) fn swap_factor(&mut self, other: &mut Vec<f64>) {
-        let chol = self.cholesky.as_mut().expect("analysed before a swap");
-        std::mem::swap(&mut chol.l_values, other);
-        chol.factored = chol.l_values.len() == chol.symbolic.len_val();
+    /// Frees the factor's values (the analysis stays; the factor is no longer held): for systems
+    /// whose factors live in buffers of their own ([`ReducedSystem::factor_values_into`]).
+    pub(crate) fn release_factor_values(&mut self) {
+        let chol = self.cholesky.as_mut().expect("analysed before a release");
+        chol.l_values = Vec::new();
+        chol.factored = false;
     }
 
     /// The entries of the factor the last analysis describes (0 before one).
@@ -915,42 +912,8 @@ impl ReducedSystem {
         ordering: Ordering,
         tolerance: f64,
         max_iterations: usize,
-        reuse: usize,
-    ) -> Result<PcgSolve, IntegrateError> {
+    ) -> Result<(Pcg, bool, Duration), IntegrateError> {
         self.restore_natural();
-        let mut wasted = 0;
-        if reuse > 0
-            && let Some(Built::ScalarFactor(s)) = &self.pre
-            && s.held()
-            && s.per_component() == (preconditioner == Preconditioner::ComponentFactor)
-        {
-            // a factor of an earlier matrix: CG on it first, given up as soon as it would need more
-            // than `reuse` iterations
-            let rhs = b.to_vec();
-            let mut pre = self.pre.take().expect("matched above");
-            let outcome = self.pcg_stored(
-                b,
-                &mut |r: &[f64], z: &mut [f64], _: &mut Option<Cholesky>| pre.apply(r, z),
-                tolerance,
-                reuse,
-                true,
-            );
-            self.pre = Some(pre);
-            match outcome {
-                Pcg::Converged(_) => {
-                    return Ok(PcgSolve {
-                        outcome,
-                        factored: false,
-                        setup: Duration::ZERO,
-                        wasted: 0,
-                    });
-                }
-                Pcg::NegativeCurvature(it) | Pcg::NotConverged { iterations: it, .. } => {
-                    wasted = it;
-                    b.copy_from_slice(&rhs);
-                }
-            }
-        }
         let t = Instant::now();
         let mut factored = false;
         let ok = match preconditioner {
@@ -982,12 +945,7 @@ impl ReducedSystem {
         };
         let setup = t.elapsed();
         if !ok {
-            return Ok(PcgSolve {
-                outcome: Pcg::NegativeCurvature(0),
-                factored,
-                setup,
-                wasted,
-            });
+            return Ok((Pcg::NegativeCurvature(0), factored, setup));
         }
         let mut pre = self.pre.take().expect("built above");
         let outcome = self.pcg_stored(
@@ -998,12 +956,33 @@ impl ReducedSystem {
             false,
         );
         self.pre = Some(pre);
-        Ok(PcgSolve {
-            outcome,
-            factored,
-            setup,
-            wasted,
-        })
+        Ok((outcome, factored, setup))
+    }
+
+    /// Whether a whole factor of `preconditioner`'s kind (of some earlier matrix) is held.
+    pub fn holds_preconditioner(&self, preconditioner: Preconditioner) -> bool {
+        matches!(&self.pre, Some(Built::ScalarFactor(s))
+            if s.held() && s.per_component() == (preconditioner == Preconditioner::ComponentFactor))
+    }
+
+    /// [`ReducedSystem::solve_pcg_factor`] for PCG's held preconditioner factor (natural order, `x`
+    /// into `b`, the last iterate whatever the outcome), given up as soon as CG would need more than
+    /// `max_iterations`.
+    pub fn solve_pcg_held(&mut self, b: &mut [f64], tolerance: f64, max_iterations: usize) -> Pcg {
+        debug_assert!(
+            self.perm.is_none() && !self.lower,
+            "PCG keeps the natural order"
+        );
+        let mut pre = self.pre.take().expect("a held preconditioner");
+        let outcome = self.pcg_stored(
+            b,
+            &mut |r: &[f64], z: &mut [f64], _: &mut Option<Cholesky>| pre.apply(r, z),
+            tolerance,
+            max_iterations,
+            true,
+        );
+        self.pre = Some(pre);
+        outcome
     }
 
     /// Solves `A x = b` by Jacobi-preconditioned CG from `x = 0`, writing `x` into `b`. Returns
@@ -1192,18 +1171,6 @@ impl ReducedSystem {
 
 /// `precond(r, z, factor)` writes `z = M^-1 r`, reading the held factor if it uses one.
 type PrecondFn<'a> = dyn FnMut(&[f64], &mut [f64], &mut Option<Cholesky>) + 'a;
-
-/// What [`ReducedSystem::solve_pcg`] did.
-pub(crate) struct PcgSolve {
-    /// The last CG run's outcome.
-    pub outcome: Pcg,
-    /// Whether a preconditioner factor was built.
-    pub factored: bool,
-    /// The time building the preconditioner.
-    pub setup: Duration,
-    /// CG iterations of a held factor's attempt that gave up.
-    pub wasted: usize,
-}
 
 /// How a preconditioned CG solve ended.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -307,17 +307,8 @@ pub(crate) fn minimise(
         out.timings.assembly += t0.elapsed();
 
         // --- factorise (with regularise-and-retry) and solve, or reuse a held factor
-        let solver = match params.solver {
-            SolverKind::Auto { memory_budget } => {
-                // the first call analyses the node graph: counted with the factorisations, as the
-                // Cholesky path's analysis is
-                let t = Instant::now();
-                let kind = system.auto_pick(memory_budget, params.ordering)?;
-                out.timings.factorization += t.elapsed();
-                kind
-            }
-            s => s,
-        };
+        let solver =
+            crate::solve::resolve(params.solver, system, params.ordering, &mut out.timings)?;
         let forcing = match solver {
             // a linear analysis's one solve is its answer, not a Newton iterate
             SolverKind::ReusedCholesky { .. } | SolverKind::Pcg { .. } if problem.linear => 1e-10,

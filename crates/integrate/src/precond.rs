@@ -295,9 +295,7 @@ impl ScalarFactor {
         let len = self.p.factor_len();
         if self.factors.iter().any(|f| f.len() != len) {
             // three factor buffers, not four: the analysis's own is given up
-            let mut own = Vec::new();
-            self.p.swap_factor(&mut own);
-            drop(own);
+            self.p.release_factor_values();
             for f in &mut self.factors {
                 f.clear();
                 f.resize(len, 0.0);

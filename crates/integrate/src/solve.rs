@@ -6,8 +6,9 @@
 //! positive definite: the solve is retried on `A + mu diag(max(|A_jj|, 1e-3 mean|A_jj|))`, `mu` from
 //! `mu_start` growing tenfold per retry, at most `max_regularizations` times.
 //!
-//! **Reusing the factor** ([`SolverKind::ReusedCholesky`]). When the system holds a factor `L L^T` of an
-//! earlier matrix, the solve first runs CG on the current `A` preconditioned by it, to the relative
+//! **Reusing the factor** ([`SolverKind::ReusedCholesky`], and [`SolverKind::Pcg`]'s preconditioner
+//! factor alike). When the system holds a factor `L L^T` of an earlier matrix, the solve first runs CG
+//! on the current `A` preconditioned by it, to the relative
 //! residual `forcing`, within a fixed number of iterations. CG's iterate `x` then satisfies
 //! `b . x > 0` (it minimises `x^T A x / 2 - b . x` over a Krylov space of a positive definite problem),
 //! so a Newton direction from it is a descent direction; the routine checks that anyway. If CG does not
@@ -76,20 +77,29 @@ pub(crate) fn solve(
     let mut out = Solved::default();
     buffers.rhs.clear();
     buffers.rhs.extend_from_slice(x);
-    let solver = match params.solver {
-        SolverKind::Auto { memory_budget } => {
-            let t = Instant::now();
-            let kind = system.auto_pick(memory_budget, params.ordering)?;
-            timings.factorization += t.elapsed();
-            kind
+    let solver = resolve(params.solver, system, params.ordering, timings)?;
+    // a factor held from an earlier matrix first: the system's own (reused-cholesky) or PCG's
+    // preconditioner, by CG given up as soon as it would need more than the solver's bound
+    let held = match solver {
+        SolverKind::ReusedCholesky { max_iterations, .. } if system.has_factor() => {
+            Some((false, max_iterations))
         }
-        s => s,
+        SolverKind::Pcg {
+            preconditioner,
+            reuse_iterations,
+            ..
+        } if reuse_iterations > 0 && system.holds_preconditioner(preconditioner) => {
+            Some((true, reuse_iterations))
+        }
+        _ => None,
     };
-    if let SolverKind::ReusedCholesky { max_iterations, .. } = solver
-        && system.has_factor()
-    {
+    if let Some((preconditioner, bound)) = held {
         let t = Instant::now();
-        let outcome = system.solve_pcg_factor(x, params.forcing, max_iterations);
+        let outcome = if preconditioner {
+            system.solve_pcg_held(x, params.forcing, bound)
+        } else {
+            system.solve_pcg_factor(x, params.forcing, bound)
+        };
         timings.solve += t.elapsed();
         match outcome {
             Pcg::Converged(it) => {
@@ -142,25 +152,16 @@ pub(crate) fn solve(
             SolverKind::Pcg {
                 preconditioner,
                 max_iterations,
-                reuse_iterations,
                 ..
             } => {
                 let t = Instant::now();
-                let crate::linear::PcgSolve {
-                    outcome,
-                    factored,
-                    setup,
-                    wasted,
-                } = system.solve_pcg(
+                let (outcome, factored, setup) = system.solve_pcg(
                     x,
                     preconditioner,
                     params.ordering,
                     params.forcing,
                     max_iterations,
-                    // a regularised retry builds afresh from its shifted matrix
-                    if tries == 0 { reuse_iterations } else { 0 },
                 )?;
-                out.linear_iterations += wasted;
                 out.factorizations += usize::from(factored);
                 timings.factorization += setup;
                 timings.solve += t.elapsed().saturating_sub(setup);
@@ -233,6 +234,25 @@ pub(crate) fn solve(
         refill(system, out.shift, &buffers.scale);
         x.copy_from_slice(&buffers.rhs);
         timings.assembly += t.elapsed();
+    }
+}
+
+/// `solver` with [`SolverKind::Auto`] resolved to what it picks on `system` (the first call's analysis
+/// of the node graph counted with the factorisations, as the Cholesky path's analysis is).
+pub(crate) fn resolve(
+    solver: SolverKind,
+    system: &mut ReducedSystem,
+    ordering: Ordering,
+    timings: &mut Timings,
+) -> Result<SolverKind, IntegrateError> {
+    match solver {
+        SolverKind::Auto { memory_budget } => {
+            let t = Instant::now();
+            let kind = system.auto_pick(memory_budget, ordering)?;
+            timings.factorization += t.elapsed();
+            Ok(kind)
+        }
+        s => Ok(s),
     }
 }
 

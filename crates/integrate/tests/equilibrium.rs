@@ -74,6 +74,26 @@ fn damped_hanging_cloth_settles_to_the_static_equilibrium_for_two_time_steps() -
 /// `K u = f` on the in-plane DOFs (x, z) of the vertices of an XZ sheet that `top` does not hold, with `K`
 /// the Hessian at rest and `f` the model's gravity on its masses: dense and independent of the crate's
 /// solvers. A flat membrane has no out-of-plane stiffness, and an in-plane load moves nothing out of plane.
+/// Panics unless the displacement of each DOF in `free` is `u`'s to `tolerance` of `max |u|`.
+fn assert_displacement_is(
+    state: &State,
+    mesh: &drape_mesh::TriMesh,
+    free: &[usize],
+    u: &DVector<f64>,
+    tolerance: f64,
+) {
+    let rest = mesh.positions();
+    let scale = u.amax();
+    for (i, &d) in free.iter().enumerate() {
+        let du = state.x[d / 3][d % 3] - rest[d / 3][d % 3];
+        assert!(
+            (du - u[i]).abs() <= tolerance * scale,
+            "DOF {d}: {du:e} against K^-1 f = {:e}",
+            u[i]
+        );
+    }
+}
+
 fn linear_reference(
     model: &mut Model,
     mesh: &drape_mesh::TriMesh,
@@ -363,16 +383,9 @@ fn a_linear_static_analysis_is_one_solve_of_the_tangent_at_rest() -> Result<(), 
         "{report:?}"
     );
     let (free, u) = linear_reference(&mut model, &mesh, &top)?;
+    assert_displacement_is(&state, &mesh, &free, &u, 1e-10);
     let rest = mesh.positions().to_vec();
     let scale = u.amax();
-    for (i, &d) in free.iter().enumerate() {
-        let du = state.x[d / 3][d % 3] - rest[d / 3][d % 3];
-        assert!(
-            (du - u[i]).abs() <= 1e-10 * scale,
-            "DOF {d}: {du:e} against K^-1 f = {:e}",
-            u[i]
-        );
-    }
     for (v, (x, r)) in state.x.iter().zip(rest).enumerate().take(n) {
         assert_eq!(x.y, r.y, "the held y of vertex {v} moved");
     }
@@ -485,15 +498,6 @@ fn a_linear_analysis_on_the_iterative_path_solves_the_same_system() -> Result<()
     assert!(report.linear_iterations > 0, "CG ran: {report:?}");
     // one solve to the relative residual 1e-10: the dense K^-1 f to about that
     let (free, u) = linear_reference(&mut model, &mesh, &top)?;
-    let rest = mesh.positions().to_vec();
-    let scale = u.amax();
-    for (i, &d) in free.iter().enumerate() {
-        let du = state.x[d / 3][d % 3] - rest[d / 3][d % 3];
-        assert!(
-            (du - u[i]).abs() <= 1e-7 * scale,
-            "DOF {d}: {du:e} against K^-1 f = {:e}",
-            u[i]
-        );
-    }
+    assert_displacement_is(&state, &mesh, &free, &u, 1e-7);
     Ok(())
 }
