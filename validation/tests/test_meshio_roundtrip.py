@@ -163,7 +163,7 @@ def test_obj_points_triangles_and_uv_read_back_exactly(samples):
 def parse_drape_listing(text):
     """Parses the --read-obj listing: counts, positions, UV and 0-based triangles."""
     lines = text.splitlines()
-    head = dict(line.split(" ", 1) for line in lines[:3])
+    head = dict(line.split(" ", 1) for line in lines[:4])
     v = [[float(t) for t in line.split()[1:]] for line in lines if line.startswith("v ")]
     vt = [[float(t) for t in line.split()[1:]] for line in lines if line.startswith("vt ")]
     f = [[int(t) for t in line.split()[1:]] for line in lines if line.startswith("f ")]

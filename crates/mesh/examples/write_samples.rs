@@ -4,6 +4,7 @@
 //! ```text
 //! cargo run --release -p drape-mesh --example write_samples -- OUTDIR
 //! cargo run --release -p drape-mesh --example write_samples -- --read-obj FILE
+//! cargo run --release -p drape-mesh --example write_samples -- --copy-obj IN OUT
 //! ```
 //!
 //! `OUTDIR` receives `grid.vtu` (a displaced grid with point fields displacement, velocity, force and
@@ -12,9 +13,11 @@
 //! frames in `series/`, `grid.obj` with UV, and `reference.json` with the exact values (every `f64` in
 //! shortest round-trip form, so that `json.load` in Python gives the same bits).
 //!
-//! `--read-obj` prints `vertices N`, `triangles M`, `uv yes|no`, then one `v x y z` per vertex,
-//! one `vt u v` per vertex if there is UV, and one `f a b c` per triangle (0-based ids), or the
-//! error message on standard error with exit status 1.
+//! `--read-obj` prints `vertices N`, `triangles M`, `uv yes|no`, `seams yes|no`, then one `v x y z`
+//! per vertex, one `vt u v` per vertex if there is UV without seams, one `f a b c` per triangle
+//! (0-based ids) and, if there is UV (seams or not), one `ft u0 v0 u1 v1 u2 v2` per triangle (its
+//! corners' UVs); or the error message on standard error with exit status 1. `--copy-obj` reads `IN`
+//! with drape's reader and writes it to `OUT` with drape's writer (per-corner `f v/vt` on a seamed mesh).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -28,8 +31,14 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.as_slice() {
         [flag, file] if flag == "--read-obj" => print_obj(Path::new(file)),
+        [flag, input, output] if flag == "--copy-obj" => read_obj(input)
+            .map_err(Into::into)
+            .and_then(|o| write_obj(output, &o.mesh, o.mesh.positions()).map_err(Into::into)),
         [dir] if !dir.starts_with('-') => write_samples(&PathBuf::from(dir)),
-        _ => Err("usage: write_samples OUTDIR | write_samples --read-obj FILE".into()),
+        _ => Err(
+            "usage: write_samples OUTDIR | write_samples --read-obj FILE | write_samples --copy-obj IN OUT"
+                .into(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -48,7 +57,9 @@ fn print_obj(file: &Path) -> Result<()> {
     let mut out = String::new();
     writeln!(out, "vertices {}", mesh.num_vertices())?;
     writeln!(out, "triangles {}", mesh.num_triangles())?;
-    writeln!(out, "uv {}", if mesh.uv().is_some() { "yes" } else { "no" })?;
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    writeln!(out, "uv {}", yes(mesh.has_uv()))?;
+    writeln!(out, "seams {}", yes(mesh.has_uv_seams()))?;
     for p in mesh.positions() {
         writeln!(out, "v {:e} {:e} {:e}", p.x, p.y, p.z)?;
     }
@@ -57,6 +68,11 @@ fn print_obj(file: &Path) -> Result<()> {
     }
     for [a, b, c] in mesh.triangles() {
         writeln!(out, "f {a} {b} {c}")?;
+    }
+    for t in 0..mesh.num_triangles() {
+        if let Some([p, q, r]) = mesh.triangle_uv(t) {
+            writeln!(out, "ft {:e} {:e} {:e} {:e} {:e} {:e}", p.x, p.y, q.x, q.y, r.x, r.y)?;
+        }
     }
     print!("{out}");
     Ok(())

@@ -30,6 +30,34 @@ pub enum MeshError {
     )]
     MaterialCoordinateCount { uv: usize, vertices: usize },
 
+    /// A per-corner UV map without one entry per triangle.
+    #[error(
+        "{corners} UV corner triples given for {triangles} triangles: give exactly one (three UV indices) per triangle"
+    )]
+    UvCornerCount { corners: usize, triangles: usize },
+
+    /// A triangle corner's UV index names no coordinate.
+    #[error(
+        "triangle {triangle} corner {corner} refers to UV {index}, but only {coords} UVs are given (valid ids are 0..{coords})"
+    )]
+    UvIndexOutOfRange {
+        triangle: u32,
+        corner: u8,
+        index: u32,
+        coords: usize,
+    },
+
+    /// A triangle corner's UV is NaN or infinite.
+    #[error(
+        "triangle {triangle} corner {corner} has a non-finite UV {value:?} (UV {index}): every UV must be a finite number"
+    )]
+    NonFiniteUv {
+        triangle: u32,
+        corner: u8,
+        index: u32,
+        value: [f64; 2],
+    },
+
     /// A triangle refers to a vertex that does not exist.
     #[error(
         "triangle {triangle} refers to vertex {index}, but the mesh has only {vertices} vertices (valid ids are 0..{vertices})"

@@ -9,6 +9,11 @@
 //! [`AREA_TOLERANCE`]), non-manifold edge, inconsistent orientation, non-finite coordinates and
 //! unreferenced vertices. Code downstream never re-checks.
 //!
+//! **Material coordinates per triangle corner** ([`UvMap`]). A triangle's rest data needs only its own
+//! corners' UVs, so UV is kept per corner through an index (as OBJ's `f v/vt` does) and a seamed garment
+//! (a vertex on a stitched panel edge with a different UV on each side) loads with one position per
+//! vertex; a map without seams is stored per vertex at no extra cost.
+//!
 //! **Topology only where asked.** The edge table is built during validation, because it is what detects
 //! non-manifold and mis-oriented edges. Hinges (interior edges with their four vertices, in the one order
 //! that every bending energy reads, see [`Hinge`]), the boundary and the one-ring tables are built on
@@ -36,9 +41,11 @@ pub mod generators;
 pub mod io;
 mod topology;
 mod trimesh;
+mod uv;
 
 pub use csr::Csr;
 pub use error::{GeneratorError, MeshError};
 pub use generators::{Cylinder, Diagonal, Grid, MAX_SPHERE_SUBDIVISIONS, Plane, Sphere};
 pub use topology::{Boundary, Edges, Hinge, Hinges, NO_FACE, OneRing};
-pub use trimesh::{AREA_TOLERANCE, BuiltTopology, TriMesh};
+pub use trimesh::{AREA_TOLERANCE, BuiltTopology, TriMesh, uv_triangle_degeneracy};
+pub use uv::UvMap;

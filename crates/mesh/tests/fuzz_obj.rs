@@ -55,7 +55,7 @@ fn error_line(e: &ObjError) -> Option<usize> {
         | ObjError::ZeroIndex { line, .. }
         | ObjError::IndexOutOfRange { line, .. }
         | ObjError::Unsupported { line, .. }
-        | ObjError::UvSeam { line, .. }
+        | ObjError::PartialFaceUv { line, .. }
         | ObjError::NotText { line, .. } => Some(*line),
         _ => None,
     }

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{listing, scratch_dir};
-use drape_mesh::io::{ObjError, ObjMesh, WriteError, parse_obj, read_obj, write_obj};
+use drape_mesh::io::{MissingUv, ObjError, ObjMesh, WriteError, parse_obj, read_obj, write_obj};
 use drape_mesh::{Grid, MeshError, Sphere, TriMesh};
 use nalgebra::{Vector2, Vector3};
 use rand::{Rng, SeedableRng};
@@ -99,38 +99,84 @@ fn uv_is_read_when_every_corner_has_one() {
 }
 
 #[test]
-fn uv_is_dropped_when_some_corner_lacks_one() {
+fn uv_is_dropped_when_some_faces_have_none_and_the_faces_are_named() {
     let m = ok(&format!(
         "{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/3\nf 1 3 4\n"
     ));
-    assert!(m.mesh.uv().is_none());
+    assert!(!m.mesh.has_uv());
+    assert_eq!(
+        m.missing_uv,
+        Some(MissingUv {
+            faces: 1,
+            faces_with_uv: 1,
+            first_line: 9
+        })
+    );
     let m = ok(&format!(
         "{SQUARE}vn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n"
     ));
-    assert!(m.mesh.uv().is_none());
+    assert!(!m.mesh.has_uv());
+    assert_eq!(m.missing_uv, None, "no face has vt: nothing is missing");
 }
 
 #[test]
-fn a_uv_seam_is_reported_not_torn() {
+fn a_face_with_vt_on_some_corners_only_is_an_error_naming_the_line_and_corner() {
     let e = err(&format!(
-        "{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 9 9\nf 1/1 2/2 3/3\nf 1/5 3/3 4/4\n"
+        "{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/3\nf 1/1 3 4/3\n"
     ));
     match &e {
-        ObjError::UvSeam {
+        ObjError::PartialFaceUv {
             line,
-            vertex,
-            vertex_line,
-            first,
-            first_line,
-            second,
+            with_uv,
+            corners,
+            first_without,
             ..
-        } => {
-            assert_eq!((*line, *vertex, *vertex_line), (11, 0, 1));
-            assert_eq!((*first, *first_line, *second), ([0.0, 0.0], 10, [9.0, 9.0]));
-        }
-        other => panic!("expected UvSeam, got {other:?}"),
+        } => assert_eq!((*line, *with_uv, *corners, *first_without), (9, 2, 3, 2)),
+        other => panic!("expected PartialFaceUv, got {other:?}"),
     }
-    assert!(e.to_string().starts_with("test.obj:11:"), "{e}");
+    let text = e.to_string();
+    assert!(text.starts_with("test.obj:9:"), "{text}");
+    assert!(text.contains("give every corner of the face a vt index"), "{text}");
+}
+
+#[test]
+fn a_vt_index_out_of_range_is_an_error_naming_the_line() {
+    let e = err(&format!("{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/4\nf 1/1 3/3 4/2\n"));
+    assert!(
+        matches!(e, ObjError::IndexOutOfRange { line: 8, kind: "vt", index: 4, count: 3, .. }),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("`vt` index 4 refers to no `vt` statement"), "{e}");
+}
+
+#[test]
+fn a_uv_seam_loads_with_one_vertex_and_a_uv_per_corner() {
+    // Vertex 1 (v number 1) has UV (0, 0) in the first face and (9, 9) in the second: a seam.
+    let m = ok(&format!(
+        "{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 9 9\nf 1/1 2/2 3/3\nf 1/5 3/3 4/4\n"
+    ));
+    let mesh = &m.mesh;
+    assert_eq!(mesh.num_vertices(), 4, "a seam does not split the vertex");
+    assert!(mesh.has_uv() && mesh.has_uv_seams());
+    assert!(mesh.uv().is_none(), "no per-vertex UV on a seamed mesh");
+    let v2 = |x: f64, y: f64| Vector2::new(x, y);
+    assert_eq!(mesh.triangle_uv(0), Some([v2(0., 0.), v2(1., 0.), v2(1., 1.)]));
+    assert_eq!(mesh.triangle_uv(1), Some([v2(9., 9.), v2(1., 1.), v2(0., 1.)]));
+    assert_eq!(mesh.triangle_uv_ids(1), Some([4, 2, 3]));
+    // the two triangles stay connected in 3D: they share the edge (0, 2)
+    assert_eq!(mesh.edges().len(), 5);
+}
+
+#[test]
+fn a_degenerate_uv_triangle_does_not_refuse_the_mesh() {
+    // collinear UVs on the first face: only an energy that takes its rest shape from UV refuses it
+    let m = ok(&format!(
+        "{SQUARE}vt 0 0\nvt 1 0\nvt 2 0\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n"
+    ));
+    assert!(m.mesh.has_uv());
+    let uv = m.mesh.triangle_uv(0).unwrap();
+    assert!(drape_mesh::uv_triangle_degeneracy(&uv).is_some());
+    assert!(drape_mesh::uv_triangle_degeneracy(&m.mesh.triangle_uv(1).unwrap()).is_none());
 }
 
 #[test]
@@ -443,32 +489,60 @@ fn write_then_read_gives_identical_positions_triangles_and_uv() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let grid = Grid::new([7, 5], [1.3, 0.9]).build().unwrap();
     let sphere = Sphere::new(0.25, 2).build().unwrap();
-    for (name, mesh) in [("grid.obj", &grid), ("sphere.obj", &sphere)] {
+    let seamed = seamed_strip();
+    for (name, mesh) in [("grid.obj", &grid), ("sphere.obj", &sphere), ("seamed.obj", &seamed)] {
         let x = perturbed(mesh, &mut rng);
         let path = dir.join(name);
         write_obj(&path, mesh, &x).unwrap();
         let back = read_obj(&path).unwrap();
         assert_bitwise_equal(name, &x, back.mesh.positions());
         assert_eq!(back.mesh.triangles(), mesh.triangles(), "{name}");
-        match (mesh.uv(), back.mesh.uv()) {
-            (Some(a), Some(b)) => {
-                for (k, (p, q)) in a.iter().zip(b).enumerate() {
-                    assert_eq!(
-                        [p.x.to_bits(), p.y.to_bits()],
-                        [q.x.to_bits(), q.y.to_bits()],
-                        "uv {k}"
-                    );
-                }
-            }
-            (None, None) => {}
-            (a, b) => panic!(
-                "{name}: UV presence changed: {} -> {}",
-                a.is_some(),
-                b.is_some()
-            ),
+        assert_eq!(back.mesh.has_uv(), mesh.has_uv(), "{name}: UV presence changed");
+        assert_eq!(back.mesh.has_uv_seams(), mesh.has_uv_seams(), "{name}: seams changed");
+        assert_eq!(back.mesh.uv().is_some(), mesh.uv().is_some(), "{name}");
+        for t in 0..mesh.num_triangles() {
+            let bits = |m: &TriMesh| m.triangle_uv(t).map(|c| c.map(|p| [p.x.to_bits(), p.y.to_bits()]));
+            assert_eq!(bits(&back.mesh), bits(mesh), "{name}: UV of triangle {t}");
         }
     }
-    // Extreme but finite values round-trip too.
+}
+
+/// Two triangles sharing the edge (1, 2), each with its own UV chart: vertices 1 and 2 are seam vertices.
+fn seamed_strip() -> TriMesh {
+    let p = vec![
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, 1.0, 0.0),
+        Vector3::new(1.0, 1.0, 0.3),
+    ];
+    let uv = vec![
+        Vector2::new(0.0, 0.0),
+        Vector2::new(1.0, 0.0),
+        Vector2::new(0.0, 1.0),
+        Vector2::new(3.0, 0.0),
+        Vector2::new(2.0, 1.0),
+        Vector2::new(3.0, 1.0),
+        Vector2::new(1.0, 0.0), // an equal duplicate: the writer writes it once
+    ];
+    TriMesh::with_corner_uv(p, vec![[0, 1, 2], [1, 3, 2]], uv, vec![[0, 6, 2], [3, 5, 4]]).unwrap()
+}
+
+#[test]
+fn a_seamed_mesh_is_written_with_per_corner_vt_indices_each_distinct_uv_once() {
+    let dir = scratch_dir("obj_seam_write");
+    let mesh = seamed_strip();
+    let path = dir.join("seam.obj");
+    write_obj(&path, &mesh, mesh.positions()).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let vt: Vec<&str> = text.lines().filter(|l| l.starts_with("vt ")).collect();
+    let f: Vec<&str> = text.lines().filter(|l| l.starts_with("f ")).collect();
+    assert_eq!(vt.len(), 6, "the duplicate (1, 0) is written once:\n{text}");
+    assert_eq!(f, ["f 1/1 2/2 3/3", "f 2/4 4/5 3/6"], "{text}");
+}
+
+#[test]
+fn extreme_but_finite_values_round_trip_too() {
+    let dir = scratch_dir("obj_round_trip_extreme");
     let tri = TriMesh::new(
         vec![
             Vector3::new(0.0, 0.0, 0.0),

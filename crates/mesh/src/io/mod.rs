@@ -41,7 +41,7 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 pub use atomic::atomic_write;
-pub use obj::{ObjError, ObjMesh, parse_obj, read_obj, write_obj};
+pub use obj::{MissingUv, ObjError, ObjMesh, parse_obj, read_obj, write_obj};
 pub use pvd::{PvdFrame, PvdIndex};
 pub use vtu::{Field, FieldValues, VtuFormat, VtuFrame, ZLIB_BLOCK_SIZE};
 

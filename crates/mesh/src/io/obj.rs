@@ -33,10 +33,16 @@
 //! for convex planar polygons; a non-convex one may give overlapping or degenerate triangles, which mesh
 //! validation then reports with the line.
 //!
-//! **Material coordinates.** `vt` become the mesh's UV (in the file's units, as drape writes them) only
-//! when every face corner has one; if any corner lacks it, the mesh has no UV. A vertex given two
-//! different UVs by different corners (a texture seam) is an error: drape keeps one UV per vertex and will
-//! not tear the mesh apart silently; split the vertex in the file or drop the `vt` indices.
+//! **Material coordinates.** `vt` become the mesh's UV (in the file's units, as drape writes them),
+//! **per triangle corner**: corner `k` of a face takes the `vt` its `v/vt` names, so a vertex on a UV
+//! seam (different `vt` in the faces on either side, as garment exporters write every stitched panel
+//! edge) keeps one position and one vertex, and each triangle gets its own corners' UVs ([`UvMap`]).
+//! A file whose faces all give `vt` has UV; one where no face does has none. A file where some faces give
+//! `vt` and others none is read without UV, and [`ObjMesh::missing_uv`] says which faces lack it, so that
+//! what needs UV (`rest = "uv"`, Baraff-Witkin) can name them. A face that gives `vt` for some of its
+//! corners and not others is malformed ([`ObjError::PartialFaceUv`]), and so is a `vt` index that names
+//! no `vt` statement. A degenerate UV triangle is not an error here: only an energy that takes its rest
+//! shape from UV refuses it, naming the triangle.
 
 use std::fs;
 use std::io::{self, Write};
@@ -48,6 +54,7 @@ use thiserror::Error;
 use super::{WriteError, atomic_write};
 use crate::error::MeshError;
 use crate::trimesh::TriMesh;
+use crate::uv::UvMap;
 
 /// A mesh read from an OBJ file, with the line of every vertex and triangle for error messages.
 #[derive(Clone, Debug)]
@@ -59,6 +66,31 @@ pub struct ObjMesh {
     /// `triangle_lines[t]`: the 1-based line of the `f` statement triangle `t` came from (a polygon's
     /// fan triangles share one).
     pub triangle_lines: Vec<usize>,
+    /// `Some` when some faces give `vt` and others do not, so the mesh was read without UV: which faces
+    /// lack it, for the error of whatever needs UV.
+    pub missing_uv: Option<MissingUv>,
+}
+
+/// Faces without texture coordinates in a file where other faces have them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MissingUv {
+    /// How many `f` statements give no `vt`.
+    pub faces: usize,
+    /// How many `f` statements give `vt` on every corner.
+    pub faces_with_uv: usize,
+    /// The 1-based line of the first face without `vt`.
+    pub first_line: usize,
+}
+
+impl std::fmt::Display for MissingUv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} faces give texture coordinates (vt) but {} give none (the first on line {}), so the mesh \
+             was read without UV; give every face `v/vt` corners",
+            self.faces_with_uv, self.faces, self.first_line
+        )
+    }
 }
 
 /// Why an OBJ file could not be read. Every variant names the file, and all but [`ObjError::Read`] the
@@ -186,21 +218,19 @@ pub enum ObjError {
         keyword: String,
     },
 
-    /// A vertex given two different texture coordinates (a UV seam).
+    /// A face that gives texture coordinates for some of its corners and not for others.
     #[error(
-        "{}:{line}: vertex {} (OBJ `v` number {}, line {vertex_line}) gets texture coordinate {second:?}, \
-         but the face on line {first_line} gave it {first:?}: drape keeps one UV per vertex (a seam would \
-         tear the cloth); split the vertex in the file, or drop the vt indices to read the mesh without UV",
-        file.display(), vertex, vertex + 1
+        "{}:{line}: face gives texture coordinates (vt) for {with_uv} of its {corners} corners (corner {first_without} \
+         has none): give every corner of the face a vt index (`v/vt` or `v/vt/vn`), or none (`v` or `v//vn`)",
+        file.display()
     )]
-    UvSeam {
+    PartialFaceUv {
         file: PathBuf,
         line: usize,
-        vertex: usize,
-        vertex_line: usize,
-        first: [f64; 2],
-        first_line: usize,
-        second: [f64; 2],
+        with_uv: usize,
+        corners: usize,
+        /// 1-based position of the first corner without `vt`.
+        first_without: usize,
     },
 
     /// More vertices than `u32` indices can address.
@@ -235,7 +265,8 @@ fn read_hint(e: &io::Error) -> &'static str {
 ///
 /// # Errors
 /// [`ObjError`]: the file cannot be read; a line with a malformed number, wrong arity, malformed
-/// corner, zero or out-of-range index, non-finite value, unsupported statement or UV seam; or the mesh
+/// corner, zero or out-of-range index, non-finite value, unsupported statement, or a face with `vt` on
+/// some corners only; or the mesh
 /// fails validation ([`ObjError::Mesh`], with the lines of the elements at fault).
 pub fn read_obj(path: impl AsRef<Path>) -> Result<ObjMesh, ObjError> {
     let path = path.as_ref();
@@ -283,6 +314,8 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
     let mut triangles: Vec<[Corner; 3]> = Vec::new();
     let mut triangle_lines = Vec::new();
     let mut corners = Vec::new();
+    let (mut faces_with_uv, mut faces_without_uv) = (0usize, 0usize);
+    let mut first_face_without_uv: Option<usize> = None;
 
     let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
     for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
@@ -358,6 +391,22 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
                 if corners.len() < 3 {
                     return Err(arity("f", corners.len(), "at least 3 corners"));
                 }
+                let with_uv = corners.iter().filter(|c| c.vt.is_some()).count();
+                if with_uv != 0 && with_uv != corners.len() {
+                    return Err(ObjError::PartialFaceUv {
+                        file: file.to_path_buf(),
+                        line,
+                        with_uv,
+                        corners: corners.len(),
+                        first_without: corners.iter().position(|c| c.vt.is_none()).unwrap_or(0) + 1,
+                    });
+                }
+                if with_uv == 0 {
+                    faces_without_uv += 1;
+                    first_face_without_uv.get_or_insert(line);
+                } else {
+                    faces_with_uv += 1;
+                }
                 for i in 1..corners.len() - 1 {
                     triangles.push([corners[0], corners[i], corners[i + 1]]);
                     triangle_lines.push(line);
@@ -411,49 +460,30 @@ pub fn parse_obj(bytes: &[u8], file: impl AsRef<Path>) -> Result<ObjMesh, ObjErr
         }
     }
 
-    let uv = if !triangles.is_empty() && triangles.iter().flatten().all(|c| c.vt.is_some()) {
-        let mut assigned: Vec<Option<(usize, usize)>> = vec![None; positions.len()];
-        for (tri, &line) in triangles.iter().zip(&triangle_lines) {
-            for c in tri {
-                let t = c.vt.unwrap_or_default();
-                match assigned[c.v] {
-                    None => assigned[c.v] = Some((t, line)),
-                    Some((t0, line0)) if t0 != t && texcoords[t0] != texcoords[t] => {
-                        return Err(ObjError::UvSeam {
-                            file: file.to_path_buf(),
-                            line,
-                            vertex: c.v,
-                            vertex_line: vertex_lines[c.v],
-                            first: [texcoords[t0].x, texcoords[t0].y],
-                            first_line: line0,
-                            second: [texcoords[t].x, texcoords[t].y],
-                        });
-                    }
-                    Some(_) => {}
-                }
-            }
-        }
-        // Vertices no face uses keep a zero UV; validation rejects them as unreferenced anyway.
-        Some(
-            assigned
-                .iter()
-                .map(|a| a.map_or(Vector2::zeros(), |(t, _)| texcoords[t]))
-                .collect(),
-        )
-    } else {
-        None
-    };
-
     let tris: Vec<[u32; 3]> = triangles.iter().map(|t| t.map(|c| c.v as u32)).collect();
-    let built = match uv {
-        Some(uv) => TriMesh::with_uv(positions, tris, uv),
-        None => TriMesh::new(positions, tris),
+    // Per corner, as the file gives it; the mesh stores a map without seams per vertex.
+    let uv = (faces_with_uv > 0 && faces_without_uv == 0).then(|| {
+        let corners = triangles
+            .iter()
+            .map(|t| t.map(|c| c.vt.unwrap_or_default() as u32))
+            .collect();
+        UvMap::per_corner(texcoords, corners)
+    });
+    let missing_uv = match (faces_with_uv, first_face_without_uv) {
+        (w, Some(first_line)) if w > 0 => Some(MissingUv {
+            faces: faces_without_uv,
+            faces_with_uv: w,
+            first_line,
+        }),
+        _ => None,
     };
+    let built = TriMesh::from_uv_map(positions, tris, uv);
     match built {
         Ok(mesh) => Ok(ObjMesh {
             mesh,
             vertex_lines,
             triangle_lines,
+            missing_uv,
         }),
         Err(source) => Err(ObjError::Mesh {
             file: file.to_path_buf(),
@@ -626,7 +656,9 @@ fn mesh_error_lines(err: &MeshError, vertex_lines: &[usize], triangle_lines: &[u
             .map(|l| format!("vertex {v}: OBJ v number {} on line {l}", v + 1))
     };
     let named: Vec<String> = match err {
-        MeshError::Empty { .. } | MeshError::MaterialCoordinateCount { .. } => vec![],
+        MeshError::Empty { .. }
+        | MeshError::MaterialCoordinateCount { .. }
+        | MeshError::UvCornerCount { .. } => vec![],
         MeshError::NonFiniteCoordinate { vertex, .. }
         | MeshError::NonFiniteMaterialCoordinate { vertex, .. } => {
             vert(*vertex).into_iter().collect()
@@ -634,7 +666,9 @@ fn mesh_error_lines(err: &MeshError, vertex_lines: &[usize], triangle_lines: &[u
         MeshError::UnreferencedVertices { first, .. } => vert(*first).into_iter().collect(),
         MeshError::IndexOutOfRange { triangle, .. }
         | MeshError::RepeatedVertex { triangle, .. }
-        | MeshError::DegenerateTriangle { triangle, .. } => tri(*triangle).into_iter().collect(),
+        | MeshError::DegenerateTriangle { triangle, .. }
+        | MeshError::UvIndexOutOfRange { triangle, .. }
+        | MeshError::NonFiniteUv { triangle, .. } => tri(*triangle).into_iter().collect(),
         MeshError::DuplicateTriangle { first, second, .. } => {
             [*first, *second].into_iter().filter_map(tri).collect()
         }
@@ -653,14 +687,13 @@ fn mesh_error_lines(err: &MeshError, vertex_lines: &[usize], triangle_lines: &[u
 }
 
 /// Writes `mesh` with the given current `positions` as OBJ, atomically: a header comment, one
-/// `v x y z` per vertex in vertex order, one `vt u v` per vertex if the mesh has UV, then one
-/// `f a/a b/b c/c` (or `f a b c` without UV) per triangle, 1-based. Numbers use `{:e}`, the shortest
-/// form that parses back to the same `f64`, so [`read_obj`] returns the same bits.
+/// `v x y z` per vertex in vertex order, then the faces, 1-based. Without UV: `f a b c`. With UV stored
+/// per vertex: one `vt u v` per vertex and `f a/a b/b c/c`. With UV seams: one `vt` per distinct UV
+/// (equal bits written once, in order of first use by a corner) and `f a/ta b/tb c/tc` per corner, so
+/// every triangle's corners keep their own UVs and [`read_obj`] gives the same per-corner map back.
+/// Numbers use `{:e}`, the shortest form that parses back to the same `f64`, so [`read_obj`] returns the
+/// same bits.
 ///
-/// # Errors
-/// [`WriteError::FieldLength`] if `positions` does not have one entry per vertex,
-/// [`WriteError::NonFinite`] for a NaN or infinite coordinate (both before anything is written), and
-/// [`WriteError::Io`] from the file system.
 pub fn write_obj(
     path: impl AsRef<Path>,
     mesh: &TriMesh,
@@ -691,7 +724,7 @@ pub fn write_obj(
             "# drape-mesh OBJ: {} vertices, {} triangles{}",
             mesh.num_vertices(),
             mesh.num_triangles(),
-            if mesh.uv().is_some() {
+            if mesh.has_uv() {
                 "; vt = material coordinates (length units)"
             } else {
                 ""
@@ -708,6 +741,15 @@ pub fn write_obj(
                 let (a, b, c) = (a + 1, b + 1, c + 1);
                 writeln!(w, "f {a}/{a} {b}/{b} {c}/{c}")?;
             }
+        } else if mesh.has_uv() {
+            let (coords, corners) = distinct_corner_uvs(mesh);
+            for t in &coords {
+                writeln!(w, "vt {:e} {:e}", t.x, t.y)?;
+            }
+            for (tri, c) in mesh.triangles().iter().zip(&corners) {
+                let [a, b, c] = [0, 1, 2].map(|k| (tri[k] + 1, c[k] + 1));
+                writeln!(w, "f {}/{} {}/{} {}/{}", a.0, a.1, b.0, b.1, c.0, c.1)?;
+            }
         } else {
             for [a, b, c] in mesh.triangles() {
                 writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
@@ -715,4 +757,22 @@ pub fn write_obj(
         }
         Ok(())
     })
+}
+
+/// The distinct corner UVs of a mesh with UV (equal bit patterns once, in order of first use) and each
+/// triangle's indices into them.
+fn distinct_corner_uvs(mesh: &TriMesh) -> (Vec<Vector2<f64>>, Vec<[u32; 3]>) {
+    let mut index: std::collections::HashMap<[u64; 2], u32> = std::collections::HashMap::new();
+    let mut coords = Vec::new();
+    let corners = (0..mesh.num_triangles())
+        .map(|t| {
+            mesh.triangle_uv(t).unwrap_or_default().map(|p| {
+                *index.entry([p.x.to_bits(), p.y.to_bits()]).or_insert_with(|| {
+                    coords.push(p);
+                    (coords.len() - 1) as u32
+                })
+            })
+        })
+        .collect();
+    (coords, corners)
 }
