@@ -13,7 +13,13 @@
 //! * [`RestFrame::Uv`] takes the mesh's material coordinates (UV, in length units). The axes are global,
 //!   which is what an anisotropic law (Baraff-Witkin warp and weft) needs. The rest state is then the UV
 //!   layout: a mesh whose 3D positions are not an isometric image of its UV (a cylinder with arc-length UV
-//!   whose triangles are flat chords) is pre-strained at its 3D rest positions.
+//!   whose triangles are flat chords) is pre-strained at its 3D rest positions. Each triangle reads the
+//!   UVs of **its own three corners** ([`TriMesh::triangle_uv`]): on a UV seam a vertex has one UV in the
+//!   triangles on one side and another on the other, and each triangle's `Dm` comes from its own, so a
+//!   garment of several flat panels stitched in 3D has each panel's pattern as its rest shape. A UV
+//!   triangle that is degenerate (collinear or coincident corners, by the mesh's scale-free
+//!   [`drape_mesh::AREA_TOLERANCE`]) has no rest shape and is refused here, naming the triangle; the mesh
+//!   itself accepts it, so a scene on the `Flattened` frame never refuses a mesh for its UVs.
 //!
 //! Because `F` is affine in the positions, its Jacobian is a constant that depends on `Dm^{-1}` only:
 //! `F = sum_a x_a b_a^T` ([`TriangleRest::gradient_weights`]), which [`deformation_gradient_jacobian`]
@@ -34,7 +40,8 @@ pub enum RestFrame {
     /// positions for any rest shape, flat or curved.
     #[default]
     Flattened,
-    /// The mesh's material coordinates ([`TriMesh::uv`]), in length units. Requires UV.
+    /// The mesh's material coordinates, per triangle corner ([`TriMesh::triangle_uv`]), in length units.
+    /// Requires UV, with no degenerate UV triangle; seams are fine.
     Uv,
 }
 
@@ -93,9 +100,13 @@ pub fn flattened_edge_matrix(x: &[Vector3<f64>; 3]) -> Matrix2<f64> {
 
 /// The rest edge matrices `Dm` of every triangle of `mesh` in the chosen frame, in triangle order.
 ///
+/// For [`RestFrame::Uv`], triangle `t`'s `Dm = [u1 - u0, u2 - u0]` uses the UVs of `t`'s own corners,
+/// so a vertex on a UV seam contributes a different `u` to the triangles on either side.
+///
 /// # Errors
-/// [`EnergyError::MissingData`] for [`RestFrame::Uv`] on a mesh without material coordinates; `term`
-/// names the energy being built.
+/// [`EnergyError::MissingData`] for [`RestFrame::Uv`] on a mesh without material coordinates;
+/// [`EnergyError::InvalidRest`] naming the triangle for a degenerate UV triangle
+/// ([`drape_mesh::uv_triangle_degeneracy`]). `term` names the energy being built.
 pub fn rest_edge_matrices(
     mesh: &TriMesh,
     frame: RestFrame,
@@ -106,20 +117,36 @@ pub fn rest_edge_matrices(
             .map(|t| flattened_edge_matrix(&mesh.triangle_positions(t)))
             .collect()),
         RestFrame::Uv => {
-            let uv = mesh.uv().ok_or_else(|| EnergyError::MissingData {
-                term,
-                what: "the rest frame is `Uv` but the mesh has no material coordinates (UV); \
-                       give the mesh UV, or use the `Flattened` rest frame (rest shape from the 3D positions)"
-                    .to_string(),
-            })?;
-            Ok(mesh
-                .triangles()
-                .iter()
-                .map(|tri| {
-                    let [u0, u1, u2] = tri.map(|i| uv[i as usize]);
-                    Matrix2::from_columns(&[u1 - u0, u2 - u0])
+            if !mesh.has_uv() {
+                return Err(EnergyError::MissingData {
+                    term,
+                    what: "the rest frame is `Uv` but the mesh has no material coordinates (UV); \
+                           give the mesh UV, or use the `Flattened` rest frame (rest shape from the 3D positions)"
+                        .to_string(),
+                });
+            }
+            (0..mesh.num_triangles())
+                .map(|t| {
+                    let uv = mesh.triangle_uv(t).unwrap_or_default();
+                    if let Some((area, bound)) = drape_mesh::uv_triangle_degeneracy(&uv) {
+                        return Err(EnergyError::InvalidRest {
+                            term,
+                            element: t,
+                            why: format!(
+                                "triangle {t} (vertices {:?}) has a degenerate UV triangle {:?}: its UV area \
+                                 {area:e} is at most {bound:e} ({:e} x its longest UV edge squared), so it has no \
+                                 rest shape in the UV frame; give its corners distinct, non-collinear UVs, or use \
+                                 the `Flattened` rest frame (rest = \"flattened\")",
+                                mesh.triangles()[t],
+                                uv.map(|p| [p.x, p.y]),
+                                drape_mesh::AREA_TOLERANCE
+                            ),
+                        });
+                    }
+                    let [u0, u1, u2] = uv;
+                    Ok(Matrix2::from_columns(&[u1 - u0, u2 - u0]))
                 })
-                .collect())
+                .collect()
         }
     }
 }
