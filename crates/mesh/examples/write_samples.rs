@@ -71,7 +71,11 @@ fn print_obj(file: &Path) -> Result<()> {
     }
     for t in 0..mesh.num_triangles() {
         if let Some([p, q, r]) = mesh.triangle_uv(t) {
-            writeln!(out, "ft {:e} {:e} {:e} {:e} {:e} {:e}", p.x, p.y, q.x, q.y, r.x, r.y)?;
+            writeln!(
+                out,
+                "ft {:e} {:e} {:e} {:e} {:e} {:e}",
+                p.x, p.y, q.x, q.y, r.x, r.y
+            )?;
         }
     }
     print!("{out}");

@@ -88,7 +88,11 @@ impl TriMesh {
         coords: Vec<Vector2<f64>>,
         corners: Vec<[u32; 3]>,
     ) -> Result<TriMesh, MeshError> {
-        Self::build(positions, triangles, Some(UvMap::per_corner(coords, corners)))
+        Self::build(
+            positions,
+            triangles,
+            Some(UvMap::per_corner(coords, corners)),
+        )
     }
 
     /// As [`TriMesh::new`], with an optional [`UvMap`] (per vertex or per corner).

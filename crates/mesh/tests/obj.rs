@@ -136,17 +136,35 @@ fn a_face_with_vt_on_some_corners_only_is_an_error_naming_the_line_and_corner() 
     }
     let text = e.to_string();
     assert!(text.starts_with("test.obj:9:"), "{text}");
-    assert!(text.contains("give every corner of the face a vt index"), "{text}");
+    assert!(
+        text.contains("give every corner of the face a vt index"),
+        "{text}"
+    );
 }
 
 #[test]
 fn a_vt_index_out_of_range_is_an_error_naming_the_line() {
-    let e = err(&format!("{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/4\nf 1/1 3/3 4/2\n"));
+    let e = err(&format!(
+        "{SQUARE}vt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/4\nf 1/1 3/3 4/2\n"
+    ));
     assert!(
-        matches!(e, ObjError::IndexOutOfRange { line: 8, kind: "vt", index: 4, count: 3, .. }),
+        matches!(
+            e,
+            ObjError::IndexOutOfRange {
+                line: 8,
+                kind: "vt",
+                index: 4,
+                count: 3,
+                ..
+            }
+        ),
         "{e:?}"
     );
-    assert!(e.to_string().contains("`vt` index 4 refers to no `vt` statement"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("`vt` index 4 refers to no `vt` statement"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -160,8 +178,14 @@ fn a_uv_seam_loads_with_one_vertex_and_a_uv_per_corner() {
     assert!(mesh.has_uv() && mesh.has_uv_seams());
     assert!(mesh.uv().is_none(), "no per-vertex UV on a seamed mesh");
     let v2 = |x: f64, y: f64| Vector2::new(x, y);
-    assert_eq!(mesh.triangle_uv(0), Some([v2(0., 0.), v2(1., 0.), v2(1., 1.)]));
-    assert_eq!(mesh.triangle_uv(1), Some([v2(9., 9.), v2(1., 1.), v2(0., 1.)]));
+    assert_eq!(
+        mesh.triangle_uv(0),
+        Some([v2(0., 0.), v2(1., 0.), v2(1., 1.)])
+    );
+    assert_eq!(
+        mesh.triangle_uv(1),
+        Some([v2(9., 9.), v2(1., 1.), v2(0., 1.)])
+    );
     assert_eq!(mesh.triangle_uv_ids(1), Some([4, 2, 3]));
     // the two triangles stay connected in 3D: they share the edge (0, 2)
     assert_eq!(mesh.edges().len(), 5);
@@ -490,18 +514,33 @@ fn write_then_read_gives_identical_positions_triangles_and_uv() {
     let grid = Grid::new([7, 5], [1.3, 0.9]).build().unwrap();
     let sphere = Sphere::new(0.25, 2).build().unwrap();
     let seamed = seamed_strip();
-    for (name, mesh) in [("grid.obj", &grid), ("sphere.obj", &sphere), ("seamed.obj", &seamed)] {
+    for (name, mesh) in [
+        ("grid.obj", &grid),
+        ("sphere.obj", &sphere),
+        ("seamed.obj", &seamed),
+    ] {
         let x = perturbed(mesh, &mut rng);
         let path = dir.join(name);
         write_obj(&path, mesh, &x).unwrap();
         let back = read_obj(&path).unwrap();
         assert_bitwise_equal(name, &x, back.mesh.positions());
         assert_eq!(back.mesh.triangles(), mesh.triangles(), "{name}");
-        assert_eq!(back.mesh.has_uv(), mesh.has_uv(), "{name}: UV presence changed");
-        assert_eq!(back.mesh.has_uv_seams(), mesh.has_uv_seams(), "{name}: seams changed");
+        assert_eq!(
+            back.mesh.has_uv(),
+            mesh.has_uv(),
+            "{name}: UV presence changed"
+        );
+        assert_eq!(
+            back.mesh.has_uv_seams(),
+            mesh.has_uv_seams(),
+            "{name}: seams changed"
+        );
         assert_eq!(back.mesh.uv().is_some(), mesh.uv().is_some(), "{name}");
         for t in 0..mesh.num_triangles() {
-            let bits = |m: &TriMesh| m.triangle_uv(t).map(|c| c.map(|p| [p.x.to_bits(), p.y.to_bits()]));
+            let bits = |m: &TriMesh| {
+                m.triangle_uv(t)
+                    .map(|c| c.map(|p| [p.x.to_bits(), p.y.to_bits()]))
+            };
             assert_eq!(bits(&back.mesh), bits(mesh), "{name}: UV of triangle {t}");
         }
     }
@@ -524,7 +563,13 @@ fn seamed_strip() -> TriMesh {
         Vector2::new(3.0, 1.0),
         Vector2::new(1.0, 0.0), // an equal duplicate: the writer writes it once
     ];
-    TriMesh::with_corner_uv(p, vec![[0, 1, 2], [1, 3, 2]], uv, vec![[0, 6, 2], [3, 5, 4]]).unwrap()
+    TriMesh::with_corner_uv(
+        p,
+        vec![[0, 1, 2], [1, 3, 2]],
+        uv,
+        vec![[0, 6, 2], [3, 5, 4]],
+    )
+    .unwrap()
 }
 
 #[test]

@@ -197,32 +197,78 @@ fn a_degenerate_uv_triangle_is_accepted_by_the_mesh_and_flagged_by_the_uv_test()
 
 #[test]
 fn the_uv_degeneracy_test_is_scale_free() {
-    let tri = |s: f64, h: f64| [Vector2::new(0.0, 0.0), Vector2::new(s, 0.0), Vector2::new(0.5 * s, h * s)];
+    let tri = |s: f64, h: f64| {
+        [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(s, 0.0),
+            Vector2::new(0.5 * s, h * s),
+        ]
+    };
     for s in [1e-6, 1.0, 1e6] {
-        assert!(drape_mesh::uv_triangle_degeneracy(&tri(s, 1e-11)).is_some(), "scale {s}");
-        assert!(drape_mesh::uv_triangle_degeneracy(&tri(s, 1e-9)).is_none(), "scale {s}");
+        assert!(
+            drape_mesh::uv_triangle_degeneracy(&tri(s, 1e-11)).is_some(),
+            "scale {s}"
+        );
+        assert!(
+            drape_mesh::uv_triangle_degeneracy(&tri(s, 1e-9)).is_none(),
+            "scale {s}"
+        );
     }
-    let nan = [Vector2::new(f64::NAN, 0.0), Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0)];
+    let nan = [
+        Vector2::new(f64::NAN, 0.0),
+        Vector2::new(1.0, 0.0),
+        Vector2::new(0.0, 1.0),
+    ];
     assert!(drape_mesh::uv_triangle_degeneracy(&nan).is_some());
 }
 
 #[test]
 fn per_corner_uv_is_validated_against_the_triangles() {
     let (p, t) = square();
-    let coords = vec![Vector2::new(0., 0.), Vector2::new(1., 0.), Vector2::new(1., 1.), Vector2::new(0., 1.)];
+    let coords = vec![
+        Vector2::new(0., 0.),
+        Vector2::new(1., 0.),
+        Vector2::new(1., 1.),
+        Vector2::new(0., 1.),
+    ];
     assert_eq!(
         TriMesh::with_corner_uv(p.clone(), t.clone(), coords.clone(), vec![[0, 1, 2]]).unwrap_err(),
-        MeshError::UvCornerCount { corners: 1, triangles: 2 }
+        MeshError::UvCornerCount {
+            corners: 1,
+            triangles: 2
+        }
     );
-    let e = TriMesh::with_corner_uv(p.clone(), t.clone(), coords.clone(), vec![[0, 1, 2], [0, 2, 7]])
-        .unwrap_err();
-    assert_eq!(e, MeshError::UvIndexOutOfRange { triangle: 1, corner: 2, index: 7, coords: 4 });
-    assert!(e.to_string().contains("refers to UV 7, but only 4 UVs are given"), "{e}");
+    let e = TriMesh::with_corner_uv(
+        p.clone(),
+        t.clone(),
+        coords.clone(),
+        vec![[0, 1, 2], [0, 2, 7]],
+    )
+    .unwrap_err();
+    assert_eq!(
+        e,
+        MeshError::UvIndexOutOfRange {
+            triangle: 1,
+            corner: 2,
+            index: 7,
+            coords: 4
+        }
+    );
+    assert!(
+        e.to_string()
+            .contains("refers to UV 7, but only 4 UVs are given"),
+        "{e}"
+    );
     let mut bad = coords.clone();
     bad[3].y = f64::INFINITY;
     assert!(matches!(
         TriMesh::with_corner_uv(p.clone(), t.clone(), bad, vec![[0, 1, 2], [0, 2, 3]]).unwrap_err(),
-        MeshError::NonFiniteUv { triangle: 1, corner: 2, index: 3, .. }
+        MeshError::NonFiniteUv {
+            triangle: 1,
+            corner: 2,
+            index: 3,
+            ..
+        }
     ));
 }
 
@@ -237,8 +283,13 @@ fn a_seamless_per_corner_map_is_stored_per_vertex_and_a_seamed_one_per_corner() 
         Vector2::new(0., 1.),
         Vector2::new(0., 0.),
     ];
-    let m = TriMesh::with_corner_uv(p.clone(), t.clone(), coords.clone(), vec![[0, 1, 2], [4, 2, 3]])
-        .unwrap();
+    let m = TriMesh::with_corner_uv(
+        p.clone(),
+        t.clone(),
+        coords.clone(),
+        vec![[0, 1, 2], [4, 2, 3]],
+    )
+    .unwrap();
     assert!(m.has_uv() && !m.has_uv_seams());
     assert_eq!(m.uv().unwrap(), &coords[..4]);
     assert!(m.uv_map().unwrap().is_per_vertex());
@@ -249,7 +300,10 @@ fn a_seamless_per_corner_map_is_stored_per_vertex_and_a_seamed_one_per_corner() 
     assert!(m.has_uv_seams() && m.uv().is_none());
     assert_eq!(m.triangle_uv(1).unwrap()[0], Vector2::new(-1.0, 0.0));
     assert_eq!(m.triangle_uv(0).unwrap()[0], Vector2::new(0.0, 0.0));
-    assert_eq!(m.uv_map().unwrap().corners().unwrap(), &[[0, 1, 2], [4, 2, 3]]);
+    assert_eq!(
+        m.uv_map().unwrap().corners().unwrap(),
+        &[[0, 1, 2], [4, 2, 3]]
+    );
 }
 
 #[test]

@@ -125,8 +125,46 @@ impl Term {
     }
 }
 
-/// The mesh the scene names.
-pub(crate) fn build_mesh(doc: &Doc<'_>, spec: &SceneSpec) -> Result<TriMesh, SceneError> {
+/// What an OBJ mesh's file says about its triangles, for errors found while building terms on it.
+pub(crate) struct MeshFile {
+    path: std::path::PathBuf,
+    /// The 1-based `f` line of every triangle.
+    triangle_lines: Vec<usize>,
+    /// Faces without `vt` in a file where others have them (the mesh was read without UV).
+    missing_uv: Option<drape_mesh::io::MissingUv>,
+}
+
+impl MeshFile {
+    /// `message` with what the file says about it: the OBJ line of the triangle a membrane's rest error
+    /// names, or the faces without `vt` when the error is missing UV.
+    fn explain(&self, e: &drape_energy::EnergyError, membrane: bool) -> String {
+        use drape_energy::EnergyError as E;
+        let line = |t: usize| self.triangle_lines.get(t).copied();
+        match e {
+            E::InvalidRest { element, .. } if membrane => match line(*element) {
+                Some(l) => format!(
+                    "{e} [triangle {element} is the face on line {l} of {}]",
+                    self.path.display()
+                ),
+                None => e.to_string(),
+            },
+            E::MissingData { .. } => match &self.missing_uv {
+                Some(m) => format!("{e} [{}: {m}]", self.path.display()),
+                None => format!(
+                    "{e} [{}: no face gives texture coordinates (`f v/vt ...`)]",
+                    self.path.display()
+                ),
+            },
+            _ => e.to_string(),
+        }
+    }
+}
+
+/// The mesh the scene names, and for an OBJ file what errors on its triangles need.
+pub(crate) fn build_mesh(
+    doc: &Doc<'_>,
+    spec: &SceneSpec,
+) -> Result<(TriMesh, Option<MeshFile>), SceneError> {
     let at = |key: &str| doc.text.find(key).unwrap_or(0);
     let generated = |key: &str, r: Result<TriMesh, drape_mesh::GeneratorError>| {
         r.map_err(|e| {
@@ -140,14 +178,20 @@ pub(crate) fn build_mesh(doc: &Doc<'_>, spec: &SceneSpec) -> Result<TriMesh, Sce
         })
     };
     match &spec.mesh {
-        MeshSource::Grid(g) => generated("grid", g.build()),
-        MeshSource::Cylinder(c) => generated("cylinder", c.build()),
-        MeshSource::Sphere(s) => generated("sphere", s.build()),
+        MeshSource::Grid(g) => generated("grid", g.build()).map(|m| (m, None)),
+        MeshSource::Cylinder(c) => generated("cylinder", c.build()).map(|m| (m, None)),
+        MeshSource::Sphere(s) => generated("sphere", s.build()).map(|m| (m, None)),
         MeshSource::Obj(path, span) => read_obj(doc, path, span.start),
     }
 }
 
-fn read_obj(doc: &Doc<'_>, path: &Path, offset: usize) -> Result<TriMesh, SceneError> {
+/// Reads the OBJ file. Its UVs (seams, degenerate UV triangles) never fail here: only a term that
+/// takes its rest shape from UV can refuse them, in [`terms`].
+fn read_obj(
+    doc: &Doc<'_>,
+    path: &Path,
+    offset: usize,
+) -> Result<(TriMesh, Option<MeshFile>), SceneError> {
     if let Err(e) = std::fs::metadata(path) {
         return Err(doc.error_at(
             Some(offset),
@@ -158,7 +202,14 @@ fn read_obj(doc: &Doc<'_>, path: &Path, offset: usize) -> Result<TriMesh, SceneE
         ));
     }
     drape_mesh::io::read_obj(path)
-        .map(|o| o.mesh)
+        .map(|o| {
+            let file = MeshFile {
+                path: path.to_path_buf(),
+                triangle_lines: o.triangle_lines,
+                missing_uv: o.missing_uv,
+            };
+            (o.mesh, Some(file))
+        })
         .map_err(|e| doc.error_at(Some(offset), SceneErrorKind::Obj(e)))
 }
 
@@ -187,9 +238,22 @@ pub(crate) fn terms(
     doc: &Doc<'_>,
     spec: &SceneSpec,
     mesh: &TriMesh,
+    file: Option<&MeshFile>,
 ) -> Result<Vec<Term>, SceneError> {
     let mut out = Vec::new();
     for (i, e) in spec.energies.iter().enumerate() {
+        let membrane = matches!(
+            e,
+            EnergySpec::Stvk { .. }
+                | EnergySpec::NeoHookean { .. }
+                | EnergySpec::DsMembrane { .. }
+                | EnergySpec::BaraffWitkin { .. }
+        );
+        // an energy error, with the OBJ line of the triangle it names
+        let said = |err: drape_energy::EnergyError| match file {
+            Some(f) => f.explain(&err, membrane),
+            None => err.to_string(),
+        };
         let fail = |message: String| {
             doc.error_at(
                 nth_energy_offset(doc, i),
@@ -207,7 +271,7 @@ pub(crate) fn terms(
                         StvkMembrane::from_lame(mesh, lambda, mu, *rest)
                     }
                 }
-                .map_err(|e| fail(e.to_string()))?,
+                .map_err(|e| fail(said(e)))?,
             )),
             EnergySpec::NeoHookean { constants, rest } => Term::NeoHookean(Arc::new(
                 match *constants {
@@ -216,7 +280,7 @@ pub(crate) fn terms(
                         NeoHookeanMembrane::from_lame(mesh, lambda, mu, *rest)
                     }
                 }
-                .map_err(|e| fail(e.to_string()))?,
+                .map_err(|e| fail(said(e)))?,
             )),
             EnergySpec::DsMembrane { constants, rest } => Term::DsMembrane(Arc::new(
                 match *constants {
@@ -225,11 +289,10 @@ pub(crate) fn terms(
                         DsMembrane::from_constants(mesh, k_length, k_area, *rest)
                     }
                 }
-                .map_err(|e| fail(e.to_string()))?,
+                .map_err(|e| fail(said(e)))?,
             )),
             EnergySpec::BaraffWitkin { law } => Term::BaraffWitkin(Arc::new(
-                BaraffWitkinMembrane::from_constants(mesh, *law)
-                    .map_err(|e| fail(e.to_string()))?,
+                BaraffWitkinMembrane::from_constants(mesh, *law).map_err(|e| fail(said(e)))?,
             )),
             EnergySpec::Hinge { stiffness } => Term::Hinge(Arc::new(
                 match *stiffness {

@@ -159,14 +159,14 @@ impl Scene {
     pub fn from_str(text: &str, name: &str, base_dir: &Path) -> Result<Scene, SceneError> {
         let doc = Doc::new(name, text);
         let spec = spec::parse(&doc, base_dir)?;
-        let mesh = build::build_mesh(&doc, &spec)?;
+        let (mesh, mesh_file) = build::build_mesh(&doc, &spec)?;
         let grid: Option<Grid> = match &spec.mesh {
             MeshSource::Grid(g) => Some(*g),
             _ => None,
         };
         let masses = build::masses(&doc, &spec, &mesh)?;
         let (pins, release_at, clamped, mirrored) = build::pins(&doc, &spec, &mesh, grid.as_ref())?;
-        let mut terms = build::terms(&doc, &spec, &mesh)?;
+        let mut terms = build::terms(&doc, &spec, &mesh, mesh_file.as_ref())?;
         let clamps = build::clamp_terms(&doc, &spec, &mesh, &terms, &clamped)?;
         let clamped_directors =
             build::midedge_boundaries(&doc, &spec, &mesh, &mut terms, &clamped, &mirrored)?;

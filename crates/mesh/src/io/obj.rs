@@ -767,10 +767,12 @@ fn distinct_corner_uvs(mesh: &TriMesh) -> (Vec<Vector2<f64>>, Vec<[u32; 3]>) {
     let corners = (0..mesh.num_triangles())
         .map(|t| {
             mesh.triangle_uv(t).unwrap_or_default().map(|p| {
-                *index.entry([p.x.to_bits(), p.y.to_bits()]).or_insert_with(|| {
-                    coords.push(p);
-                    (coords.len() - 1) as u32
-                })
+                *index
+                    .entry([p.x.to_bits(), p.y.to_bits()])
+                    .or_insert_with(|| {
+                        coords.push(p);
+                        (coords.len() - 1) as u32
+                    })
             })
         })
         .collect();
