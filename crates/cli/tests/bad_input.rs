@@ -85,7 +85,11 @@ const OBJ_CASES: &[Case] = &[
         "triangle 0: face on line 4",
         "move its vertices apart",
     ),
-    case("uv_seam.obj", ":10:", "split the vertex in the file"),
+    case(
+        "uv_partial_face.obj",
+        ":9:",
+        "give every corner of the face a vt index",
+    ),
     case("binary_garbage.obj", ":1:1:", "export it again as text OBJ"),
     case("non_utf8.obj", ":4:8:", "export it again as text OBJ"),
 ];
