@@ -38,11 +38,19 @@ steps = 4
     );
     let scene = write_scene(&dir, "skirt.toml", &text);
     let out = dir.join("out");
-    let o = run(drape().args(["run", "-q"]).arg(&scene).arg("--out").arg(&out));
+    let o = run(drape()
+        .args(["run", "-q"])
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out));
     assert_exit(&o, 0);
     assert!(!stderr(&o).contains("one UV per vertex"), "{}", stderr(&o));
     let fin = Vtu::read(&out.join("final.vtu"));
-    assert_eq!(fin.points.len(), 112, "one point per vertex: the seams are not split");
+    assert_eq!(
+        fin.points.len(),
+        112,
+        "one point per vertex: the seams are not split"
+    );
     let s = summary(&out);
     assert_eq!(s["pipeline"], "energy");
     // the free vertices sagged (z down), the pinned ring did not move

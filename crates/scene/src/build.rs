@@ -177,12 +177,28 @@ pub(crate) fn build_mesh(
             )
         })
     };
-    match &spec.mesh {
+    let (mesh, file) = match &spec.mesh {
         MeshSource::Grid(g) => generated("grid", g.build()).map(|m| (m, None)),
         MeshSource::Cylinder(c) => generated("cylinder", c.build()).map(|m| (m, None)),
         MeshSource::Sphere(s) => generated("sphere", s.build()).map(|m| (m, None)),
         MeshSource::Obj(path, span) => read_obj(doc, path, span.start),
+    }?;
+    let s = spec.uv_scale;
+    if s == 1.0 || !mesh.has_uv() {
+        return Ok((mesh, file));
     }
+    // u' = s u (m per UV unit); a valid map scaled by a finite s > 0 stays valid unless it overflows
+    let scaled = mesh.uv_map().map(|m| m.map_coords(|c| c * s));
+    let mesh = mesh.with_uv_map(scaled).map_err(|e| {
+        doc.error_at(
+            Some(at("uv_scale")),
+            SceneErrorKind::Mesh {
+                key: "mesh.uv_scale".into(),
+                message: format!("{e} (after scaling the UV by uv_scale = {s})"),
+            },
+        )
+    })?;
+    Ok((mesh, file))
 }
 
 /// Reads the OBJ file. Its UVs (seams, degenerate UV triangles) never fail here: only a term that

@@ -394,6 +394,9 @@ impl Default for OutputSpec {
 pub struct SceneSpec {
     pub description: Option<String>,
     pub mesh: MeshSource,
+    /// `[mesh] uv_scale`: metres per UV unit, applied to the mesh's material coordinates (default 1; a
+    /// pattern exported with UV normalised to `[0, 1]` needs its size here for `rest = "uv"`).
+    pub uv_scale: f64,
     pub mass: MassSpec,
     pub forces: ForcesMethod,
     pub energies: Vec<EnergySpec>,
@@ -466,6 +469,13 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         )?
         .table()?;
     let mesh = parse_mesh(&mesh_table, base_dir)?;
+    let uv_scale = check(
+        &mesh_table,
+        "uv_scale",
+        |s| s > 0.0 && s.is_finite(),
+        "a length > 0: metres per UV unit (1, the default, reads UV as metres)",
+    )?
+    .unwrap_or(1.0);
     let mass = parse_mass(
         &top.req(
             "mass",
@@ -580,6 +590,7 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
     Ok(SceneSpec {
         description,
         mesh,
+        uv_scale,
         mass,
         forces,
         energies,
@@ -701,7 +712,7 @@ fn count(
 
 fn parse_mesh(t: &Table<'_, '_>, base_dir: &std::path::Path) -> Result<MeshSource, SceneError> {
     let sources = ["grid", "cylinder", "sphere", "obj"];
-    t.check_keys(&sources)?;
+    t.check_keys(&["grid", "cylinder", "sphere", "obj", "uv_scale"])?;
     let which = t
         .one_of(&sources, "give exactly one mesh source")?
         .ok_or_else(|| t.missing("grid", "give one of grid, cylinder, sphere or obj"))?;

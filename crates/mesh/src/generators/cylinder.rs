@@ -12,9 +12,11 @@ use crate::trimesh::TriMesh;
 ///
 /// **Closed or open.** `angle == TAU` (exactly `2.0 * std::f64::consts::PI`) gives a tube that is closed
 /// around: the seam at `phi = 0 = 2pi` is shared, not duplicated, so the tube has two boundary loops and
-/// Euler characteristic 0. Such a tube has **no material coordinates**: per-vertex UV cannot cover the seam
-/// (the vertices on it would need `u = 0` and `u = 2 pi R` at once), so energies take their rest shape
-/// from each rest triangle flattened. Any `angle < TAU` gives an open panel (a disc topologically,
+/// Euler characteristic 0. The generator gives such a tube **no material coordinates**: a chart of it
+/// needs a UV seam (the vertices on `phi = 0` would need `u = 0` and `u = 2 pi R` at once), which a mesh
+/// can carry per triangle corner ([`TriMesh::with_corner_uv`](crate::TriMesh::with_corner_uv), as an OBJ
+/// file's `f v/vt` does) but this generator does not build; energies take their rest shape from each rest
+/// triangle flattened. Any `angle < TAU` gives an open panel (a disc topologically,
 /// Euler characteristic 1) with a slit of arc length `R (2 pi - angle)`, and carries the UV
 /// `(R phi, z)`: arc length around and the axial coordinate. That chart is isometric on the smooth
 /// cylinder, so a panel's UV rest shape is the flat sheet it was rolled from.

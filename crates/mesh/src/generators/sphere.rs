@@ -17,8 +17,8 @@ pub const MAX_SPHERE_SUBDIVISIONS: u32 = 10;
 /// (`V - E + F = 2`). It is closed (no boundary) and every normal `(x1 - x0) x (x2 - x0)` points
 /// **outward**.
 ///
-/// **No material coordinates.** A sphere has no global flat chart: any UV map needs a seam (which
-/// per-vertex UV cannot represent) and none is isometric, since the sphere's Gaussian curvature is not
+/// **No material coordinates.** A sphere has no global flat chart: any UV map needs a seam (a mesh can
+/// carry one per triangle corner, but this generator builds none) and none is isometric, since the sphere's Gaussian curvature is not
 /// zero (Gauss's Theorema Egregium). Energies therefore take the rest shape of each triangle from the rest
 /// triangle itself, flattened into its own plane.
 ///
