@@ -1,6 +1,6 @@
 //! `drape run` end to end on a garment with UV seams: the seamed skirt written by libigl
 //! (`validation/scenes/seamed_skirt.obj`, two panels stitched along two seams), with Baraff-Witkin in its
-//! UV frame plus hinge bending, hung by its top ring. The old refusal ("drape keeps one UV per vertex")
+//! UV frame plus hinge bending, hung by its top ring. The old refusal ("drape keeps one UV per vertex (a seam would tear the cloth)")
 //! must be gone and the run must write its frames.
 
 mod common;
@@ -44,7 +44,7 @@ steps = 4
         .arg("--out")
         .arg(&out));
     assert_exit(&o, 0);
-    assert!(!stderr(&o).contains("one UV per vertex"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("a seam would tear the cloth"), "{}", stderr(&o));
     let fin = Vtu::read(&out.join("final.vtu"));
     assert_eq!(
         fin.points.len(),

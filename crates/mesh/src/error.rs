@@ -26,7 +26,7 @@ pub enum MeshError {
 
     /// The number of material coordinates differs from the number of vertices.
     #[error(
-        "{uv} material coordinates given for {vertices} vertices: give exactly one UV per vertex"
+        "{uv} material coordinates given for {vertices} vertices: give exactly one UV per vertex, or give UV per triangle corner (TriMesh::with_corner_uv) where vertices have several"
     )]
     MaterialCoordinateCount { uv: usize, vertices: usize },
 
@@ -96,6 +96,8 @@ pub enum MeshError {
     DegenerateTriangle {
         triangle: u32,
         vertices: [u32; 3],
+        /// Which triangle: `"rest"` (the 3D rest triangle; UV triangles are judged by the energies that
+        /// read them, see `uv_triangle_degeneracy`).
         space: &'static str,
         area: f64,
         tolerance: f64,
