@@ -17,6 +17,12 @@
 //! derivatives; AD then runs in 6 or 1 variables and the chain rule does the rest. The element energy of such
 //! a term is *defined* as `reduced_energy(reduced_coordinates(x))`, so both paths differentiate one function.
 //!
+//! **A new term in a dozen lines.** For the common case, an energy per vertex, edge, triangle or hinge
+//! given by one generic function of the element's positions and its rest data, implement
+//! [`ElementKernel`] (the rest data, the energy) and wrap it in [`PerElement`], which builds the stencils
+//! and rest data from the mesh and is an [`ElementEnergy`]: every differentiator reads that one function
+//! (docs/adding-a-term.md).
+//!
 //! **Rest data once.** Rest areas, inverse rest edge matrices (from material coordinates or from the
 //! flattened rest triangle), rest dihedral angles and rest lengths are computed when a term is built from a
 //! [`TriMesh`](drape_mesh::TriMesh) and its parameters ([`PlaneStress`] for E, nu, thickness).
@@ -28,6 +34,7 @@
 //! Conventions: SI units; vertex `v` owns DOFs `3v..3v+2`; gradient = minus force. Each term's doc comment
 //! gives its formula, units, stencil order and paper. `docs/membrane.md` and `docs/bending.md` derive them.
 
+#![warn(missing_debug_implementations)] // every public type can be printed by a user
 pub mod bending;
 mod element;
 mod error;
@@ -35,6 +42,7 @@ pub mod gravity;
 pub mod mass;
 pub mod material;
 pub mod membrane;
+mod per_element;
 pub mod rest;
 pub mod scalar;
 pub mod springs;
@@ -49,6 +57,7 @@ pub use gravity::*;
 pub use mass::*;
 pub use material::PlaneStress;
 pub use membrane::*;
+pub use per_element::{ElementKernel, PerElement};
 pub use rest::*;
 pub use scalar::Scalar;
 pub use springs::*;

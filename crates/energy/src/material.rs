@@ -23,16 +23,21 @@ pub struct PlaneStress {
 }
 
 impl PlaneStress {
-    /// Checks the ranges; `term` names the energy in the error.
+    /// Young's modulus `young` (Pa), Poisson ratio `poisson` and thickness `thickness` (m), with their
+    /// ranges checked. `material` is a label for people (`"cotton"`, `"steel"`, or the scene's term name):
+    /// an error names it, so that a model with several materials says which one is wrong.
+    ///
+    /// # Errors
+    /// [`EnergyError::InvalidParameter`] naming `material` and the parameter out of range.
     pub fn new(
-        term: &'static str,
+        material: &'static str,
         young: f64,
         poisson: f64,
         thickness: f64,
     ) -> Result<PlaneStress, EnergyError> {
         if !(young.is_finite() && young > 0.0) {
             return Err(EnergyError::InvalidParameter {
-                term,
+                term: material,
                 parameter: "young",
                 value: young,
                 allowed: "a finite modulus > 0 (Pa)",
@@ -40,7 +45,7 @@ impl PlaneStress {
         }
         if !(poisson.is_finite() && (0.0..0.5).contains(&poisson)) {
             return Err(EnergyError::InvalidParameter {
-                term,
+                term: material,
                 parameter: "poisson",
                 value: poisson,
                 allowed: "0 <= poisson < 0.5",
@@ -48,7 +53,7 @@ impl PlaneStress {
         }
         if !(thickness.is_finite() && thickness > 0.0) {
             return Err(EnergyError::InvalidParameter {
-                term,
+                term: material,
                 parameter: "thickness",
                 value: thickness,
                 allowed: "a finite thickness > 0 (m)",
