@@ -19,6 +19,16 @@ pub struct Ad<E, const N: usize> {
     base: Base<E, N>,
 }
 
+impl<E: ElementEnergy<N>, const N: usize> std::fmt::Debug for Ad<E, N> {
+    /// The adapter, its term's name and size (the term itself need not be `Debug`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ad")
+            .field("term", &self.base.term.name())
+            .field("elements", &self.base.term.num_elements())
+            .finish()
+    }
+}
+
 impl<E: ElementEnergy<N>, const N: usize> Ad<E, N>
 where
     Stencil<N>: SupportedStencil<N>,

@@ -248,6 +248,19 @@ pub struct Checkable<E, const N: usize> {
     others: Vec<Box<dyn Energy>>,
 }
 
+impl<E: ElementEnergy<N>, const N: usize> fmt::Debug for Checkable<E, N> {
+    /// The term and the methods it is checked with.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Checkable")
+            .field("fd", &self.fd)
+            .field(
+                "others",
+                &self.others.iter().map(|o| (o.name(), o.method())).collect::<Vec<_>>(),
+            )
+            .finish()
+    }
+}
+
 impl<E: ElementEnergy<N> + 'static, const N: usize> Checkable<E, N>
 where
     Stencil<N>: SupportedStencil<N>,

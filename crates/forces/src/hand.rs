@@ -15,6 +15,16 @@ pub struct Hand<E, const N: usize> {
     base: Base<E, N>,
 }
 
+impl<E: drape_energy::ElementEnergy<N>, const N: usize> std::fmt::Debug for Hand<E, N> {
+    /// The adapter, its term's name and size (the term itself need not be `Debug`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Hand")
+            .field("term", &self.base.term.name())
+            .field("elements", &self.base.term.num_elements())
+            .finish()
+    }
+}
+
 impl<E: HandDerived<N>, const N: usize> Hand<E, N>
 where
     Stencil<N>: SupportedStencil<N>,

@@ -56,11 +56,15 @@
 //! sweep of relative steps and returns a [`CheckReport`] (a table and a verdict); as [`CheckableTerm`] it is
 //! object-safe, so a command line can check a scene's terms without knowing their types.
 //!
+//! Written against the facade `drape` (`drape::forces` is this crate), as a crate that depends on
+//! `drape` writes it:
+//!
 //! ```
 //! use std::sync::Arc;
-//! use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane};
-//! use drape_forces::{Energy, Potential, Projection, ReducedAd};
-//! use drape_mesh::Grid;
+//! # mod drape { pub use {drape_energy as energy, drape_forces as forces, drape_mesh as mesh}; }
+//! use drape::energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane};
+//! use drape::forces::{Energy, Potential, Projection, ReducedAd};
+//! use drape::mesh::Grid;
 //!
 //! let mesh = Grid::new([8, 8], [1.0, 1.0]).build()?;
 //! let cloth = PlaneStress::new("cloth", 2.0e5, 0.3, 1.0e-3)?;
@@ -83,6 +87,7 @@
 //! `docs/forces.md` explains each method, the step and error model and how to read a check;
 //! `docs/performance.md` holds the measured figures.
 
+#![warn(missing_debug_implementations)] // every public type can be printed by a user
 mod ad;
 mod assemble;
 mod check;

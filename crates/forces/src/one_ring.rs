@@ -67,6 +67,16 @@ pub struct OneRingFd<E, const N: usize> {
     evaluations: AtomicU64,
 }
 
+impl<E: ElementEnergy<N>, const N: usize> std::fmt::Debug for OneRingFd<E, N> {
+    /// The adapter, its term's name and size (the term itself need not be `Debug`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("OneRingFd")
+            .field("term", &self.base.term.name())
+            .field("elements", &self.base.term.num_elements())
+            .finish()
+    }
+}
+
 impl<E: ElementEnergy<N>, const N: usize> OneRingFd<E, N>
 where
     Stencil<N>: SupportedStencil<N>,

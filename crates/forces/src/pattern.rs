@@ -564,6 +564,14 @@ pub struct HessianSink<'a> {
     pattern: &'a HessianPattern,
 }
 
+impl std::fmt::Debug for HessianSink<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HessianSink")
+            .field("values", &self.values.len())
+            .finish_non_exhaustive()
+    }
+}
+
 impl HessianSink<'_> {
     /// Whether the sink's offsets fit `elements` elements of `stencil_len` vertices.
     pub(crate) fn covers(&self, elements: usize, stencil_len: usize) -> bool {

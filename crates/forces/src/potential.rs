@@ -49,6 +49,20 @@ pub struct Potential {
     term_energies: Vec<f64>,
 }
 
+impl std::fmt::Debug for Potential {
+    /// The size, each term's name and method, and the Hessian pattern's size (not the buffers).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Potential")
+            .field("num_vertices", &self.num_vertices)
+            .field(
+                "terms",
+                &self.terms.iter().map(|t| (t.name(), t.method())).collect::<Vec<_>>(),
+            )
+            .field("hessian_nnz", &self.hessian.pattern().nnz())
+            .finish()
+    }
+}
+
 impl Potential {
     /// The sum of `terms` on a mesh of `num_vertices` vertices.
     ///

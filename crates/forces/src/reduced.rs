@@ -31,6 +31,16 @@ pub struct ReducedAd<E, const N: usize, const R: usize> {
     _reduced: PhantomData<[(); R]>,
 }
 
+impl<E: drape_energy::ElementEnergy<N>, const N: usize, const R: usize> std::fmt::Debug for ReducedAd<E, N, R> {
+    /// The adapter, its term's name and size (the term itself need not be `Debug`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReducedAd")
+            .field("term", &self.base.term.name())
+            .field("elements", &self.base.term.num_elements())
+            .finish()
+    }
+}
+
 impl<E: ReducedEnergy<N, R>, const N: usize, const R: usize> ReducedAd<E, N, R>
 where
     Stencil<N>: SupportedStencil<N>,
@@ -171,6 +181,16 @@ where
 pub struct SparseReducedAd<E, const N: usize, const R: usize> {
     base: Base<E, N>,
     _reduced: PhantomData<[(); R]>,
+}
+
+impl<E: drape_energy::ElementEnergy<N>, const N: usize, const R: usize> std::fmt::Debug for SparseReducedAd<E, N, R> {
+    /// The adapter, its term's name and size (the term itself need not be `Debug`).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseReducedAd")
+            .field("term", &self.base.term.name())
+            .field("elements", &self.base.term.num_elements())
+            .finish()
+    }
 }
 
 impl<E: SparseReducedEnergy<N, R>, const N: usize, const R: usize> SparseReducedAd<E, N, R>
