@@ -95,6 +95,20 @@ pub enum IntegrateError {
         reason: String,
     },
 
+    /// Gravity is applied twice: by [`crate::Model::with_gravity`] and by a `Gravity` term of the potential.
+    #[error(
+        "gravity is applied twice: the model has gravity g = {g:?} m/s^2 (Model::with_gravity) and term {term} \
+         of its potential is a Gravity term, so the weight would be doubled; remove the Gravity term from the \
+         potential (keep with_gravity, which a static solve can ramp and Energies reports as gravity) or drop \
+         the with_gravity call"
+    )]
+    GravityTwice {
+        /// The index of the Gravity term in the potential's term list.
+        term: usize,
+        /// The model's own gravity (m/s^2).
+        g: [f64; 3],
+    },
+
     /// The combination asked for is not supported.
     #[error("{what} is not supported: {fix}")]
     Unsupported {

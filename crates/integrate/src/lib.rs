@@ -58,13 +58,17 @@
 //! naming the step, the vertex and the term; on any error the state is left at the start of the failed
 //! step.
 //!
+//! The example is written against the facade `drape` (its modules `drape::energy`, `drape::integrate`,
+//! ...; `use drape::prelude::*` covers all of it), as a crate that depends on `drape` writes it.
+//!
 //! ```
 //! use std::sync::Arc;
-//! use drape_energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane, lumped_masses};
-//! use drape_forces::{Energy, Potential, ReducedAd};
-//! use drape_integrate::{BackwardEuler, Integrator, Model, Pins, State};
-//! use drape_mesh::Grid;
-//! use nalgebra::Vector3;
+//! # mod drape { pub use {drape_energy as energy, drape_forces as forces, drape_integrate as integrate, drape_mesh as mesh, nalgebra}; }
+//! use drape::energy::{HingeBending, PlaneStress, RestFrame, StvkMembrane, lumped_masses};
+//! use drape::forces::{Energy, Potential, ReducedAd};
+//! use drape::integrate::{BackwardEuler, Integrator, Model, Pins, State};
+//! use drape::mesh::Grid;
+//! use drape::nalgebra::Vector3;
 //!
 //! let mesh = Grid::new([8, 8], [1.0, 1.0]).build()?;
 //! let cloth = PlaneStress::new("cloth", 1.0e5, 0.3, 1.0e-3)?;
@@ -89,6 +93,7 @@
 
 #![allow(clippy::needless_range_loop)] // index loops over parallel DOF arrays read more plainly
 
+#![warn(missing_debug_implementations)] // every public type can be printed by a user
 mod error;
 mod explicit;
 mod field;
@@ -119,7 +124,7 @@ pub use ordering::Ordering;
 pub use pins::{Components, Motion, Pin, Pins};
 pub use precond::Preconditioner;
 pub use report::{Integrator, StepReport, Timings};
-pub use run::{RunSummary, run};
+pub use run::{RunSummary, StepView, run};
 pub use stability::{POWER_ITERATIONS, critical_time_step};
 pub use state::State;
 pub use statics::{StaticParams, StaticReport, solve_static, solve_static_with_load_scale};

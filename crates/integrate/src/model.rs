@@ -18,12 +18,17 @@ pub struct Energies {
     pub kinetic: f64,
     /// Each term of the potential, in term order.
     pub terms: Vec<TermValue>,
-    /// The sum of the terms (the elastic energy).
+    /// The sum of the internal terms (those invariant under rigid motion, [`drape_forces::Energy::is_internal`]):
+    /// the elastic energy.
     pub elastic: f64,
-    /// Gravity's potential `-sum m_i g . x_i` (relative to the origin of coordinates).
+    /// The sum of the potential's external terms (a [`drape_energy::Gravity`] term, a user's external
+    /// potential): energies of position that a rigid motion changes, so not elastic. 0 for most models.
+    pub external: f64,
+    /// Gravity's potential `-sum m_i g . x_i` (relative to the origin of coordinates), from
+    /// [`Model::with_gravity`].
     pub gravity: f64,
-    /// `kinetic + elastic + gravity`. Drag and fields are not potentials and are not included; with no
-    /// drag, no fields and fixed pins an exact integrator conserves it.
+    /// `kinetic + elastic + external + gravity`. Drag and fields are not potentials and are not included;
+    /// with no drag, no fields and fixed pins an exact integrator conserves it.
     pub total: f64,
 }
 
@@ -197,6 +202,12 @@ impl Model {
     }
 
     /// The same model under uniform gravity `g` (m/s^2): the load `m_i g` on every vertex.
+    ///
+    /// This is one of two ways to apply gravity; the other is a [`drape_energy::Gravity`] term in the
+    /// potential. Use one: a model with both is refused by its first step or static solve
+    /// ([`IntegrateError::GravityTwice`]). The model's own gravity is the one a static solve can ramp
+    /// ([`crate::solve_static_with_load_scale`]) and is reported apart from the elastic energy
+    /// ([`Energies::gravity`]).
     pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
         self.gravity = g;
         self
@@ -354,24 +365,47 @@ impl Model {
     pub fn energies(&mut self, state: &State) -> Result<Energies, IntegrateError> {
         self.check_state(state)?;
         let terms = self.potential.term_values(&state.x)?;
-        let elastic = terms.iter().map(|t| t.energy).sum();
-        Ok(self.energies_from(state, terms, elastic))
-    }
-
-    pub(crate) fn energies_from(
-        &self,
-        state: &State,
-        terms: Vec<TermValue>,
-        elastic: f64,
-    ) -> Energies {
+        let (mut elastic, mut external) = (0.0, 0.0);
+        for (value, term) in terms.iter().zip(self.potential.terms()) {
+            if term.is_internal() {
+                elastic += value.energy;
+            } else {
+                external += value.energy;
+            }
+        }
         let kinetic = self.kinetic_energy(&state.v);
         let gravity = self.gravity_energy(&state.x);
-        Energies {
+        Ok(Energies {
             kinetic,
             terms,
             elastic,
+            external,
             gravity,
-            total: kinetic + elastic + gravity,
+            total: kinetic + elastic + external + gravity,
+        })
+    }
+
+    /// The index and name of a term of the potential that is itself gravity (a
+    /// [`drape_energy::Gravity`] wrapped in any adapter: an external term named `"gravity"`).
+    pub fn gravity_term(&self) -> Option<(usize, &'static str)> {
+        self.potential
+            .terms()
+            .iter()
+            .position(|t| !t.is_internal() && t.name() == "gravity")
+            .map(|i| (i, self.potential.terms()[i].name()))
+    }
+
+    /// Refuses a model that applies gravity twice: through [`Model::with_gravity`] and through a
+    /// `Gravity` term of its potential. Each alone is a complete load; both would double the weight.
+    pub(crate) fn check_loads(&self) -> Result<(), IntegrateError> {
+        match self.gravity_term() {
+            Some((term, _)) if self.gravity != Vector3::zeros() => {
+                Err(IntegrateError::GravityTwice {
+                    term,
+                    g: [self.gravity.x, self.gravity.y, self.gravity.z],
+                })
+            }
+            _ => Ok(()),
         }
     }
 
@@ -418,6 +452,7 @@ impl Model {
     pub(crate) fn begin_step(&mut self, state: &State, dt: f64) -> Result<usize, IntegrateError> {
         crate::error::positive("dt", dt)?;
         self.check_state(state)?;
+        self.check_loads()?;
         state.check_finite(Some(self.steps))?;
         if self.pins.release_due(state.t, dt) {
             self.drop_system();

@@ -151,6 +151,7 @@ pub fn solve_static_with_load_scale(
         });
     }
     model.check_state(state)?;
+    model.check_loads()?;
     state.check_finite(None)?;
     model.pins_mut().ensure_anchors(&state.x, state.t)?;
     let n = model.num_nodes();

@@ -30,6 +30,7 @@
 //! PVD out, each validated first and then written to a temporary file and renamed, so a crash or a full disk never leaves a half-written file under the final name.
 //! `docs/mesh.md` gathers the conventions, numberings and formats in one place.
 
+#![warn(missing_debug_implementations)] // every public type can be printed by a user
 mod csr;
 mod error;
 pub mod generators;
