@@ -3,9 +3,7 @@
 
 use std::sync::Arc;
 
-use drape::energy::{ElementEnergy, EnergyError, ReducedEnergy, ReducedMap, Scalar};
-use drape::prelude::*;
-use nalgebra::SVector;
+use drape::prelude::*; // SVector, ReducedMap and EnergyError included
 
 /// Area preservation: `E_t = k/2 A_t (A_t / A_t,rest - 1)^2` per triangle, `k` in N/m.
 ///

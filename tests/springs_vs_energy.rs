@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use drape::prelude::*;
 use drape::springs::{BlockTriplets, FamilyParams, SpringParams, Springs};
-use nalgebra::DMatrix;
+use drape::nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -14,6 +14,13 @@
 //! | [`integrate`] | drape-integrate | explicit and implicit integrators, static equilibrium, pins, fields, sparse Cholesky |
 //! | [`scene`] | drape-scene | TOML scene files, validated, built into a model that holds only what they declare |
 //!
+//! Term authors find the scalar bound and its two helpers at `drape::energy::Scalar`,
+//! [`drape::energy::scalar::constant`](energy::scalar::constant) (a constant in any scalar type) and
+//! [`drape::energy::scalar::re`](energy::scalar::re) (the real part, the one way to branch without
+//! differentiating the branch), all three also in the prelude; a term given as one generic function of
+//! an element's positions is an [`energy::ElementKernel`] wrapped in [`energy::PerElement`]
+//! (docs/adding-a-term.md). The linear algebra is [`nalgebra`], re-exported as `drape::nalgebra`.
+//!
 //! A model is a [`forces::Potential`]: the sum of the terms a problem declares, each wrapped in the
 //! differentiation method of your choice, with its Hessian pattern built once.
 //!
@@ -47,23 +54,46 @@ pub use drape_integrate as integrate;
 pub use drape_mesh as mesh;
 pub use drape_scene as scene;
 pub use drape_springs as springs;
-/// The linear algebra types of every interface.
+/// The linear algebra types of every interface (`drape::nalgebra::SVector`, ...; `Vector3`, `SVector`
+/// and `Matrix3` are also in the [`prelude`]).
 pub use nalgebra;
 /// The dual numbers the energies are differentiated with, for users who write their own terms.
 pub use num_dual;
 
-/// The types most experiments use, in one import.
+/// Everything a whole simulation uses, in one import: meshes and their generators, the energy terms and
+/// what a term author needs (the [`Scalar`](crate::energy::Scalar) bound, [`constant`] and [`re`], the
+/// [`PerElement`] helper), the differentiation adapters and the derivative check, the model, the
+/// integrators and the static solve with their parameters and reports, and the VTU/PVD/OBJ writers.
+///
+/// Left out on purpose: `drape::integrate::Ordering` (it would shadow `std::cmp::Ordering`) and the
+/// mass-spring baseline (its `MassSpring`, `State` and `Energies` are a separate pipeline: use
+/// `drape::springs`). Nothing here has the same name as two different items, so the glob never makes a
+/// name ambiguous (tested in `tests/prelude.rs` of drape-newcomer).
+///
+/// [`constant`]: crate::energy::scalar::constant
+/// [`re`]: crate::energy::scalar::re
+/// [`PerElement`]: crate::energy::PerElement
 pub mod prelude {
+    pub use drape_energy::scalar::{constant, re};
     pub use drape_energy::{
-        BaraffWitkinMembrane, DsMembrane, ElementEnergy, Gravity, HandDerived, HingeBending,
-        MidedgeBending, MidedgeFormulation, NeoHookeanMembrane, PlaneStress, QuadraticBending,
-        ReducedEnergy, RestFrame, Scalar, SpringEnergy, StvkMembrane, constant_masses,
-        lumped_masses,
+        BaraffWitkinMembrane, DsMembrane, ElementEnergy, ElementKernel, EnergyError, Gravity,
+        HandDerived, HingeBending, MidedgeBending, MidedgeFormulation, NeoHookeanMembrane,
+        PerElement, PlaneStress, QuadraticBending, ReducedEnergy, ReducedMap, RestFrame,
+        STANDARD_GRAVITY, Scalar, SpringEnergy, StvkMembrane, constant_masses, lumped_masses,
     };
     pub use drape_forces::{
-        Ad, CheckOptions, Checkable, CheckableTerm, Energy, Hand, Method, OneRingFd, Potential,
-        Projection, ReducedAd,
+        Ad, CheckOptions, CheckReport, Checkable, CheckableTerm, Energy, EvalError, Hand, Method,
+        OneRingFd, Potential, Projection, ReducedAd, SparseHessian,
     };
-    pub use drape_mesh::{Cylinder, Diagonal, Grid, Plane, Sphere, TriMesh};
-    pub use nalgebra::Vector3;
+    pub use drape_integrate::{
+        BackwardEuler, BaraffWitkin, Bdf2, Components, Energies, ForwardEuler, IntegrateError,
+        Integrator, LinearParams, Model, NewtonParams, Pin, Pins, RunSummary, SolverKind,
+        State, StaticParams, StaticReport, StepReport, StepView, SymplecticEuler,
+        critical_time_step, run, solve_static,
+    };
+    pub use drape_mesh::io::{
+        Field, FieldValues, PvdIndex, VtuFormat, VtuFrame, WriteError, read_obj, write_obj,
+    };
+    pub use drape_mesh::{Cylinder, Diagonal, Grid, MeshError, Plane, Sphere, TriMesh};
+    pub use nalgebra::{Matrix3, SVector, Vector3};
 }
