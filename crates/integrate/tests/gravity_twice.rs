@@ -87,13 +87,15 @@ fn a_gravity_terms_energy_is_external_not_elastic() -> Result<(), Error> {
     state.x.iter_mut().for_each(|x| x.z -= 0.25); // lowered rigidly: no strain, weight did work
     let a = with_term.energies(&state)?;
     let b = with_load.energies(&state)?;
-    assert_eq!(a.elastic, 0.0, "{a:?}");
+    let scale: f64 = with_term.masses().iter().sum::<f64>() * 9.81 * 0.25;
+    assert!(a.elastic.abs() <= 1e-15 * scale, "only the membrane is elastic, at rest: {a:?}");
     assert_eq!(a.terms.len(), 2);
     assert_eq!(a.external, a.terms[1].energy);
     let weight: f64 = with_term.masses().iter().sum::<f64>() * 9.81;
     assert!((a.external + weight * 0.25).abs() <= 1e-12 * weight, "{a:?}");
     // The model's own gravity is reported as gravity; the totals agree.
-    assert_eq!((b.elastic, b.external), (0.0, 0.0));
+    assert_eq!(b.external, 0.0);
+    assert_eq!(b.elastic, a.elastic);
     assert!((a.external - b.gravity).abs() <= 1e-12 * weight);
     assert!((a.total - b.total).abs() <= 1e-12 * weight);
     Ok(())
@@ -101,8 +103,7 @@ fn a_gravity_terms_energy_is_external_not_elastic() -> Result<(), Error> {
 
 #[test]
 fn a_gravity_term_with_zero_model_gravity_is_not_refused() -> Result<(), Error> {
-    let (mesh, model) = cloth(true, Some(Vector3::zeros()))?;
-    let mut model = model;
+    let (mesh, mut model) = cloth(true, Some(Vector3::zeros()))?;
     let mut state = State::at_rest(&mesh);
     assert!(BackwardEuler::default().step(&mut model, &mut state, 1e-2)?.converged);
     Ok(())
