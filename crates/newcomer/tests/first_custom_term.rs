@@ -56,7 +56,7 @@ fn the_area_penalty_has_its_closed_form_and_no_force_at_rest() -> Result<(), Box
     assert_eq!(e0, 0.0);
     assert!(g0.iter().all(|g| g.abs() < 1e-12));
     // A stretch (sx, sy) in the plane multiplies every area by sx sy: E = k/2 A (sx sy - 1)^2, A = 6 m^2.
-    for (sx, sy) in [(1.1, 1.0), (0.9, 1.2), (1.0, 1.0 / 1.0)] {
+    for (sx, sy) in [(1.1, 1.0), (0.9, 1.2), (1.0, 1.0)] {
         let x: Vec<_> = mesh
             .positions()
             .iter()
