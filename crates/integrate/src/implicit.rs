@@ -547,6 +547,34 @@ impl Integrator for BaraffWitkin {
     }
 }
 
+impl std::fmt::Debug for BackwardEuler {
+    /// The parameters (not the work buffers).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BackwardEuler")
+            .field("params", &self.params)
+            .finish_non_exhaustive()
+    }
+}
+
+impl std::fmt::Debug for Bdf2 {
+    /// The parameters (not the work buffers).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Bdf2")
+            .field("params", &self.params)
+            .field("has_history", &self.history.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+impl std::fmt::Debug for BaraffWitkin {
+    /// The parameters (not the work buffers).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BaraffWitkin")
+            .field("params", &self.params)
+            .finish_non_exhaustive()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -591,33 +619,5 @@ mod tests {
         assert!(be.history().is_empty());
         assert!(be.set_history(&[]).is_ok());
         assert!(be.set_history(&h).is_err());
-    }
-}
-
-impl std::fmt::Debug for BackwardEuler {
-    /// The parameters (not the work buffers).
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BackwardEuler")
-            .field("params", &self.params)
-            .finish_non_exhaustive()
-    }
-}
-
-impl std::fmt::Debug for Bdf2 {
-    /// The parameters (not the work buffers).
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Bdf2")
-            .field("params", &self.params)
-            .field("has_history", &self.history.is_some())
-            .finish_non_exhaustive()
-    }
-}
-
-impl std::fmt::Debug for BaraffWitkin {
-    /// The parameters (not the work buffers).
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BaraffWitkin")
-            .field("params", &self.params)
-            .finish_non_exhaustive()
     }
 }

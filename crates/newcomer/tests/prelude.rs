@@ -41,6 +41,11 @@ fn the_prelude_alone_builds_steps_solves_checks_and_writes() -> Result<(), Box<d
         Box::new(OneRingFd::new(Arc::clone(&springs), mesh.positions())?),
     ];
     let potential: Potential = Potential::new(mesh.num_vertices(), terms)?;
+    // What a user prints: the potential's terms and methods, an adapter's term, an integrator's params.
+    let shown = format!("{potential:?}");
+    assert!(shown.contains("(\"stvk\", ReducedAd)") && shown.contains("(\"spring\", OneRingFd)"), "{shown}");
+    assert!(format!("{:?}", Ad::new(Arc::clone(&springs))).contains("\"spring\""));
+    assert!(format!("{:?}", BackwardEuler::default()).contains("params"));
     let pins: Pins = Pins::new(mesh.num_vertices(), vec![Pin::fixed(0), Pin::fixed(4)])?;
     let mut model: Model = Model::new(lumped_masses(&mesh, 0.1)?, potential)?
         .with_gravity(Vector3::new(0.0, 0.0, -STANDARD_GRAVITY))
@@ -51,8 +56,8 @@ fn the_prelude_alone_builds_steps_solves_checks_and_writes() -> Result<(), Box<d
         Box::new(BackwardEuler::new(NewtonParams::default())),
         Box::new(Bdf2::default()),
         Box::new(BaraffWitkin::new(LinearParams::default())),
-        Box::new(SymplecticEuler::default()),
-        Box::new(ForwardEuler::default()),
+        Box::new(SymplecticEuler),
+        Box::new(ForwardEuler),
     ];
     let dt_explicit = 0.5 * critical_time_step(&mut model, &state.x)?;
     for mut integrator in integrators {
