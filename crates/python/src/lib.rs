@@ -1,0 +1,53 @@
+//! # drape-python: drape in-process from Python (the `drape` package)
+//!
+//! Notebooks used to reach drape by writing TOML, starting the `drape` process and parsing VTU back. This
+//! crate is the extension module `drape._drape` of the Python package `drape` (built by maturin from
+//! `pyproject.toml` beside this file; the pure-Python part is `python/drape/`): meshes from numpy arrays,
+//! every energy term of the scene format, energies, gradients and Hessians (`scipy.sparse`) at any state,
+//! simulations stepped and read back, static solves, all without leaving the interpreter.
+//!
+//! **No second implementation of anything.** Every object wraps the Rust one: `TriMesh` is drape-mesh's
+//! (validated by the same code, raising the same messages), a `Model` is the potential of a drape-scene
+//! [`Scene`](drape_scene::Scene) (a `drape.Model(mesh, energies=[...])` is turned into a scene's
+//! `[[energy]]` tables and built by drape-scene, so the names, keys, defaults and errors are the scene
+//! format's), and a `Simulation` steps drape-integrate's model with the scene's integrator exactly as
+//! `drape run` does, so the final positions are bit-identical (tested against the CLI).
+//!
+//! **Cheap at the boundary.** Positions that are already C-contiguous `float64` are read in place; other
+//! arrays are converted once ([`arrays`]). Gradients are written by drape straight into a new numpy
+//! array; the full symmetric Hessian is gathered from drape's upper triangle through a map built once per
+//! model ([`hessian`]). drape's work runs with the GIL released, and long runs poll for Ctrl-C between
+//! steps. docs/python.md is the user's guide; `crates/python/bench/overhead.py` measures the overhead.
+//!
+//! **Errors are Python exceptions with drape's messages.** Every class derives from `drape.DrapeError`
+//! and from the built-in class a Python user would catch ([`errors`]); no input makes the interpreter
+//! crash (validation/tests/test_python_errors.py feeds wrong shapes, dtypes, strides, NaN, indices).
+//!
+//! Convergence and stability studies (`drape converge`, `drape stability`) are not bound yet: their
+//! engines are moving out of the CLI into a library crate, and will be exposed as `drape.converge` and
+//! `drape.stability` returning their tables once they have.
+
+pub mod arrays;
+pub mod errors;
+pub mod hessian;
+pub mod mesh;
+pub mod model;
+pub mod scene;
+
+use pyo3::prelude::*;
+
+/// The extension module `drape._drape` (re-exported by `drape/__init__.py`).
+#[pymodule]
+fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<mesh::PyTriMesh>()?;
+    m.add_class::<mesh::PyGrid>()?;
+    m.add_class::<mesh::PyCylinder>()?;
+    m.add_class::<mesh::PySphere>()?;
+    m.add_class::<model::PyModel>()?;
+    m.add_class::<scene::PyScene>()?;
+    m.add_class::<scene::PySimulation>()?;
+    m.add_class::<scene::PyStepReport>()?;
+    m.add_class::<scene::StaticSolution>()?;
+    Ok(())
+}

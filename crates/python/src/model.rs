@@ -1,0 +1,559 @@
+//! `drape.Model`: a scene's potential (the sum of its `[[energy]]` terms), evaluated from numpy.
+//!
+//! A model owns a built drape-scene [`Scene`], so that its terms are exactly what drape-scene builds from
+//! the same keys (one source of truth: `drape.Model(mesh, energies=[...])` writes the mesh to an OBJ
+//! file drape reads back bit for bit and the energies to `[[energy]]` tables, and goes through
+//! [`Scene::from_str`]). Loads (gravity, drag, wind, point forces) and masses are not part of it.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use drape_forces::{ElementBlocks, HessianPattern, Projection, SparseHessian};
+use drape_scene::Scene;
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+use crate::arrays;
+use crate::errors::{Kind, OrRaise, error};
+use crate::hessian::FullCsc;
+use crate::mesh::PyTriMesh;
+
+/// One term's own Hessian storage (built on the first per-term Hessian).
+struct TermHessian {
+    hessian: SparseHessian,
+    blocks: ElementBlocks,
+    full: FullCsc,
+}
+
+/// The potential energy of a mesh: the sum of the energy terms of a scene (or of the `energies` given),
+/// each differentiated as the scene's `forces` says. See docs/python.md.
+#[pyclass(name = "Model", module = "drape")]
+pub struct PyModel {
+    scene: Scene,
+    vertices: usize,
+    nodes: usize,
+    full: Option<FullCsc>,
+    term_hessians: Vec<Option<TermHessian>>,
+}
+
+/// The unknowns a call was given, as drape's nodes: the vertices, then (for a midedge shell) one node
+/// per director whose first slot is the angle.
+enum Nodes<'a> {
+    /// Borrowed from the caller's array (no copy).
+    Borrowed(&'a [Vector3<f64>]),
+    Owned(Vec<Vector3<f64>>),
+}
+
+impl Nodes<'_> {
+    fn get(&self) -> &[Vector3<f64>] {
+        match self {
+            Nodes::Borrowed(x) => x,
+            Nodes::Owned(x) => x,
+        }
+    }
+}
+
+pub fn parse_projection(s: &str) -> PyResult<Projection> {
+    Ok(match s {
+        "none" => Projection::None,
+        "clamp" => Projection::Clamp,
+        "abs" => Projection::Abs,
+        "out-of-plane" => Projection::OutOfPlane,
+        _ => {
+            return Err(error(
+                Kind::Input,
+                format!(
+                    "projection = {s:?}: give \"none\", \"clamp\", \"abs\" or \"out-of-plane\" (as a \
+                     scene's [solve] projection)"
+                ),
+            ));
+        }
+    })
+}
+
+impl PyModel {
+    pub fn from_scene(scene: Scene) -> PyModel {
+        let vertices = scene.model().num_vertices();
+        let nodes = scene.model().num_nodes();
+        let terms = scene.model().potential().terms().len();
+        PyModel {
+            scene,
+            vertices,
+            nodes,
+            full: None,
+            term_hessians: (0..terms).map(|_| None).collect(),
+        }
+    }
+
+    fn directors(&self) -> usize {
+        self.nodes - self.vertices
+    }
+
+    /// The number of unknowns of the Python vectors: `3n + e`.
+    fn dim(&self) -> usize {
+        3 * self.vertices + self.directors()
+    }
+
+    /// Reads `x` (and `directors`) and calls `f` with drape's node array, without copying `x` when the
+    /// model has no directors and `x` is C-contiguous float64.
+    fn with_nodes<R>(
+        &self,
+        x: &Bound<'_, PyAny>,
+        directors: Option<&Bound<'_, PyAny>>,
+        f: impl FnOnce(&[Vector3<f64>]) -> PyResult<R>,
+    ) -> PyResult<R> {
+        let view = arrays::positions(x, "x", self.vertices)?;
+        let xs = arrays::as_vectors(view.as_slice()?);
+        let e = self.directors();
+        let nodes = match (e, directors) {
+            (0, None) => Nodes::Borrowed(xs),
+            (0, Some(_)) => {
+                return Err(error(
+                    Kind::Input,
+                    "directors: this model has no director unknowns (no midedge-bending term): drop \
+                     the argument",
+                ));
+            }
+            (_, d) => {
+                let mut all = Vec::with_capacity(self.nodes);
+                all.extend_from_slice(xs);
+                match d {
+                    None => all.resize(self.nodes, Vector3::zeros()),
+                    Some(d) => {
+                        let dv = arrays::scalars(d, "directors", e, "edges (director angles, rad)")?;
+                        all.extend(dv.as_slice()?.iter().map(|&a| Vector3::new(a, 0.0, 0.0)));
+                    }
+                }
+                Nodes::Owned(all)
+            }
+        };
+        f(nodes.get())
+    }
+
+    /// The index of a term from an int or a name.
+    fn term_index(&self, term: &Bound<'_, PyAny>) -> PyResult<usize> {
+        let terms = self.scene.model().potential().terms();
+        if let Ok(k) = term.extract::<i64>() {
+            let n = terms.len() as i64;
+            if k < 0 || k >= n {
+                return Err(error(
+                    Kind::Input,
+                    format!("term = {k}: this model has {n} terms, give 0..{n} (see model.terms)"),
+                ));
+            }
+            return Ok(k as usize);
+        }
+        let name: String = term.extract().map_err(|_| {
+            error(
+                Kind::Input,
+                "term: give a term's index or name (see model.terms)",
+            )
+        })?;
+        let found: Vec<usize> = (0..terms.len())
+            .filter(|&k| terms[k].name() == name)
+            .collect();
+        match found.as_slice() {
+            [k] => Ok(*k),
+            [] => Err(error(
+                Kind::Input,
+                format!(
+                    "term = {name:?}: no such term; this model has {}",
+                    terms.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
+                ),
+            )),
+            _ => Err(error(
+                Kind::Input,
+                format!(
+                    "term = {name:?}: {} terms have that name; give the index ({found:?})",
+                    found.len()
+                ),
+            )),
+        }
+    }
+
+    /// drape's gradient (`3 nodes` entries) as the Python unknowns: `(3n,)`, or `((3n,), (e,))` with
+    /// directors.
+    fn split_gradient<'py>(
+        &self,
+        py: Python<'py>,
+        g: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let n3 = 3 * self.vertices;
+        if self.directors() == 0 {
+            return Ok(PyArray1::from_vec(py, g).into_any());
+        }
+        let d: Vec<f64> = g[n3..].iter().step_by(3).copied().collect();
+        let x = PyArray1::from_slice(py, &g[..n3]);
+        Ok(PyTuple::new(py, [x.into_any(), PyArray1::from_vec(py, d).into_any()])?.into_any())
+    }
+
+    /// A `scipy.sparse.csc_matrix` from a structure and the upper values.
+    fn csc<'py>(py: Python<'py>, full: &FullCsc, upper: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+        let data = PyArray1::<f64>::zeros(py, full.src.len(), false);
+        {
+            let mut w = data.try_readwrite()?;
+            full.gather(upper, w.as_slice_mut()?);
+        }
+        // int32 indices where they fit, as scipy itself would choose (it would otherwise copy them)
+        let (indices, indptr) = if full.indices.len() < i32::MAX as usize {
+            let i: Vec<i32> = full.indices.iter().map(|&v| v as i32).collect();
+            let p: Vec<i32> = full.indptr.iter().map(|&v| v as i32).collect();
+            (
+                PyArray1::from_vec(py, i).into_any(),
+                PyArray1::from_vec(py, p).into_any(),
+            )
+        } else {
+            (
+                PyArray1::from_slice(py, &full.indices).into_any(),
+                PyArray1::from_slice(py, &full.indptr).into_any(),
+            )
+        };
+        let csc = py.import("scipy.sparse")?.getattr("csc_matrix")?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("shape", (full.dim, full.dim))?;
+        csc.call(((data, indices, indptr),), Some(&kwargs))
+    }
+}
+
+static MODEL_DIRS: AtomicU64 = AtomicU64::new(0);
+
+/// A fresh empty folder under the system's temporary folder.
+fn temp_dir() -> PyResult<std::path::PathBuf> {
+    let base = std::env::temp_dir();
+    for _ in 0..100 {
+        let k = MODEL_DIRS.fetch_add(1, Ordering::Relaxed);
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos());
+        let dir = base.join(format!("drape-model-{}-{k}-{nanos}", std::process::id()));
+        match std::fs::create_dir(&dir) {
+            Ok(()) => return Ok(dir),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => {
+                return Err(error(
+                    Kind::File,
+                    format!(
+                        "cannot create a temporary folder in {}: {e}; set TMPDIR to a writable folder",
+                        base.display()
+                    ),
+                ));
+            }
+        }
+    }
+    Err(error(
+        Kind::File,
+        format!("cannot create a temporary folder in {}", base.display()),
+    ))
+}
+
+/// A Python value as a TOML value (for an `[[energy]]` entry), naming `key` on failure.
+fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
+    if let Ok(b) = v.cast::<pyo3::types::PyBool>() {
+        return Ok(toml::Value::Boolean(b.is_true()));
+    }
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if v.is_instance_of::<pyo3::types::PyInt>() {
+        if let Ok(i) = v.extract::<i64>() {
+            return Ok(toml::Value::Integer(i));
+        }
+    }
+    if let Ok(d) = v.cast::<PyDict>() {
+        let mut t = toml::Table::new();
+        for (k, val) in d.iter() {
+            let k: String = k.extract().map_err(|_| {
+                error(Kind::Input, format!("{key}: table keys must be strings"))
+            })?;
+            let sub = format!("{key}.{k}");
+            t.insert(k, toml_value(&val, &sub)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || v.hasattr("__array__")? {
+        if let Ok(items) = v.try_iter() {
+            let mut a = Vec::new();
+            for (i, item) in items.enumerate() {
+                a.push(toml_value(&item?, &format!("{key}[{i}]"))?);
+            }
+            return Ok(toml::Value::Array(a));
+        }
+    }
+    // numpy integers
+    if v.hasattr("dtype")? {
+        let kind: String = v.getattr("dtype")?.getattr("kind")?.extract()?;
+        if matches!(kind.as_str(), "i" | "u") {
+            if let Ok(i) = v.extract::<i64>() {
+                return Ok(toml::Value::Integer(i));
+            }
+        }
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    Err(error(
+        Kind::Input,
+        format!(
+            "{key}: a {} cannot be a scene value: give a number, a string, a bool, a list or a dict",
+            v.get_type().name()?
+        ),
+    ))
+}
+
+/// The scene text of a bare model: `mesh.obj` (written by the caller), the energies, no loads.
+fn model_scene_text(energies: &Bound<'_, PyAny>, forces: &str) -> PyResult<String> {
+    let mut list = Vec::new();
+    for (i, item) in energies
+        .try_iter()
+        .map_err(|_| error(Kind::Input, "energies: give a list of dicts, one per [[energy]] entry"))?
+        .enumerate()
+    {
+        let item = item?;
+        if item.cast::<PyDict>().is_err() {
+            return Err(error(
+                Kind::Input,
+                format!(
+                    "energies[{i}]: a {}; give a dict with `kind` and the keys of that kind, as a \
+                     scene file's [[energy]] (docs/scene-format.md)",
+                    item.get_type().name()?
+                ),
+            ));
+        }
+        list.push(toml_value(&item, &format!("energies[{i}]"))?);
+    }
+    let mut root = toml::Table::new();
+    root.insert("forces".into(), toml::Value::String(forces.into()));
+    let mut mesh = toml::Table::new();
+    mesh.insert("obj".into(), toml::Value::String("mesh.obj".into()));
+    root.insert("mesh".into(), toml::Value::Table(mesh));
+    let mut mass = toml::Table::new();
+    mass.insert("per_vertex".into(), toml::Value::Float(1.0));
+    root.insert("mass".into(), toml::Value::Table(mass));
+    root.insert("energy".into(), toml::Value::Array(list));
+    let mut solve = toml::Table::new();
+    solve.insert("kind".into(), toml::Value::String("static".into()));
+    root.insert("solve".into(), toml::Value::Table(solve));
+    toml::to_string(&root).map_err(|e| error(Kind::Input, format!("energies: {e}")))
+}
+
+#[pymethods]
+impl PyModel {
+    /// The sum of `energies` (a list of dicts with the keys of a scene file's `[[energy]]` entries) on
+    /// `mesh`, differentiated by `forces` (`"ad"` or `"one-ring-fd"`).
+    #[new]
+    #[pyo3(signature = (mesh, energies, forces = "ad"))]
+    fn new(mesh: &PyTriMesh, energies: &Bound<'_, PyAny>, forces: &str) -> PyResult<PyModel> {
+        let text = model_scene_text(energies, forces)?;
+        let dir = temp_dir()?;
+        let built = (|| {
+            drape_mesh::io::write_obj(dir.join("mesh.obj"), &mesh.mesh, mesh.mesh.positions())
+                .or_raise(Kind::File)?;
+            Scene::from_str(&text, "drape.Model", &dir).map_err(|e| {
+                // the text is generated: its line numbers mean nothing to the caller, the key does
+                error(Kind::Scene, format!("drape.Model energies: {}", e.kind))
+            })
+        })();
+        let _ = std::fs::remove_dir_all(&dir);
+        let scene = built?;
+        if scene.mesh().positions() != mesh.mesh.positions() {
+            return Err(error(
+                Kind::Mesh,
+                "drape.Model: the mesh did not survive its OBJ round trip bit for bit (please report)",
+            ));
+        }
+        Ok(PyModel::from_scene(scene))
+    }
+
+    /// The terms, in evaluation order: a list of dicts `{index, name, method, elements}`.
+    #[getter]
+    fn terms<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let list = PyList::empty(py);
+        for (k, t) in self.scene.model().potential().terms().iter().enumerate() {
+            let d = PyDict::new(py);
+            d.set_item("index", k)?;
+            d.set_item("name", t.name())?;
+            d.set_item("method", t.method().as_str())?;
+            d.set_item("elements", t.num_elements())?;
+            list.append(d)?;
+        }
+        Ok(list)
+    }
+
+    #[getter]
+    fn num_vertices(&self) -> usize {
+        self.vertices
+    }
+
+    /// The number of director unknowns (one per edge with a midedge-bending term, else 0).
+    #[getter]
+    fn num_directors(&self) -> usize {
+        self.directors()
+    }
+
+    /// The number of unknowns of gradients and Hessians: `3 n + num_directors`.
+    #[getter]
+    fn num_dofs(&self) -> usize {
+        self.dim()
+    }
+
+    /// The rest mesh.
+    #[getter]
+    fn mesh(&self) -> PyTriMesh {
+        PyTriMesh::wrap(self.scene.mesh().clone())
+    }
+
+    /// The energy (J) at positions `x` (`(n, 3)` or `(3n,)`) and, for a midedge shell, the director
+    /// angles (`(e,)`, rad, default 0); of one term if `term` (index or name) is given.
+    #[pyo3(signature = (x, directors = None, term = None))]
+    fn energy(
+        &self,
+        py: Python<'_>,
+        x: &Bound<'_, PyAny>,
+        directors: Option<&Bound<'_, PyAny>>,
+        term: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<f64> {
+        let k = term.map(|t| self.term_index(t)).transpose()?;
+        let potential = self.scene.model().potential();
+        self.with_nodes(x, directors, |nodes| {
+            py.detach(|| match k {
+                None => potential.value(nodes),
+                Some(k) => potential.terms()[k].value(nodes),
+            })
+            .or_raise(Kind::Eval)
+        })
+    }
+
+    /// The gradient (N, minus the force): `(3n,)`, vertex `v` at `3v..3v+3`; with directors a tuple
+    /// `(g_x (3n,), g_directors (e,))` (N m per rad). Of one term if `term` is given.
+    #[pyo3(signature = (x, directors = None, term = None))]
+    fn gradient<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        directors: Option<&Bound<'py, PyAny>>,
+        term: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let k = term.map(|t| self.term_index(t)).transpose()?;
+        let potential = self.scene.model().potential();
+        let n3 = 3 * self.nodes;
+        if self.directors() == 0 {
+            // written straight into the numpy array's buffer
+            let out = PyArray1::<f64>::zeros(py, n3, false);
+            {
+                let mut w = out.try_readwrite()?;
+                let g = w.as_slice_mut()?;
+                self.with_nodes(x, directors, |nodes| {
+                    py.detach(|| match k {
+                        None => potential.add_gradient(nodes, g),
+                        Some(k) => potential.terms()[k].add_gradient(nodes, g),
+                    })
+                    .or_raise(Kind::Eval)
+                })?;
+            }
+            return Ok(out.into_any());
+        }
+        let g = self.with_nodes(x, directors, |nodes| {
+            let mut g = vec![0.0; n3];
+            py.detach(|| match k {
+                None => potential.add_gradient(nodes, &mut g),
+                Some(k) => potential.terms()[k].add_gradient(nodes, &mut g),
+            })
+            .or_raise(Kind::Eval)?;
+            Ok(g)
+        })?;
+        self.split_gradient(py, g)
+    }
+
+    /// The Hessian (N/m), the full symmetric matrix as `scipy.sparse.csc_matrix` of shape
+    /// `(3n + e, 3n + e)` (vertex DOFs first, then the director angles), each element's block projected
+    /// to PSD as `projection` says (`"none"` by default). Of one term if `term` is given.
+    #[pyo3(signature = (x, directors = None, term = None, projection = "none"))]
+    fn hessian<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        directors: Option<&Bound<'py, PyAny>>,
+        term: Option<&Bound<'py, PyAny>>,
+        projection: &str,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let projection = parse_projection(projection)?;
+        let k = term.map(|t| self.term_index(t)).transpose()?;
+        let view = arrays::positions(x, "x", self.vertices)?;
+        let xs = arrays::as_vectors(view.as_slice()?);
+        let owned;
+        let nodes: &[Vector3<f64>] = if self.directors() == 0 {
+            if directors.is_some() {
+                return Err(error(
+                    Kind::Input,
+                    "directors: this model has no director unknowns (no midedge-bending term): drop \
+                     the argument",
+                ));
+            }
+            xs
+        } else {
+            owned = self.with_nodes(x, directors, |n| Ok(n.to_vec()))?;
+            &owned
+        };
+        let vertices = self.vertices;
+        match k {
+            None => {
+                let potential = self.scene.model_mut().potential_mut();
+                let full = self
+                    .full
+                    .get_or_insert_with(|| FullCsc::new(potential.pattern_arc(), vertices));
+                let eval = py
+                    .detach(|| potential.gradient_hessian(nodes, projection))
+                    .or_raise(Kind::Eval)?;
+                Self::csc(py, full, eval.hessian.values())
+            }
+            Some(k) => {
+                let nodes_count = self.nodes;
+                let potential = self.scene.model().potential();
+                let term = potential.terms()[k].as_ref();
+                if self.term_hessians[k].is_none() {
+                    let (pattern, mut blocks) =
+                        HessianPattern::build(nodes_count, &[term]).or_raise(Kind::Eval)?;
+                    let pattern = std::sync::Arc::new(pattern);
+                    let full = FullCsc::new(&pattern, vertices);
+                    self.term_hessians[k] = Some(TermHessian {
+                        hessian: SparseHessian::zeros(pattern),
+                        blocks: blocks.pop().expect("one term, one block list"),
+                        full,
+                    });
+                }
+                let th = self.term_hessians[k].as_mut().expect("built above");
+                let mut g = vec![0.0; 3 * nodes_count];
+                let TermHessian {
+                    hessian, blocks, ..
+                } = th;
+                hessian.fill_zero();
+                py.detach(|| {
+                    let sink = hessian
+                        .sink(term.name(), blocks)
+                        .expect("offsets built on this pattern");
+                    term.add_hessian(nodes, &mut g, sink, projection)
+                })
+                .or_raise(Kind::Eval)?;
+                Self::csc(py, &th.full, th.hessian.values())
+            }
+        }
+    }
+
+    fn __repr__(&self) -> String {
+        let names: Vec<String> = self
+            .scene
+            .model()
+            .potential()
+            .terms()
+            .iter()
+            .map(|t| format!("{} ({})", t.name(), t.method().as_str()))
+            .collect();
+        format!(
+            "drape.Model({} vertices, {} directors: {})",
+            self.vertices,
+            self.directors(),
+            names.join(" + ")
+        )
+    }
+}
