@@ -53,7 +53,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .skip(1)
         .map(|a| a.parse())
         .collect::<Result<_, _>>()?;
-    let sizes = if sizes.is_empty() { vec![8, 256] } else { sizes };
+    let sizes = if sizes.is_empty() {
+        vec![8, 256]
+    } else {
+        sizes
+    };
     for cells in sizes {
         let mut scene = Scene::from_str(&scene_text(cells), "overhead", Path::new("."))?;
         let x = scene.mesh().positions().to_vec();

@@ -24,7 +24,10 @@ use crate::errors::{Kind, error};
 ///
 /// # Errors
 /// [`Kind::Dtype`] when `obj` is not an array of real numbers.
-pub fn real_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+pub fn real_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>()
         && a.is_c_contiguous()
     {
@@ -156,7 +159,10 @@ pub fn as_vectors(flat: &[f64]) -> &[Vector3<f64>] {
 }
 
 /// Vectors as a new `(n, 3)` array.
-pub fn vectors_out<'py>(py: Python<'py>, v: &[Vector3<f64>]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn vectors_out<'py>(
+    py: Python<'py>,
+    v: &[Vector3<f64>],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: &[f64] = bytemuck::cast_slice(v);
     PyArray1::from_slice(py, flat).reshape([v.len(), 3])
 }

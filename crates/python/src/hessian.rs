@@ -60,8 +60,8 @@ impl FullCsc {
                 continue;
             }
             for k in s..e {
-                let i = target(rows[k] as usize)
-                    .expect("a director's unused slot appears in no row");
+                let i =
+                    target(rows[k] as usize).expect("a director's unused slot appears in no row");
                 indices.push(i as i64);
                 src.push(vals[k] as u32);
             }

@@ -49,5 +49,33 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::PySimulation>()?;
     m.add_class::<scene::PyStepReport>()?;
     m.add_class::<scene::StaticSolution>()?;
+    m.add_function(wrap_pyfunction!(_read_positions, m)?)?;
+    m.add_function(wrap_pyfunction!(_copy_positions, m)?)?;
     Ok(())
+}
+
+/// Benchmark helper (crates/python/bench/overhead.py): reads `(n, 3)` positions exactly as every model
+/// call does (in place when C-contiguous float64, shape and finiteness checked) and returns `n`.
+#[pyfunction]
+fn _read_positions(x: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let n = x
+        .getattr("shape")
+        .and_then(|s| s.get_item(0))
+        .and_then(|n| n.extract::<usize>())
+        .unwrap_or(0);
+    let view = arrays::positions(x, "x", n)?;
+    Ok(arrays::as_vectors(view.as_slice()?).len())
+}
+
+/// Benchmark helper: reads positions as [`_read_positions`] and hands them back as a new array, as
+/// `Simulation.positions` does.
+#[pyfunction]
+fn _copy_positions<'py>(x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let n = x
+        .getattr("shape")
+        .and_then(|s| s.get_item(0))
+        .and_then(|n| n.extract::<usize>())
+        .unwrap_or(0);
+    let view = arrays::positions(x, "x", n)?;
+    arrays::vectors_out(x.py(), arrays::as_vectors(view.as_slice()?))
 }

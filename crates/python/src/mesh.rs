@@ -249,7 +249,9 @@ impl PyGrid {
         if i > nx || j > ny {
             return Err(error(
                 Kind::Input,
-                format!("vertex ({i}, {j}) of a {nx} x {ny} grid: give 0 <= i <= {nx}, 0 <= j <= {ny}"),
+                format!(
+                    "vertex ({i}, {j}) of a {nx} x {ny} grid: give 0 <= i <= {nx}, 0 <= j <= {ny}"
+                ),
             ));
         }
         Ok(self.grid.vertex(i, j))
@@ -285,7 +287,10 @@ impl PyCylinder {
     }
 
     fn build(&self) -> PyResult<PyTriMesh> {
-        self.cylinder.build().or_raise(Kind::Mesh).map(PyTriMesh::wrap)
+        self.cylinder
+            .build()
+            .or_raise(Kind::Mesh)
+            .map(PyTriMesh::wrap)
     }
 
     fn __repr__(&self) -> String {
@@ -310,7 +315,10 @@ impl PySphere {
     }
 
     fn build(&self) -> PyResult<PyTriMesh> {
-        self.sphere.build().or_raise(Kind::Mesh).map(PyTriMesh::wrap)
+        self.sphere
+            .build()
+            .or_raise(Kind::Mesh)
+            .map(PyTriMesh::wrap)
     }
 
     fn __repr__(&self) -> String {

@@ -121,7 +121,8 @@ impl PyModel {
                 match d {
                     None => all.resize(self.nodes, Vector3::zeros()),
                     Some(d) => {
-                        let dv = arrays::scalars(d, "directors", e, "edges (director angles, rad)")?;
+                        let dv =
+                            arrays::scalars(d, "directors", e, "edges (director angles, rad)")?;
                         all.extend(dv.as_slice()?.iter().map(|&a| Vector3::new(a, 0.0, 0.0)));
                     }
                 }
@@ -159,7 +160,11 @@ impl PyModel {
                 Kind::Input,
                 format!(
                     "term = {name:?}: no such term; this model has {}",
-                    terms.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
+                    terms
+                        .iter()
+                        .map(|t| t.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ),
             )),
             _ => Err(error(
@@ -174,11 +179,7 @@ impl PyModel {
 
     /// drape's gradient (`3 nodes` entries) as the Python unknowns: `(3n,)`, or `((3n,), (e,))` with
     /// directors.
-    fn split_gradient<'py>(
-        &self,
-        py: Python<'py>,
-        g: Vec<f64>,
-    ) -> PyResult<Bound<'py, PyAny>> {
+    fn split_gradient<'py>(&self, py: Python<'py>, g: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
         let n3 = 3 * self.vertices;
         if self.directors() == 0 {
             return Ok(PyArray1::from_vec(py, g).into_any());
@@ -263,9 +264,9 @@ fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
     if let Ok(d) = v.cast::<PyDict>() {
         let mut t = toml::Table::new();
         for (k, val) in d.iter() {
-            let k: String = k.extract().map_err(|_| {
-                error(Kind::Input, format!("{key}: table keys must be strings"))
-            })?;
+            let k: String = k
+                .extract()
+                .map_err(|_| error(Kind::Input, format!("{key}: table keys must be strings")))?;
             let sub = format!("{key}.{k}");
             t.insert(k, toml_value(&val, &sub)?);
         }
@@ -280,17 +281,25 @@ fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
             return Ok(toml::Value::Array(a));
         }
     }
-    // numpy integers
-    if v.hasattr("dtype")? {
-        let kind: String = v.getattr("dtype")?.getattr("kind")?.extract()?;
-        if matches!(kind.as_str(), "i" | "u") {
+    // numpy scalars: by their dtype, so that a complex number is refused rather than cast
+    let kind: Option<String> = if v.hasattr("dtype")? {
+        Some(v.getattr("dtype")?.getattr("kind")?.extract()?)
+    } else {
+        None
+    };
+    match kind.as_deref() {
+        Some("i" | "u") => {
             if let Ok(i) = v.extract::<i64>() {
                 return Ok(toml::Value::Integer(i));
             }
         }
-    }
-    if let Ok(f) = v.extract::<f64>() {
-        return Ok(toml::Value::Float(f));
+        Some("b") => return Ok(toml::Value::Boolean(v.is_truthy()?)),
+        Some("f") | None => {
+            if let Ok(f) = v.extract::<f64>() {
+                return Ok(toml::Value::Float(f));
+            }
+        }
+        Some(_) => {}
     }
     Err(error(
         Kind::Input,
@@ -306,7 +315,12 @@ fn model_scene_text(energies: &Bound<'_, PyAny>, forces: &str) -> PyResult<Strin
     let mut list = Vec::new();
     for (i, item) in energies
         .try_iter()
-        .map_err(|_| error(Kind::Input, "energies: give a list of dicts, one per [[energy]] entry"))?
+        .map_err(|_| {
+            error(
+                Kind::Input,
+                "energies: give a list of dicts, one per [[energy]] entry",
+            )
+        })?
         .enumerate()
     {
         let item = item?;

@@ -49,13 +49,18 @@ impl PyScene {
 
     /// The scene with `forces` replaced (the text re-written with that top-level key).
     fn rebuild_with_forces(&self, forces: &str) -> PyResult<Scene> {
-        let mut table: toml::Table = self.text.parse().map_err(|e| {
-            error(Kind::Scene, format!("{}: {e}", self.name))
-        })?;
+        let mut table: toml::Table = self
+            .text
+            .parse()
+            .map_err(|e| error(Kind::Scene, format!("{}: {e}", self.name)))?;
         table.insert("forces".into(), toml::Value::String(forces.into()));
         let text = toml::to_string(&table)
             .map_err(|e| error(Kind::Scene, format!("{}: {e}", self.name)))?;
-        build(&text, &format!("{} (forces = {forces:?})", self.name), &self.base_dir)
+        build(
+            &text,
+            &format!("{} (forces = {forces:?})", self.name),
+            &self.base_dir,
+        )
     }
 }
 
@@ -214,14 +219,24 @@ impl PyScene {
             ));
         }
         let scene = self.rebuild()?;
-        let dt = scene.solve().dt.filter(|dt| dt.is_finite() && *dt > 0.0).ok_or_else(|| {
+        let dt = scene
+            .solve()
+            .dt
+            .filter(|dt| dt.is_finite() && *dt > 0.0)
+            .ok_or_else(|| {
+                error(
+                    Kind::Scene,
+                    format!(
+                        "{}: the dynamic solve has no usable time step: set `[solve] dt`",
+                        self.name
+                    ),
+                )
+            })?;
+        let integrator = scene.integrator().ok_or_else(|| {
             error(
                 Kind::Scene,
-                format!("{}: the dynamic solve has no usable time step: set `[solve] dt`", self.name),
+                format!("{}: the dynamic solve has no integrator", self.name),
             )
-        })?;
-        let integrator = scene.integrator().ok_or_else(|| {
-            error(Kind::Scene, format!("{}: the dynamic solve has no integrator", self.name))
         })?;
         let state = scene.initial_state();
         let planned = scene.solve().steps as u64;
@@ -435,7 +450,10 @@ impl StaticSolution {
         d.set_item("factorizations", r.factorizations)?;
         d.set_item("cg_iterations", r.linear_iterations)?;
         d.set_item("assembly_seconds", r.timings.assembly.as_secs_f64())?;
-        d.set_item("factorization_seconds", r.timings.factorization.as_secs_f64())?;
+        d.set_item(
+            "factorization_seconds",
+            r.timings.factorization.as_secs_f64(),
+        )?;
         d.set_item("solve_seconds", r.timings.solve.as_secs_f64())?;
         Ok(d)
     }
@@ -444,10 +462,24 @@ impl StaticSolution {
         format!(
             "drape.StaticSolution({} vertices, converged={}, newton_iterations={})",
             self.x.len(),
-            if self.report.converged { "True" } else { "False" },
+            if self.report.converged {
+                "True"
+            } else {
+                "False"
+            },
             self.report.newton_iterations
         )
     }
+}
+
+/// The energies (J) of one state, as a table row.
+struct EnergyRow {
+    kinetic: f64,
+    elastic: f64,
+    gravity: f64,
+    total: f64,
+    /// Each term's, in term order.
+    terms: Vec<f64>,
 }
 
 /// A running simulation of a scene: its model, integrator and state. Built by `Scene.simulate()`.
@@ -491,15 +523,19 @@ impl PySimulation {
         Ok(PyStepReport::new(k, &report, wall))
     }
 
-    fn energy_row(&mut self) -> PyResult<(f64, f64, f64, f64, Vec<f64>)> {
-        let e = self.scene.model_mut().energies(&self.state).or_raise(Kind::Eval)?;
-        Ok((
-            e.kinetic,
-            e.elastic,
-            e.gravity,
-            e.total,
-            e.terms.iter().map(|t| t.energy).collect(),
-        ))
+    fn energy_row(&mut self) -> PyResult<EnergyRow> {
+        let e = self
+            .scene
+            .model_mut()
+            .energies(&self.state)
+            .or_raise(Kind::Eval)?;
+        Ok(EnergyRow {
+            kinetic: e.kinetic,
+            elastic: e.elastic,
+            gravity: e.gravity,
+            total: e.total,
+            terms: e.terms.iter().map(|t| t.energy).collect(),
+        })
     }
 
     fn term_columns(&self) -> Vec<String> {
@@ -556,7 +592,11 @@ impl PySimulation {
             let (report, row) = {
                 let mut s = slf.try_borrow_mut()?;
                 let report = s.advance(py)?;
-                let row = if energies { Some(s.energy_row()?) } else { None };
+                let row = if energies {
+                    Some(s.energy_row()?)
+                } else {
+                    None
+                };
                 (report, row)
             };
             rows.push(report.clone());
@@ -572,10 +612,14 @@ impl PySimulation {
         }
         py.check_signals()?;
         let table = PyDict::new(py);
-        let column = |f: &dyn Fn(&PyStepReport) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };
+        let column =
+            |f: &dyn Fn(&PyStepReport) -> f64| -> Vec<f64> { rows.iter().map(f).collect() };
         let int_column =
             |f: &dyn Fn(&PyStepReport) -> i64| -> Vec<i64> { rows.iter().map(f).collect() };
-        table.set_item("step", PyArray1::from_vec(py, int_column(&|r| r.step as i64)))?;
+        table.set_item(
+            "step",
+            PyArray1::from_vec(py, int_column(&|r| r.step as i64)),
+        )?;
         table.set_item("time", PyArray1::from_vec(py, column(&|r| r.time)))?;
         table.set_item(
             "newton_iterations",
@@ -612,18 +656,23 @@ impl PySimulation {
             "factorization_seconds",
             PyArray1::from_vec(py, column(&|r| r.factorization_seconds)),
         )?;
-        table.set_item("solve_seconds", PyArray1::from_vec(py, column(&|r| r.solve_seconds)))?;
-        table.set_item("wall_seconds", PyArray1::from_vec(py, column(&|r| r.wall_seconds)))?;
+        table.set_item(
+            "solve_seconds",
+            PyArray1::from_vec(py, column(&|r| r.solve_seconds)),
+        )?;
+        table.set_item(
+            "wall_seconds",
+            PyArray1::from_vec(py, column(&|r| r.wall_seconds)),
+        )?;
         if energies {
-            let pick = |f: &dyn Fn(&(f64, f64, f64, f64, Vec<f64>)) -> f64| -> Vec<f64> {
-                energy_rows.iter().map(f).collect()
-            };
-            table.set_item("kinetic", PyArray1::from_vec(py, pick(&|r| r.0)))?;
-            table.set_item("elastic", PyArray1::from_vec(py, pick(&|r| r.1)))?;
-            table.set_item("gravity", PyArray1::from_vec(py, pick(&|r| r.2)))?;
-            table.set_item("total", PyArray1::from_vec(py, pick(&|r| r.3)))?;
+            let pick =
+                |f: &dyn Fn(&EnergyRow) -> f64| -> Vec<f64> { energy_rows.iter().map(f).collect() };
+            table.set_item("kinetic", PyArray1::from_vec(py, pick(&|r| r.kinetic)))?;
+            table.set_item("elastic", PyArray1::from_vec(py, pick(&|r| r.elastic)))?;
+            table.set_item("gravity", PyArray1::from_vec(py, pick(&|r| r.gravity)))?;
+            table.set_item("total", PyArray1::from_vec(py, pick(&|r| r.total)))?;
             for (k, name) in terms.iter().enumerate() {
-                table.set_item(name, PyArray1::from_vec(py, pick(&|r| r.4[k])))?;
+                table.set_item(name, PyArray1::from_vec(py, pick(&|r| r.terms[k])))?;
             }
         }
         Ok(table)
@@ -632,14 +681,14 @@ impl PySimulation {
     /// The energies (J) at the current state: a dict with `kinetic`, `elastic`, `gravity`, `total` and
     /// `terms` (term name -> energy; names repeated in the model get `_INDEX`).
     fn energies<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (kinetic, elastic, gravity, total, terms) = self.energy_row()?;
+        let row = self.energy_row()?;
         let d = PyDict::new(py);
-        d.set_item("kinetic", kinetic)?;
-        d.set_item("elastic", elastic)?;
-        d.set_item("gravity", gravity)?;
-        d.set_item("total", total)?;
+        d.set_item("kinetic", row.kinetic)?;
+        d.set_item("elastic", row.elastic)?;
+        d.set_item("gravity", row.gravity)?;
+        d.set_item("total", row.total)?;
         let t = PyDict::new(py);
-        for (name, e) in self.term_columns().iter().zip(terms) {
+        for (name, e) in self.term_columns().iter().zip(row.terms) {
             t.set_item(name.trim_start_matches("energy_"), e)?;
         }
         d.set_item("terms", t)?;
