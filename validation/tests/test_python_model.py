@@ -222,3 +222,27 @@ def test_inputs_are_read_in_any_real_layout():
     assert np.array_equal(model.gradient(x32), model.gradient(x32.astype(np.float64)))
     xi = np.round(100 * x).astype(np.int32)
     assert model.energy(xi) == model.energy(xi.astype(np.float64))
+
+
+def test_hessian_values_on_the_fixed_structure_are_the_hessian():
+    import scipy.sparse
+
+    mesh = grid()
+    model = drape.Model(mesh, energies=[KINDS["stvk"], KINDS["midedge-bending"]])
+    x, d = perturbed(mesh), 0.01 * np.ones(model.num_directors)
+    for term in (None, 0, "midedge-bending"):
+        indices, indptr, shape = model.hessian_structure(term=term)
+        values = model.hessian_values(x, d, term=term)
+        H = model.hessian(x, d, term=term)
+        assert shape == H.shape and values.shape == (H.nnz,)
+        assert np.array_equal(indices, H.indices) and np.array_equal(indptr, H.indptr)
+        assert np.array_equal(values, H.data)
+        rebuilt = scipy.sparse.csc_matrix((values, indices, indptr), shape=shape)
+        assert (rebuilt != H).nnz == 0
+    # the structure does not depend on the state: a second state fills the same slots
+    y = perturbed(mesh, seed=7)
+    assert np.array_equal(model.hessian(y, d).indices, model.hessian_structure()[0])
+    # per-term Hessians of a model with directors (a membrane that never touches them) sum to the whole
+    H = model.hessian(x, d)
+    Hs = model.hessian(x, d, term=0) + model.hessian(x, d, term=1)
+    assert abs(H - Hs).max() <= 1e-13 * abs(H).max()

@@ -7,10 +7,11 @@
 The Rust side is `cargo run -p drape-python --example overhead` (built with the same dev profile as the
 package, opt-level 2); both sides evaluate the default scene (docs/scenes/default.toml) at N x N cells at
 its rest positions, and step it by backward Euler from its initial state (the same steps on both sides,
-median over the first few). Calls: `gradient` (energy + gradient into a new array), `hessian` (energy,
+the first few). Calls: `gradient` (energy + gradient into a new array), `hessian` (energy,
 gradient and the full symmetric Hessian as scipy.sparse; Rust: drape's upper triangle plus the same
-gather, `hessian_upper` without it), `step`. Medians of repeated calls; the machine is shared, so figures
-move by 10-30% between runs.
+gather, `hessian_upper` without it), `hessian_values` (the data array of `hessian` without a scipy
+matrix), `step`. The fastest of repeated calls (at 256^2, the mean of the same three steps); the machine is
+shared, so figures move by 10-30% between runs.
 """
 
 from __future__ import annotations
@@ -34,16 +35,17 @@ def scene_text(cells: int) -> str:
 
 
 def timed(f, at_most: int) -> tuple[float, int]:
+    """The fastest of repeated calls (the least disturbed by the other processes of a shared machine)."""
     t = time.perf_counter()
     f()
     cost = time.perf_counter() - t
-    n = int(min(max(5.0 / max(cost, 1e-9), 3), at_most))
+    n = int(min(max(3.0 / max(cost, 1e-9), 3), at_most))
     samples = []
     for _ in range(n):
         t = time.perf_counter()
         f()
         samples.append(time.perf_counter() - t)
-    return statistics.median(samples), n
+    return min(samples), n
 
 
 def python_side(cells: int) -> dict[str, float]:
@@ -54,14 +56,16 @@ def python_side(cells: int) -> dict[str, float]:
     out = {}
     out["gradient"], _ = timed(lambda: model.gradient(x), at_most)
     out["hessian"], _ = timed(lambda: model.hessian(x), at_most)
+    out["hessian_values"], _ = timed(lambda: model.hessian_values(x), at_most)
     sim = scene.simulate()
-    steps = 200 if cells <= 32 else 4
+    steps = 200 if cells <= 32 else 3
     samples = []
     for _ in range(steps):
         t = time.perf_counter()
         sim.step()
         samples.append(time.perf_counter() - t)
-    out["step"] = statistics.median(samples)
+    # the same steps on both sides: compare their total (at 8^2 the fastest, as for the calls)
+    out["step"] = min(samples) if cells <= 32 else sum(samples) / steps
     return out
 
 
@@ -85,7 +89,7 @@ def handoff(n: int = 1_000_000) -> None:
         "in, strided view (converted)": (drape._drape._read_positions, np.repeat(x, 2, axis=0)[::2]),
         "in + out (a new (n, 3) array back)": (drape._drape._copy_positions, x),
     }
-    print(f"\nhanding {n} vertices ({x.nbytes / 1e6:.0f} MB) across the boundary, median of 20:")
+    print(f"\nhanding {n} vertices ({x.nbytes / 1e6:.0f} MB) across the boundary, fastest of 20:")
     for label, (f, arg) in cases.items():
         t, _ = timed(lambda: f(arg), 20)
         print(f"  {label:45s} {t * 1e3:8.2f} ms")
@@ -96,14 +100,15 @@ def handoff(n: int = 1_000_000) -> None:
 def main() -> None:
     sizes = [int(a) for a in sys.argv[1:]] or [8, 256]
     rust = rust_side(sizes)
-    print("cells  call       python        rust (same call)   overhead")
+    print("cells  call            python        rust (same call)   overhead")
     for cells in sizes:
         py = python_side(cells)
-        for call in ("gradient", "hessian", "step"):
-            r = rust[(cells, call)]
+        for call in ("gradient", "hessian", "hessian_values", "step"):
+            # hessian_values hands back the data array of `hessian` alone: the same Rust work
+            r = rust[(cells, "hessian" if call == "hessian_values" else call)]
             p = py[call]
             print(
-                f"{cells:>4}^2  {call:9s} {p * 1e6:12.1f} us {r * 1e6:12.1f} us"
+                f"{cells:>4}^2  {call:14s} {p * 1e6:12.1f} us {r * 1e6:12.1f} us"
                 f"   {(p - r) * 1e6:+9.1f} us ({100 * (p - r) / r:+.1f}%)"
             )
         print(f"{cells:>4}^2  (Rust hessian_upper, drape's own upper triangle: {rust[(cells, 'hessian_upper')] * 1e6:.1f} us)")

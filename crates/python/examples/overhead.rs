@@ -5,11 +5,11 @@
 //! cargo run --profile test -p drape-python --example overhead -- 8 256
 //! ```
 //!
-//! For each size it prints one line per call, `rust CELLS CALL SECONDS_MEDIAN REPEATS`:
+//! For each size it prints one line per call, `rust CELLS CALL SECONDS REPEATS` (the fastest call):
 //! `gradient` (energy + gradient into a fresh zeroed vector, as `Model.gradient`), `hessian_upper`
 //! (`Potential::gradient_hessian`, drape's own upper triangle), `hessian` (that plus the full symmetric
-//! CSC gather `Model.hessian` does) and `step` (one backward-Euler step of the scene, median over the
-//! first `REPEATS` steps from the initial state, the same steps Python takes).
+//! CSC gather `Model.hessian` does) and `step` (one backward-Euler step of the scene: the first `REPEATS` steps from the initial state, the same
+//! steps Python takes; the fastest at 8^2, their mean at 256^2).
 
 use std::path::Path;
 use std::time::Instant;
@@ -24,14 +24,14 @@ pub fn scene_text(cells: usize) -> String {
     text.replace("cells = [24, 24]", &format!("cells = [{cells}, {cells}]"))
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// The fastest sample: the least disturbed by the other processes of a shared machine.
+fn fastest(v: Vec<f64>) -> f64 {
+    v.into_iter().fold(f64::INFINITY, f64::min)
 }
 
-/// Repeats for a call of about `cost` seconds, within a budget of about 5 s.
+/// Repeats for a call of about `cost` seconds, within a budget of about 3 s.
 fn repeats(cost: f64, at_most: usize) -> usize {
-    ((5.0 / cost.max(1e-9)) as usize).clamp(3, at_most)
+    ((3.0 / cost.max(1e-9)) as usize).clamp(3, at_most)
 }
 
 fn time(mut f: impl FnMut(), at_most: usize) -> (f64, usize) {
@@ -45,7 +45,7 @@ fn time(mut f: impl FnMut(), at_most: usize) -> (f64, usize) {
             t.elapsed().as_secs_f64()
         })
         .collect();
-    (median(samples), n)
+    (fastest(samples), n)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -94,7 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut integrator = scene.integrator().ok_or("a dynamic scene")?;
         let mut state = scene.initial_state();
         let dt = scene.solve().dt.ok_or("dt")?;
-        let steps = if cells <= 32 { 200 } else { 4 };
+        let steps = if cells <= 32 { 200 } else { 3 };
         let every = scene.output().every.max(1) as u64;
         let model = scene.model_mut();
         model.drop_factor();
@@ -109,7 +109,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 s
             })
             .collect();
-        println!("rust {cells} step {:.6e} {steps}", median(samples));
+        // the same steps as Python: the fastest at small sizes, their mean at 256^2 (three steps)
+        let step = if cells <= 32 {
+            fastest(samples)
+        } else {
+            samples.iter().sum::<f64>() / steps as f64
+        };
+        println!("rust {cells} step {step:.6e} {steps}");
     }
     Ok(())
 }

@@ -120,7 +120,21 @@ pub fn scalars<'py>(
 
 /// The first non-finite entry of `values`, as an error naming its row.
 fn check_finite(values: &[f64], what: &str, width: usize) -> PyResult<()> {
-    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+    // A NaN or infinity has all exponent bits set. The bitwise OR over a block vectorises (an early-exit
+    // search does not): 1M vertices are checked at memory speed, and only a bad block is searched.
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let bad_block = values.chunks(4096).position(|block| {
+        block
+            .iter()
+            .fold(false, |any, v| any | (v.to_bits() & EXPONENT == EXPONENT))
+    });
+    let first = bad_block.and_then(|b| {
+        values[b * 4096..]
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|k| b * 4096 + k)
+    });
+    if let Some(k) = first {
         let (row, col) = (k / width, k % width);
         let place = if width == 1 {
             format!("entry {row}")

@@ -14,13 +14,20 @@ use std::sync::Arc;
 
 use drape_forces::{HessianPattern, SparseHessian};
 
+/// Column pointers and row indices, in the narrowest integer type scipy would pick for them (int32 below
+/// 2^31 entries), so that handing them to scipy copies them once and converts nothing.
+#[derive(Clone, Debug)]
+pub enum Indices {
+    I32 { indptr: Vec<i32>, indices: Vec<i32> },
+    I64 { indptr: Vec<i64>, indices: Vec<i64> },
+}
+
 /// The full symmetric matrix's structure, with the upper-triangle value behind each entry.
 #[derive(Clone, Debug)]
 pub struct FullCsc {
     /// The matrix is `dim x dim`: `3 vertices + directors`.
     pub dim: usize,
-    pub indptr: Vec<i64>,
-    pub indices: Vec<i64>,
+    pub structure: Indices,
     /// `full value k = upper value src[k]`.
     pub src: Vec<u32>,
 }
@@ -53,26 +60,51 @@ impl FullCsc {
         indptr.push(0i64);
         let mut indices = Vec::with_capacity(rows.len());
         let mut src = Vec::with_capacity(rows.len());
+        // A director's unused slots carry nothing: in the whole model's pattern they have no column
+        // and appear in no row; in the pattern of one term that does not touch the directors, the
+        // director node is a plain node whose (zero) diagonal block is stored. Either way every entry
+        // in them is an exact zero, and dropping them loses nothing.
         for j in 0..3 * nodes {
-            let (s, e) = (col_ptr[j] as usize, col_ptr[j + 1] as usize);
             if target(j).is_none() {
-                debug_assert!(s == e, "a director's unused slot has an empty column");
                 continue;
             }
-            for k in s..e {
-                let i =
-                    target(rows[k] as usize).expect("a director's unused slot appears in no row");
-                indices.push(i as i64);
-                src.push(vals[k] as u32);
+            for k in col_ptr[j] as usize..col_ptr[j + 1] as usize {
+                if let Some(i) = target(rows[k] as usize) {
+                    indices.push(i as i64);
+                    src.push(vals[k] as u32);
+                }
             }
             indptr.push(indices.len() as i64);
         }
         debug_assert_eq!(indptr.len(), dim + 1);
+        let structure = if indices.len() < i32::MAX as usize && dim < i32::MAX as usize {
+            Indices::I32 {
+                indptr: indptr.iter().map(|&v| v as i32).collect(),
+                indices: indices.iter().map(|&v| v as i32).collect(),
+            }
+        } else {
+            Indices::I64 { indptr, indices }
+        };
         FullCsc {
             dim,
-            indptr,
-            indices,
+            structure,
             src,
+        }
+    }
+
+    /// `(indptr[j], row index of entry k)` as `usize`, for checks.
+    pub fn column_start(&self, j: usize) -> usize {
+        match &self.structure {
+            Indices::I32 { indptr, .. } => indptr[j] as usize,
+            Indices::I64 { indptr, .. } => indptr[j] as usize,
+        }
+    }
+
+    /// The row of stored entry `k`.
+    pub fn row(&self, k: usize) -> usize {
+        match &self.structure {
+            Indices::I32 { indices, .. } => indices[k] as usize,
+            Indices::I64 { indices, .. } => indices[k] as usize,
         }
     }
 
@@ -121,11 +153,12 @@ mod tests {
         assert_eq!(n, dense.nrows());
         let mut rebuilt = nalgebra::DMatrix::<f64>::zeros(n, n);
         for j in 0..n {
-            for k in full.indptr[j] as usize..full.indptr[j + 1] as usize {
-                rebuilt[(full.indices[k] as usize, j)] = values[k];
+            for k in full.column_start(j)..full.column_start(j + 1) {
+                rebuilt[(full.row(k), j)] = values[k];
             }
         }
         assert!(dense.iter().any(|&v| v != 0.0));
+        assert!(matches!(full.structure, Indices::I32 { .. }));
         assert_eq!(rebuilt, dense);
     }
 }

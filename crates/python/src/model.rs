@@ -16,7 +16,7 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 
 use crate::arrays;
 use crate::errors::{Kind, OrRaise, error};
-use crate::hessian::FullCsc;
+use crate::hessian::{FullCsc, Indices};
 use crate::mesh::PyTriMesh;
 
 /// One term's own Hessian storage (built on the first per-term Hessian).
@@ -189,27 +189,123 @@ impl PyModel {
         Ok(PyTuple::new(py, [x.into_any(), PyArray1::from_vec(py, d).into_any()])?.into_any())
     }
 
-    /// A `scipy.sparse.csc_matrix` from a structure and the upper values.
-    fn csc<'py>(py: Python<'py>, full: &FullCsc, upper: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+    /// The full-matrix structure of the whole model, built on first use.
+    fn total_structure(&mut self) -> &FullCsc {
+        let vertices = self.vertices;
+        let potential = self.scene.model().potential();
+        self.full
+            .get_or_insert_with(|| FullCsc::new(potential.pattern_arc(), vertices))
+    }
+
+    /// Term `k`'s own Hessian storage, built on first use.
+    fn term_storage(&mut self, k: usize) -> PyResult<&mut TermHessian> {
+        if self.term_hessians[k].is_none() {
+            let term = self.scene.model().potential().terms()[k].as_ref();
+            let (pattern, mut blocks) =
+                HessianPattern::build(self.nodes, &[term]).or_raise(Kind::Eval)?;
+            let pattern = std::sync::Arc::new(pattern);
+            let full = FullCsc::new(&pattern, self.vertices);
+            self.term_hessians[k] = Some(TermHessian {
+                hessian: SparseHessian::zeros(pattern),
+                blocks: blocks.pop().expect("one term, one block list"),
+                full,
+            });
+        }
+        Ok(self.term_hessians[k].as_mut().expect("built above"))
+    }
+
+    /// Evaluates the Hessian (of the model or of one term) at `x` and hands its structure and upper
+    /// values to `out`.
+    fn with_hessian<'py, R>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        directors: Option<&Bound<'py, PyAny>>,
+        term: Option<&Bound<'py, PyAny>>,
+        projection: &str,
+        out: impl FnOnce(Python<'py>, &FullCsc, &[f64]) -> PyResult<R>,
+    ) -> PyResult<R> {
+        let projection = parse_projection(projection)?;
+        let k = term.map(|t| self.term_index(t)).transpose()?;
+        let view = arrays::positions(x, "x", self.vertices)?;
+        let xs = arrays::as_vectors(view.as_slice()?);
+        let owned;
+        let nodes: &[Vector3<f64>] = if self.directors() == 0 {
+            if directors.is_some() {
+                return Err(error(
+                    Kind::Input,
+                    "directors: this model has no director unknowns (no midedge-bending term): drop \
+                     the argument",
+                ));
+            }
+            xs
+        } else {
+            owned = self.with_nodes(x, directors, |n| Ok(n.to_vec()))?;
+            &owned
+        };
+        match k {
+            None => {
+                self.total_structure();
+                let full = self.full.as_ref().expect("built above");
+                let potential = self.scene.model_mut().potential_mut();
+                let eval = py
+                    .detach(|| potential.gradient_hessian(nodes, projection))
+                    .or_raise(Kind::Eval)?;
+                out(py, full, eval.hessian.values())
+            }
+            Some(k) => {
+                let mut g = vec![0.0; 3 * self.nodes];
+                self.term_storage(k)?;
+                let term = self.scene.model().potential().terms()[k].as_ref();
+                let th = self.term_hessians[k].as_mut().expect("built above");
+                let TermHessian {
+                    hessian, blocks, ..
+                } = th;
+                hessian.fill_zero();
+                py.detach(|| {
+                    let sink = hessian
+                        .sink(term.name(), blocks)
+                        .expect("offsets built on this pattern");
+                    term.add_hessian(nodes, &mut g, sink, projection)
+                })
+                .or_raise(Kind::Eval)?;
+                out(py, &th.full, th.hessian.values())
+            }
+        }
+    }
+
+    /// The structure as numpy arrays `(indices, indptr)` (copies of the cached ones).
+    fn structure<'py>(py: Python<'py>, full: &FullCsc) -> (Bound<'py, PyAny>, Bound<'py, PyAny>) {
+        match &full.structure {
+            Indices::I32 { indptr, indices } => (
+                PyArray1::from_slice(py, indices).into_any(),
+                PyArray1::from_slice(py, indptr).into_any(),
+            ),
+            Indices::I64 { indptr, indices } => (
+                PyArray1::from_slice(py, indices).into_any(),
+                PyArray1::from_slice(py, indptr).into_any(),
+            ),
+        }
+    }
+
+    /// The full matrix's values from the upper ones, as a new array.
+    fn values<'py>(
+        py: Python<'py>,
+        full: &FullCsc,
+        upper: &[f64],
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let data = PyArray1::<f64>::zeros(py, full.src.len(), false);
         {
             let mut w = data.try_readwrite()?;
             full.gather(upper, w.as_slice_mut()?);
         }
-        // int32 indices where they fit, as scipy itself would choose (it would otherwise copy them)
-        let (indices, indptr) = if full.indices.len() < i32::MAX as usize {
-            let i: Vec<i32> = full.indices.iter().map(|&v| v as i32).collect();
-            let p: Vec<i32> = full.indptr.iter().map(|&v| v as i32).collect();
-            (
-                PyArray1::from_vec(py, i).into_any(),
-                PyArray1::from_vec(py, p).into_any(),
-            )
-        } else {
-            (
-                PyArray1::from_slice(py, &full.indices).into_any(),
-                PyArray1::from_slice(py, &full.indptr).into_any(),
-            )
-        };
+        Ok(data)
+    }
+
+    /// A `scipy.sparse.csc_matrix` from a structure and the upper values.
+    fn csc<'py>(py: Python<'py>, full: &FullCsc, upper: &[f64]) -> PyResult<Bound<'py, PyAny>> {
+        let data = Self::values(py, full, upper)?;
+        let (indices, indptr) = Self::structure(py, full);
         let csc = py.import("scipy.sparse")?.getattr("csc_matrix")?;
         let kwargs = PyDict::new(py);
         kwargs.set_item("shape", (full.dim, full.dim))?;
@@ -491,67 +587,49 @@ impl PyModel {
         term: Option<&Bound<'py, PyAny>>,
         projection: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let projection = parse_projection(projection)?;
+        self.with_hessian(py, x, directors, term, projection, Self::csc)
+    }
+
+    /// The values of `hessian(...)` alone, `(nnz,)`, aligned with `hessian_structure(term)`: for loops
+    /// that evaluate many Hessians of one model (the structure never changes), without building a
+    /// scipy matrix each time.
+    #[pyo3(signature = (x, directors = None, term = None, projection = "none"))]
+    fn hessian_values<'py>(
+        &mut self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        directors: Option<&Bound<'py, PyAny>>,
+        term: Option<&Bound<'py, PyAny>>,
+        projection: &str,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        self.with_hessian(py, x, directors, term, projection, |py, full, upper| {
+            Ok(Self::values(py, full, upper)?.into_any())
+        })
+    }
+
+    /// The structure of `hessian(...)` (of the whole model, or of one term): `(indices, indptr, shape)`
+    /// of its CSC form, so that `scipy.sparse.csc_matrix((hessian_values(x), indices, indptr), shape)`
+    /// is `hessian(x)`.
+    #[pyo3(signature = (term = None))]
+    fn hessian_structure<'py>(
+        &mut self,
+        py: Python<'py>,
+        term: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
         let k = term.map(|t| self.term_index(t)).transpose()?;
-        let view = arrays::positions(x, "x", self.vertices)?;
-        let xs = arrays::as_vectors(view.as_slice()?);
-        let owned;
-        let nodes: &[Vector3<f64>] = if self.directors() == 0 {
-            if directors.is_some() {
-                return Err(error(
-                    Kind::Input,
-                    "directors: this model has no director unknowns (no midedge-bending term): drop \
-                     the argument",
-                ));
-            }
-            xs
-        } else {
-            owned = self.with_nodes(x, directors, |n| Ok(n.to_vec()))?;
-            &owned
+        let full = match k {
+            None => self.total_structure(),
+            Some(k) => &self.term_storage(k)?.full,
         };
-        let vertices = self.vertices;
-        match k {
-            None => {
-                let potential = self.scene.model_mut().potential_mut();
-                let full = self
-                    .full
-                    .get_or_insert_with(|| FullCsc::new(potential.pattern_arc(), vertices));
-                let eval = py
-                    .detach(|| potential.gradient_hessian(nodes, projection))
-                    .or_raise(Kind::Eval)?;
-                Self::csc(py, full, eval.hessian.values())
-            }
-            Some(k) => {
-                let nodes_count = self.nodes;
-                let potential = self.scene.model().potential();
-                let term = potential.terms()[k].as_ref();
-                if self.term_hessians[k].is_none() {
-                    let (pattern, mut blocks) =
-                        HessianPattern::build(nodes_count, &[term]).or_raise(Kind::Eval)?;
-                    let pattern = std::sync::Arc::new(pattern);
-                    let full = FullCsc::new(&pattern, vertices);
-                    self.term_hessians[k] = Some(TermHessian {
-                        hessian: SparseHessian::zeros(pattern),
-                        blocks: blocks.pop().expect("one term, one block list"),
-                        full,
-                    });
-                }
-                let th = self.term_hessians[k].as_mut().expect("built above");
-                let mut g = vec![0.0; 3 * nodes_count];
-                let TermHessian {
-                    hessian, blocks, ..
-                } = th;
-                hessian.fill_zero();
-                py.detach(|| {
-                    let sink = hessian
-                        .sink(term.name(), blocks)
-                        .expect("offsets built on this pattern");
-                    term.add_hessian(nodes, &mut g, sink, projection)
-                })
-                .or_raise(Kind::Eval)?;
-                Self::csc(py, &th.full, th.hessian.values())
-            }
-        }
+        let (indices, indptr) = Self::structure(py, full);
+        PyTuple::new(
+            py,
+            [
+                indices,
+                indptr,
+                PyTuple::new(py, [full.dim, full.dim])?.into_any(),
+            ],
+        )
     }
 
     fn __repr__(&self) -> String {
