@@ -108,10 +108,23 @@ impl FullCsc {
         }
     }
 
-    /// The full matrix's values from the upper triangle's, into `out` (`src.len()` entries).
+    /// The full matrix's values from the upper triangle's, into `out` (`src.len()` entries). A copy, so
+    /// the same bits on any number of threads; large matrices are gathered in blocks on rayon's pool
+    /// (the mirrored half reads the upper values out of order, and is bound by memory latency).
     pub fn gather(&self, upper: &[f64], out: &mut [f64]) {
-        for (o, &s) in out.iter_mut().zip(&self.src) {
-            *o = upper[s as usize];
+        use rayon::prelude::*;
+        const BLOCK: usize = 1 << 15;
+        let copy = |(o, s): (&mut [f64], &[u32])| {
+            for (o, &s) in o.iter_mut().zip(s) {
+                *o = upper[s as usize];
+            }
+        };
+        if out.len() <= BLOCK {
+            copy((out, &self.src));
+        } else {
+            out.par_chunks_mut(BLOCK)
+                .zip(self.src.par_chunks(BLOCK))
+                .for_each(copy);
         }
     }
 }

@@ -297,7 +297,8 @@ impl PyModel {
         let data = PyArray1::<f64>::zeros(py, full.src.len(), false);
         {
             let mut w = data.try_readwrite()?;
-            full.gather(upper, w.as_slice_mut()?);
+            let out = w.as_slice_mut()?;
+            py.detach(|| full.gather(upper, out));
         }
         Ok(data)
     }
