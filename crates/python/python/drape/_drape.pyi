@@ -88,6 +88,16 @@ class Model:
         term: int | str | None = None,
         projection: Projection = "none",
     ) -> scipy.sparse.csc_matrix: ...
+    def hessian_values(
+        self,
+        x: ArrayLike,
+        directors: ArrayLike | None = None,
+        term: int | str | None = None,
+        projection: Projection = "none",
+    ) -> npt.NDArray[np.float64]: ...
+    def hessian_structure(
+        self, term: int | str | None = None
+    ) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int32], tuple[int, int]]: ...
 
 class StepReport:
     step: int
@@ -141,6 +151,9 @@ class Simulation:
     def dt(self) -> float: ...
     @property
     def integrator(self) -> str: ...
+
+def _read_positions(x: ArrayLike) -> int: ...
+def _copy_positions(x: ArrayLike) -> npt.NDArray[np.float64]: ...
 
 class Scene:
     @staticmethod
