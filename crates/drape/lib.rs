@@ -13,6 +13,7 @@
 //! | [`springs`] | drape-springs | the classic mass-spring cloth, an independent baseline |
 //! | [`integrate`] | drape-integrate | explicit and implicit integrators, static equilibrium, pins, fields, sparse Cholesky |
 //! | [`scene`] | drape-scene | TOML scene files, validated, built into a model that holds only what they declare |
+//! | [`study`] | drape-study | convergence and stability studies: typed specs in, typed tables out |
 //!
 //! A model is a [`forces::Potential`]: the sum of the terms a problem declares, each wrapped in the
 //! differentiation method of your choice, with its Hessian pattern built once.
@@ -47,6 +48,7 @@ pub use drape_integrate as integrate;
 pub use drape_mesh as mesh;
 pub use drape_scene as scene;
 pub use drape_springs as springs;
+pub use drape_study as study;
 /// The linear algebra types of every interface.
 pub use nalgebra;
 /// The dual numbers the energies are differentiated with, for users who write their own terms.

@@ -56,3 +56,13 @@ impl fmt::Display for CliError {
 }
 
 impl std::error::Error for CliError {}
+
+/// A study's bad input is the user's (exit 2), its failure the run's (exit 1).
+impl From<drape_study::StudyError> for CliError {
+    fn from(e: drape_study::StudyError) -> CliError {
+        match e {
+            drape_study::StudyError::Input(m) => CliError::Input(m),
+            drape_study::StudyError::Failed(m) => CliError::Failed(m),
+        }
+    }
+}

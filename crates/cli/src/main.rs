@@ -47,6 +47,7 @@ mod info;
 mod interrupt;
 mod outdir;
 mod pipeline;
+mod plot;
 mod progress;
 mod resume;
 mod run;

@@ -38,3 +38,48 @@ impl Progress {
         self.bar.finish_and_clear();
     }
 }
+
+/// A study's progress ([`drape_study::Progress`]) as a bar of points or cells, drawn like [`Progress`];
+/// the study's warnings go to stderr unless `--quiet`.
+pub struct StudyBar {
+    bar: ProgressBar,
+    quiet: bool,
+}
+
+impl StudyBar {
+    /// A bar counting `unit`s (`point`, `cell`), visible only when not `quiet` and stderr is a terminal.
+    pub fn new(unit: &str, quiet: bool) -> StudyBar {
+        let target = if !quiet && std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        };
+        let bar = ProgressBar::with_draw_target(Some(0), target);
+        if let Ok(style) = ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:40}}] {unit} {{pos}}/{{len}} {{msg}}"
+        )) {
+            bar.set_style(style.progress_chars("=> "));
+        }
+        StudyBar { bar, quiet }
+    }
+}
+
+impl drape_study::Progress for StudyBar {
+    fn start(&self, total: u64) {
+        self.bar.set_length(total);
+    }
+    fn message(&self, message: &str) {
+        self.bar.set_message(message.to_string());
+    }
+    fn advance(&self) {
+        self.bar.inc(1);
+    }
+    fn warn(&self, message: &str) {
+        if !self.quiet {
+            self.bar.suspend(|| eprintln!("drape: warning: {message}"));
+        }
+    }
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}

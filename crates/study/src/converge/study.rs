@@ -1,10 +1,10 @@
 //! The study's data: probes, references, the measured points and the analysis that turns them into
 //! errors and observed orders. Everything here is plain data and arithmetic, serialised to study.json so
-//! that `--merge` recomputes exactly the numbers an unsharded run computes.
+//! that [`super::merge`] recomputes exactly the numbers an unsharded run computes.
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::CliError;
+use crate::StudyError;
 
 /// The quantity a study measures at the end of each run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -24,9 +24,9 @@ pub enum Probe {
 
 impl Probe {
     /// Parses `vertex:X,Y,Z`, `energy`, `energy:TERM` or `max-displacement`.
-    pub fn parse(s: &str) -> Result<Probe, CliError> {
+    pub fn parse(s: &str) -> Result<Probe, StudyError> {
         let bad = |why: &str| {
-            CliError::Input(format!(
+            StudyError::Input(format!(
                 "--probe {s:?}: {why}; give vertex:X,Y,Z (a material point, m), energy, energy:TERM, \
                  max-displacement or field"
             ))
@@ -376,7 +376,7 @@ mod tests {
             "vertex:1,2,inf",
         ] {
             assert!(
-                matches!(Probe::parse(bad), Err(CliError::Input(_))),
+                matches!(Probe::parse(bad), Err(StudyError::Input(_))),
                 "{bad}"
             );
         }

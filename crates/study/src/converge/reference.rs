@@ -10,7 +10,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::error::CliError;
+use crate::StudyError;
 
 /// A reference displacement field on a triangle mesh.
 pub struct ReferenceField {
@@ -28,19 +28,19 @@ impl ReferenceField {
     /// Reads `path`.
     ///
     /// # Errors
-    /// [`CliError::Input`] naming the file and what is missing or unsupported.
-    pub fn read(path: &Path) -> Result<ReferenceField, CliError> {
+    /// [`StudyError::Input`] naming the file and what is missing or unsupported.
+    pub fn read(path: &Path) -> Result<ReferenceField, StudyError> {
         // Lossy: a binary VTU is not UTF-8, and its XML tags (all this reader looks at before the
         // values) are, so it is refused below by its `format` with a message that says what to do.
         let text = std::fs::read(path)
             .map(|b| String::from_utf8_lossy(&b).into_owned())
             .map_err(|e| {
-                CliError::Input(format!(
+                StudyError::Input(format!(
                     "--reference {}: cannot read it: {e}",
                     path.display()
                 ))
             })?;
-        let bad = |why: String| CliError::Input(format!("--reference {}: {why}", path.display()));
+        let bad = |why: String| StudyError::Input(format!("--reference {}: {why}", path.display()));
         if !text.contains("UnstructuredGrid") {
             return Err(bad("not a VTU unstructured grid".into()));
         }
@@ -54,7 +54,7 @@ impl ReferenceField {
                 displacement.len()
             )));
         }
-        let numbers = |name: &str| -> Result<Vec<usize>, CliError> {
+        let numbers = |name: &str| -> Result<Vec<usize>, StudyError> {
             array(&text, "Cells", Some(name))
                 .map_err(&bad)?
                 .split_whitespace()

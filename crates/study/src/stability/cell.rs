@@ -104,25 +104,33 @@ pub struct Cell {
     /// Steps completed.
     pub steps: usize,
     /// The energy scale `max(K_0 + E_0, sum m |g| L)` (J) the drift and the bound are relative to.
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub energy_scale: f64,
     /// `(H_last - H_0) / scale`, `H = kinetic + elastic + gravity potential` at the last completed step.
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub energy_drift: f64,
     /// The largest per-step energy change `max_n (H_{n+1} - H_n)` (J); negative if the energy fell at every
     /// step.
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub max_step_gain: f64,
     /// `max_step_gain / scale`.
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub max_step_gain_rel: f64,
     /// `max |l / L - 1|` over edges and steps (sampled every step, initial state included).
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub max_strain: f64,
     /// Newton iterations per step: mean and max (1 for Baraff-Witkin, 0 for explicit schemes).
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub newton_mean: f64,
     pub newton_max: usize,
     /// Steps whose Newton iteration stopped without meeting its criterion.
     pub nonconverged_steps: usize,
     /// The largest final relative residual `|grad Phi| / F` of any step (0 for explicit schemes and
     /// Baraff-Witkin), or of the non-converged steps when there are any.
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub max_residual: f64,
     /// Wall time of the cell (s).
+    #[serde(deserialize_with = "crate::json::nan_if_null")]
     pub wall_time: f64,
 }
 
