@@ -115,7 +115,51 @@ fn membrane_mesh_refinement_against_the_finest_run() {
     );
     assert_well_formed_xml(&svg);
     assert!(svg.contains("error against wall time"));
-    assert!(svg.contains("error against mesh or step size"));
+    assert!(svg.contains("error against h"));
+    let texts: Vec<&str> = svg
+        .split("</text>")
+        .filter_map(|t| t.rsplit('>').next())
+        .map(str::trim)
+        .collect();
+    // reference slopes to read the order against, in the legend
+    assert!(
+        texts.contains(&"O(h)") && texts.contains(&"O(h²)"),
+        "no reference slopes: {texts:?}"
+    );
+    // every decade the errors reach is labelled (10⁻ⁿ in superscript), and no two tick labels of one
+    // axis print alike: each label appears once per panel at most
+    let labels: Vec<&str> = texts
+        .iter()
+        .copied()
+        .filter(|t| t.starts_with("10") || t.contains("×10"))
+        .collect();
+    let errors: Vec<f64> = error_bits(&s)
+        .iter()
+        .filter_map(|(_, b)| b.map(f64::from_bits))
+        .collect();
+    let (lo, hi) = errors
+        .iter()
+        .fold((f64::MAX, 0f64), |(a, b), e| (a.min(*e), b.max(*e)));
+    for k in (lo.log10().floor() as i32 + 1)..=(hi.log10().floor() as i32) {
+        let sup: String = k
+            .to_string()
+            .chars()
+            .map(|c| match c {
+                '-' => '⁻',
+                d => ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹']
+                    [d.to_digit(10).unwrap() as usize],
+            })
+            .collect();
+        let label = format!("10{sup}");
+        assert!(
+            labels.contains(&label.as_str()),
+            "no {label} label among {labels:?}"
+        );
+    }
+    for l in &labels {
+        let n = labels.iter().filter(|m| *m == l).count();
+        assert!(n <= 3, "{l} printed {n} times: {labels:?}");
+    }
 }
 
 /// A directory that holds another study is refused (exit 2, untouched) unless --force, which replaces the

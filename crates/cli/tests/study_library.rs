@@ -42,7 +42,15 @@ fn a_convergence_study_through_the_library_equals_the_clis() {
     let scene = workspace().join("docs/scenes/membrane_static.toml");
     let out = temp_dir("study-library-converge").join("study");
     let o = run(drape()
-        .args(["converge", "--refine", "4,8,16", "--probe", "max-displacement", "-q", "--out"])
+        .args([
+            "converge",
+            "--refine",
+            "4,8,16",
+            "--probe",
+            "max-displacement",
+            "-q",
+            "--out",
+        ])
         .arg(&out)
         .arg(&scene));
     assert_exit(&o, 0);

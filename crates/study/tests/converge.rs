@@ -79,7 +79,10 @@ fn shards_merged_through_their_json_equal_the_unsharded_study_bit_for_bit() {
             assert_eq!(part.shard.as_deref(), Some(format!("{k}/2").as_str()));
             // through the file a cluster job would write
             let text = part.to_json().unwrap();
-            (format!("shard {k}"), ConvergeStudy::from_json(&text).unwrap())
+            (
+                format!("shard {k}"),
+                ConvergeStudy::from_json(&text).unwrap(),
+            )
         })
         .collect();
     let merged = converge::merge(parts).expect("the shards make one study");
@@ -109,7 +112,10 @@ fn merge_refuses_missing_repeated_and_foreign_points() {
     let mut foreign = part.clone();
     foreign.header.refine = vec![4, 8];
     let other = converge::merge(vec![("a".into(), part), ("b".into(), foreign)]).unwrap_err();
-    assert!(other.message().contains("b belongs to another study"), "{other}");
+    assert!(
+        other.message().contains("b belongs to another study"),
+        "{other}"
+    );
 }
 
 /// Strings whose correctly rounded `f64` serde_json's default (fast-path) parser misses by an ulp
@@ -167,7 +173,10 @@ fn every_float_of_a_study_survives_its_json_round_trip() {
         .iter()
         .zip(&back.points)
         .flat_map(|(a, b)| {
-            let (a, b) = (a.value.iter().chain([&a.wall_time]), b.value.iter().chain([&b.wall_time]));
+            let (a, b) = (
+                a.value.iter().chain([&a.wall_time]),
+                b.value.iter().chain([&b.wall_time]),
+            );
             a.copied().zip(b.copied())
         })
         .filter(|(a, b)| a.to_bits() != b.to_bits())
@@ -322,7 +331,9 @@ fn bad_specs_are_input_errors_that_say_what_to_give() {
     }
     assert_eq!(Shard::parse("1/3").unwrap(), Shard { k: 1, n: 3 });
     let broken = SceneSource::from_str("[mesh]\ngrid = 3\n", "broken.toml", ".");
-    let e = converge::plan(&spec, &broken, &()).err().expect("a broken scene");
+    let e = converge::plan(&spec, &broken, &())
+        .err()
+        .expect("a broken scene");
     assert!(
         matches!(&e, StudyError::Input(m) if m.contains("broken.toml")),
         "{e}"

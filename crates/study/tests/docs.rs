@@ -11,7 +11,10 @@ fn root() -> PathBuf {
 /// The first fenced block after ```` ```rust ```` in a Markdown file.
 fn markdown_example(path: &str) -> String {
     let text = std::fs::read_to_string(root().join(path)).unwrap();
-    let start = text.find("```rust\n").unwrap_or_else(|| panic!("{path}: no ```rust block")) + 8;
+    let start = text
+        .find("```rust\n")
+        .unwrap_or_else(|| panic!("{path}: no ```rust block"))
+        + 8;
     let end = start + text[start..].find("\n```").expect("a closed block");
     text[start..end].to_string()
 }
@@ -24,7 +27,11 @@ fn doctest(path: &str) -> String {
         .skip_while(|l| *l != "//! ```no_run")
         .skip(1)
         .take_while(|l| *l != "//! ```")
-        .map(|l| l.strip_prefix("//! ").or(l.strip_prefix("//!")).unwrap_or(l))
+        .map(|l| {
+            l.strip_prefix("//! ")
+                .or(l.strip_prefix("//!"))
+                .unwrap_or(l)
+        })
         .filter(|l| !l.starts_with("# "))
         .collect();
     assert!(!lines.is_empty(), "{path}: no no_run doctest");

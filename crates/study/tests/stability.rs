@@ -8,7 +8,8 @@ use drape_study::{SceneSource, StudyError};
 
 fn scene() -> SceneSource {
     SceneSource::from_file(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../validation/scenes/stability_membrane.toml"),
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../validation/scenes/stability_membrane.toml"),
     )
     .expect("the scene loads")
 }
@@ -43,7 +44,10 @@ fn a_small_map_classifies_every_cell_and_bisects_below_the_estimate() {
         let ratio = c.ratio.expect("bisected");
         assert!((0.9..=1.1).contains(&ratio), "{c:?}");
         let (lo, hi) = (c.measured_stable.unwrap(), c.measured_unstable.unwrap());
-        assert!(hi / lo <= 1.0 + stability::BISECT_TOLERANCE * 1.0001, "{c:?}");
+        assert!(
+            hi / lo <= 1.0 + stability::BISECT_TOLERANCE * 1.0001,
+            "{c:?}"
+        );
     }
 }
 

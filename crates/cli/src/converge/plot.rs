@@ -8,7 +8,7 @@
 //! **Reading an order off the plot.** The error-against-h panel carries dashed reference lines of slope
 //! 1 and 2 (`O(h)`, `O(h²)`; `O(dt)`, `O(dt²)` for a time-step study) and, when the Richardson
 //! extrapolation estimated an order `p` other than those, one of slope `p`. Each runs over the data's h
-//! range through a point a factor 0.5 below the finest point of the variant with the smallest error
+//! range through a point a factor 0.7 below the finest point of the variant with the smallest error
 //! there, so it sits just under the data without covering it. Both axes are labelled at every decade
 //! ([`crate::plot::LogAxis`]), with light ticks at 2..9 times each decade.
 
@@ -212,7 +212,7 @@ type Chart<'a, 'b> = ChartContext<
 >;
 
 /// Dashed lines `e = C s^p` for each order `p`, over the data's step range, through a point a factor
-/// 0.5 below the smallest error at the finest step.
+/// 0.7 below the smallest error at the finest step (inside the error axis, which is padded by 1.6).
 fn draw_slopes(
     chart: &mut Chart<'_, '_>,
     series: &[Series],
@@ -235,7 +235,7 @@ fn draw_slopes(
         .map(|p| p.1)
         .min_by(f64::total_cmp)
         .unwrap_or(1.0)
-        * 0.5;
+        * 0.7;
     let greys = [
         RGBColor(90, 90, 90),
         RGBColor(150, 150, 150),
