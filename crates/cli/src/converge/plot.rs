@@ -109,6 +109,8 @@ pub fn svg(study: &ConvergeStudy) -> Result<String, CliError> {
             let mut chart = ChartBuilder::on(area)
                 .caption(caption, ("sans-serif", 18))
                 .margin(18)
+                // room for the last x label (`2×10⁻¹`), centred on the frame's right edge
+                .margin_right(40)
                 .x_label_area_size(50)
                 .y_label_area_size(76)
                 .build_cartesian_2d(
