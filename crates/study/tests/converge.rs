@@ -222,8 +222,8 @@ impl Progress for Counter {
 #[test]
 fn progress_counts_every_point_and_warns_of_a_probe_off_the_grid() {
     let (scene, mut spec) = membrane();
-    // (0.3, 0.2) is a grid point only at 16x8 cells (h = 0.0625 m): two warnings
-    spec.probe = Some(Probe::parse("vertex:0.3125,0.25,0").unwrap());
+    // (0.3125, 0.25) is a grid point only at 16x8 cells (h = 0.0625 m): two warnings, at 4x2 and 8x4
+    spec.probe = Some("vertex:0.3125,0.25,0".parse().unwrap());
     spec.jobs = 2;
     let counter = Counter::default();
     let study = converge::run(&spec, &scene, &counter).unwrap();

@@ -131,6 +131,12 @@ fn bad_specs_are_input_errors() {
             "in (0, 0.5)",
         ),
     ];
+    assert_eq!("bdf2".parse::<Scheme>(), Ok(Scheme::Bdf2));
+    let unknown = "leapfrog".parse::<Scheme>().unwrap_err();
+    assert!(
+        unknown.message().contains("allowed: forward-euler"),
+        "{unknown}"
+    );
     for (spec, expected) in cases {
         match stability::run(&spec, &scene(), &()) {
             Err(StudyError::Input(m)) => assert!(m.contains(expected), "{m:?} lacks {expected:?}"),

@@ -84,6 +84,15 @@ impl Probe {
     }
 }
 
+impl std::str::FromStr for Probe {
+    type Err = StudyError;
+
+    /// [`Probe::parse`].
+    fn from_str(s: &str) -> Result<Probe, StudyError> {
+        Probe::parse(s)
+    }
+}
+
 /// What the errors are measured against.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]

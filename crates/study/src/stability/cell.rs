@@ -69,6 +69,20 @@ impl Scheme {
     }
 }
 
+impl std::str::FromStr for Scheme {
+    type Err = crate::StudyError;
+
+    /// The scheme named `s` (`forward-euler`, ..., `baseline`), or an error listing the names.
+    fn from_str(s: &str) -> Result<Scheme, crate::StudyError> {
+        Scheme::parse(s).ok_or_else(|| {
+            crate::StudyError::Input(format!(
+                "unknown integrator `{s}`; allowed: forward-euler, symplectic-euler, backward-euler, \
+                 baraff-witkin, bdf2, baseline"
+            ))
+        })
+    }
+}
+
 /// How a cell ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
