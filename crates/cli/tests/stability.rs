@@ -237,6 +237,19 @@ fn membrane_sweep_meets_the_three_claims() {
     ] {
         assert!(svg.contains(name), "no {name} panel");
     }
+    // a legend names every colour and mark, and every decade of both axes is labelled, on each panel
+    let texts: Vec<&str> = svg
+        .split("</text>")
+        .filter_map(|t| t.rsplit('>').next())
+        .map(str::trim)
+        .collect();
+    for label in ["stable", "unstable", "failed", "estimate 2/ω_max"] {
+        assert!(texts.contains(&label), "no legend entry {label:?}: {texts:?}");
+    }
+    for label in ["10⁻⁵", "10⁻⁴", "10⁻³", "10⁻²", "10⁻¹", "10²", "10⁵", "10⁸"] {
+        let n = texts.iter().filter(|t| **t == label).count();
+        assert_eq!(n, 5, "{label} on {n} of the 5 panels");
+    }
 }
 
 /// On a springs-only scene the baseline is swept too, and its symplectic Euler has the same critical
