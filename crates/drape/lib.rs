@@ -13,6 +13,7 @@
 //! | [`springs`] | drape-springs | the classic mass-spring cloth, an independent baseline |
 //! | [`integrate`] | drape-integrate | explicit and implicit integrators, static equilibrium, pins, fields, sparse Cholesky |
 //! | [`scene`] | drape-scene | TOML scene files, validated, built into a model that holds only what they declare |
+//! | [`study`] | drape-study | convergence and stability studies: typed specs in, typed tables out |
 //!
 //! Term authors find the scalar bound and its two helpers at `drape::energy::Scalar`,
 //! [`drape::energy::scalar::constant`](energy::scalar::constant) (a constant in any scalar type) and
@@ -54,6 +55,7 @@ pub use drape_integrate as integrate;
 pub use drape_mesh as mesh;
 pub use drape_scene as scene;
 pub use drape_springs as springs;
+pub use drape_study as study;
 /// The linear algebra types of every interface (`drape::nalgebra::SVector`, ...; `Vector3`, `SVector`
 /// and `Matrix3` are also in the [`prelude`]).
 pub use nalgebra;
