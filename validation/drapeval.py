@@ -9,6 +9,11 @@ either a file under `validation/scenes/` or TOML text (optionally with `{placeho
     result = run_scene(scene_text("membrane_linear.toml", nx=12, ny=6, gy=-1e-4))
     result.points, result.displacement, result.summary
 
+Inside `with drapeval.in_process():` the same `run_scene` calls go through the Python package `drape`
+(crates/python) in this process instead: no process start and no VTU to parse, the same bits
+(validation/tests/test_inprocess.py). The notebooks of cases 1 and 2 use it; the pytest checks keep the
+binary, so the CLI path stays tested.
+
 The binary is built with `cargo build --release -p drape-cli` the first time `drape_binary()` is called in
 a process (cached), unless the environment variable `DRAPE_BIN` names an existing binary. `DRAPE_PROFILE`
 picks another cargo profile: README's test command sets `DRAPE_PROFILE=test`, whose `drape` (optimised,
@@ -19,6 +24,7 @@ profile rounds alike); the release profile is for the benchmarks (`validation/be
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -106,6 +112,55 @@ def read_vtu(path: Path):
         raise DrapeError(f"meshio could not read {path} (SystemExit {e.code})") from None
 
 
+def _in_process() -> bool:
+    return os.environ.get("DRAPE_BACKEND", "cli") == "python"
+
+
+@contextlib.contextmanager
+def in_process():
+    """Within this block `run_scene` runs scenes through the Python package `drape` in this process
+    instead of the `drape` binary (the notebooks use it: no process start, no VTU to parse). The answers
+    are bit for bit the binary's (validation/tests/test_python_parity.py); `Result.summary` then holds
+    only `status`, `newton` (`iterations_total`, `residual_max`) and `timing` (`total`, s)."""
+    old = os.environ.get("DRAPE_BACKEND")
+    os.environ["DRAPE_BACKEND"] = "python"
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["DRAPE_BACKEND"]
+        else:
+            os.environ["DRAPE_BACKEND"] = old
+
+
+def _run_in_process(text: str, base_dir: Path, out: Path) -> Result:
+    import time
+
+    import drape
+
+    start = time.perf_counter()
+    scene = drape.Scene.from_str(text, base_dir=str(base_dir))
+    rest = np.asarray(scene.rest_positions, dtype=float)
+    if scene.is_static:
+        sol = scene.solve_static()
+        x = np.asarray(sol.positions, dtype=float)
+        report = sol.report
+        newton = {"iterations_total": int(report["newton_iterations"]), "residual_max": float(report["residual"])}
+    else:
+        sim = scene.simulate()
+        table = sim.run()
+        x = np.asarray(sim.positions, dtype=float)
+        newton = {
+            "iterations_total": int(np.sum(table["newton_iterations"])),
+            "residual_max": float(np.max(table["residual"], initial=0.0)),
+        }
+    summary = {"status": "completed", "newton": newton, "timing": {"total": time.perf_counter() - start}}
+    return Result(
+        points=x, displacement=x - rest, triangles=np.asarray(scene.triangles, dtype=np.int64),
+        summary=summary, out=out,
+    )
+
+
 def run_scene(scene: str | Path, out: Path | None = None, extra_args=(), force: bool = False) -> Result:
     """Runs `drape run SCENE --out OUT/run -q`. `scene` is a path to a scene file or the TOML text itself
     (written to `OUT/scene.toml`). `out` defaults to a fresh temporary folder. drape refuses an `OUT/run`
@@ -115,6 +170,10 @@ def run_scene(scene: str | Path, out: Path | None = None, extra_args=(), force: 
         out = Path(tempfile.mkdtemp(prefix="drapeval_"))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    if _in_process() and not extra_args:
+        if isinstance(scene, Path):
+            return _run_in_process(scene.read_text(), scene.parent, out)
+        return _run_in_process(scene, out, out)
     if isinstance(scene, Path):
         path = scene
     else:

@@ -31,7 +31,11 @@ from cases import case1  # noqa: E402
 drapeval.FIGURES.mkdir(exist_ok=True)
 
 # %%
-results = case1.study()
+# In this process through the Python package `drape` (no `drape` process per solve, no VTU to parse);
+# validation/tests/test_case1_membrane.py runs the same study through the `drape` binary, and
+# validation/tests/test_inprocess.py checks that the two give the same bits.
+with drapeval.in_process():
+    results = case1.study()
 print(case1.table(results))
 
 # %%

@@ -32,7 +32,11 @@ drapeval.FIGURES.mkdir(exist_ok=True)
 print("Navier centre coefficient:", case2.navier_centre())
 
 # %%
-rows = case2.study()
+# In this process through the Python package `drape` (no `drape` process per solve, no VTU to parse);
+# validation/tests/test_case2_plate.py runs the same study through the `drape` binary, and
+# validation/tests/test_inprocess.py checks that the two give the same bits.
+with drapeval.in_process():
+    rows = case2.study()
 print(case2.table(rows))
 
 # %%
