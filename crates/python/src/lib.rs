@@ -23,9 +23,9 @@
 //! and from the built-in class a Python user would catch ([`errors`]); no input makes the interpreter
 //! crash (validation/tests/test_python_errors.py feeds wrong shapes, dtypes, strides, NaN, indices).
 //!
-//! Convergence and stability studies (`drape converge`, `drape stability`) are not bound yet: their
-//! engines are moving out of the CLI into a library crate, and will be exposed as `drape.converge` and
-//! `drape.stability` returning their tables once they have.
+//! **The studies too.** `drape.converge(...)` and `drape.stability(...)` run drape-study's convergence
+//! and stability studies, the engines of `drape converge` and `drape stability`, and return their tables
+//! as dicts of numpy arrays that pandas takes as they are, plus study.json's exact text ([`study`]).
 
 pub mod arrays;
 pub mod errors;
@@ -33,6 +33,7 @@ pub mod hessian;
 pub mod mesh;
 pub mod model;
 pub mod scene;
+pub mod study;
 
 use pyo3::prelude::*;
 
@@ -49,6 +50,10 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::PySimulation>()?;
     m.add_class::<scene::PyStepReport>()?;
     m.add_class::<scene::StaticSolution>()?;
+    m.add_class::<study::PyConvergeStudy>()?;
+    m.add_class::<study::PyStabilityStudy>()?;
+    m.add_function(wrap_pyfunction!(study::converge, m)?)?;
+    m.add_function(wrap_pyfunction!(study::stability, m)?)?;
     m.add_function(wrap_pyfunction!(_read_positions, m)?)?;
     m.add_function(wrap_pyfunction!(_copy_positions, m)?)?;
     Ok(())

@@ -754,3 +754,15 @@ impl PySimulation {
         )
     }
 }
+
+impl PyScene {
+    /// The scene as a study reads it (its text, name and base folder), for `drape.converge` and
+    /// `drape.stability`.
+    pub(crate) fn source(&self) -> drape_study::SceneSource {
+        drape_study::SceneSource::from_str(
+            self.text.clone(),
+            self.name.clone(),
+            self.base_dir.clone(),
+        )
+    }
+}

@@ -22,6 +22,13 @@ pub trait Progress: Sync {
     }
     /// The study has finished running (successfully or not).
     fn finish(&self) {}
+    /// Whether the caller wants the study stopped (Ctrl-C in a notebook). Asked before every point of a
+    /// convergence study and before every cell and every bisection of a stability study; once it
+    /// answers `true` the study starts nothing new and returns [`crate::StudyError::Failed`] ("... was
+    /// cancelled ..."). A point or cell already running is finished first. The default never cancels.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// Reports nothing.

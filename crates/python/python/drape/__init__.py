@@ -10,9 +10,13 @@
 Everything is drape's Rust code (the extension module `drape._drape`); this package adds the exceptions
 (`drape.DrapeError` and its subclasses) and small helpers. docs/python.md is the guide.
 
-Convergence and stability studies (`drape converge`, `drape stability` on the command line) are not in the
-Python package yet: their engines are being moved into a library crate, and will come as
-`drape.converge(...)` and `drape.stability(...)` returning their tables.
+The studies of `drape converge` and `drape stability` run in-process too, and return their tables as dicts
+of numpy arrays (`pandas.DataFrame(study.rows)` takes one as it is):
+
+    study = drape.converge("docs/scenes/membrane_static.toml", refine=[4, 8, 16], max_runs=1)
+    study.rows["error"], study.orders, study.to_json()     # study.json's exact text
+    smap = drape.stability(scene, young=[1e3, 1e5], dt=[1e-4, 1e-3], integrators=["symplectic-euler"])
+    smap.cells["status"], smap.critical["symplectic_estimate"]
 """
 
 from __future__ import annotations
@@ -28,16 +32,20 @@ from ._errors import (
     SolveError,
 )
 from ._drape import (
+    ConvergeStudy,
     Cylinder,
     Grid,
     Model,
     Scene,
     Simulation,
     Sphere,
+    StabilityStudy,
     StaticSolution,
     StepReport,
     TriMesh,
     __version__,
+    converge,
+    stability,
 )
 
 
@@ -58,6 +66,7 @@ def table(rows) -> dict:
 
 
 __all__ = [
+    "ConvergeStudy",
     "Cylinder",
     "DrapeError",
     "DtypeError",
@@ -72,10 +81,13 @@ __all__ = [
     "Simulation",
     "SolveError",
     "Sphere",
+    "StabilityStudy",
     "StaticSolution",
     "StepReport",
     "TriMesh",
+    "converge",
     "read_obj",
+    "stability",
     "table",
     "__version__",
 ]

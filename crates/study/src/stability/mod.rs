@@ -296,6 +296,15 @@ pub fn run(
     })
 }
 
+/// The error of a study stopped by [`Progress::cancelled`] before the cell `(k, scheme)`.
+fn cancelled(axis: Axis, k: f64, scheme: Scheme) -> StudyError {
+    StudyError::Failed(format!(
+        "the study was cancelled before {} = {k:e}, {}",
+        axis.name(),
+        scheme.name()
+    ))
+}
+
 /// Every cell, and the critical rows of every stiffness.
 #[allow(clippy::too_many_arguments)]
 fn run_cells(
@@ -313,6 +322,9 @@ fn run_cells(
     for (setup, &k) in setups.iter_mut().zip(stiffness) {
         for &scheme in integrators {
             for &dt in dts {
+                if progress.cancelled() {
+                    return Err(cancelled(axis, k, scheme));
+                }
                 progress.message(&format!(
                     "{} = {k:.0e}, {}, dt = {dt:.0e}",
                     axis.name(),
@@ -359,6 +371,9 @@ fn run_cells(
                 _ => ("2 / omega_max", Some(estimate)),
             };
             let bracket = if spec.bisect && estimate.is_finite() {
+                if progress.cancelled() {
+                    return Err(cancelled(axis, k, scheme));
+                }
                 progress.message(&format!(
                     "{} = {k:.0e}, {}: bisecting",
                     axis.name(),
