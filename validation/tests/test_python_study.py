@@ -237,3 +237,42 @@ def test_bad_stability_options_raise_the_clis_message(tmp_path, options, kwargs)
 def test_one_stiffness_axis_at_a_time():
     with pytest.raises(drape.InputError, match="not both"):
         drape.stability(drape.Scene.from_str(STABILITY_MEMBRANE), young=[1e3], spring_k=[1e3])
+
+
+# ---- Ctrl-C and the GIL --------------------------------------------------------------------------------
+
+
+def test_ctrl_c_stops_a_study_after_its_running_point():
+    """Four points that each repeat until 1 s of runs: at least 4 s uninterrupted. SIGINT after 0.3 s lets
+    the first point finish (about 1 s), starts no other, and raises KeyboardInterrupt; meanwhile the GIL
+    is free (the timer thread runs)."""
+    import os
+    import signal
+    import threading
+    import time
+
+    ticks = []
+    stop = threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.01)
+
+    ticker = threading.Thread(target=tick)
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    start = time.perf_counter()
+    ticker.start()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            drape.converge(str(FREE_FALL), dt=[0.1, 0.05], reference="analytic", time_budget=1.0,
+                           max_runs=10**9)
+    finally:
+        stop.set()
+        timer.cancel()
+        ticker.join()
+    elapsed = time.perf_counter() - start
+    assert elapsed < 3.0, f"the study ran on for {elapsed:.2f} s after Ctrl-C"
+    # Python threads ran while the study did: ~100 ticks a second with the GIL released
+    assert len(ticks) > 30 * elapsed, (len(ticks), elapsed)

@@ -26,7 +26,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use drape_study::converge::{self as cv, ConvergeSpec, ConvergeStudy, Probe, ReferenceChoice, Shard};
+use drape_study::converge::{
+    self as cv, ConvergeSpec, ConvergeStudy, Probe, ReferenceChoice, Shard,
+};
 use drape_study::stability::{self as st, Scheme, StabilitySpec, StabilityStudy, Sweep};
 use drape_study::{Progress, SceneSource, StudyError};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -195,10 +197,7 @@ pub fn to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
             } else if let Some(i) = n.as_i64() {
                 i.into_pyobject(py)?.into_any()
             } else {
-                n.as_f64()
-                    .unwrap_or(f64::NAN)
-                    .into_pyobject(py)?
-                    .into_any()
+                n.as_f64().unwrap_or(f64::NAN).into_pyobject(py)?.into_any()
             }
         }
         Value::String(s) => s.into_pyobject(py)?.into_any(),
@@ -262,7 +261,9 @@ pub fn columns<'py>(
         if let Some(k) = m.keys().find(|k| !order.contains(&k.as_str())) {
             return Err(error(
                 Kind::Input,
-                format!("a table row has a field `{k}` the bindings do not place: add it to the column list"),
+                format!(
+                    "a table row has a field `{k}` the bindings do not place: add it to the column list"
+                ),
             ));
         }
     }
@@ -294,10 +295,7 @@ pub fn columns<'py>(
                             .unwrap_or(f64::NAN)
                     })
                     .collect();
-                out.set_item(
-                    format!("{name}_{k}"),
-                    numpy::PyArray1::from_vec(py, col),
-                )?;
+                out.set_item(format!("{name}_{k}"), numpy::PyArray1::from_vec(py, col))?;
             }
             continue;
         }
@@ -384,17 +382,13 @@ impl PyConvergeStudy {
         Ok(d)
     }
 
-    /// Per variant, the observed orders between consecutive levels (a float64 array, NaN where a level
-    /// has none: the coarsest, and the finest against a Richardson reference).
+    /// Per variant, the observed order of each level against the previous one (a float64 array, one
+    /// entry per level; NaN where there is none: the coarsest level).
     #[getter]
     fn orders<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         for a in self.study.analysis.iter().flatten() {
-            let o: Vec<f64> = a
-                .rows
-                .iter()
-                .map(|r| r.order.unwrap_or(f64::NAN))
-                .collect();
+            let o: Vec<f64> = a.rows.iter().map(|r| r.order.unwrap_or(f64::NAN)).collect();
             d.set_item(&a.variant, numpy::PyArray1::from_vec(py, o))?;
         }
         Ok(d)
@@ -560,12 +554,20 @@ pub fn converge(
             "max_runs = 0: every point runs at least once; give max_runs >= 1",
         ));
     }
-    let shard = shard.as_deref().map(Shard::parse).transpose().map_err(raise)?;
+    let shard = shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()
+        .map_err(raise)?;
     let source = scene_source(scene)?;
     let spec = ConvergeSpec {
         refine: refine.unwrap_or_default(),
         dt: dt.unwrap_or_default(),
-        probe: probe.as_deref().map(Probe::parse).transpose().map_err(raise)?,
+        probe: probe
+            .as_deref()
+            .map(Probe::parse)
+            .transpose()
+            .map_err(raise)?,
         reference: ReferenceChoice::parse(&reference),
         jobs,
         shard,
@@ -711,8 +713,14 @@ mod tests {
             k.sort();
             k
         };
-        assert_eq!(keys(serde_json::to_value(&row).unwrap()), sorted(ROW_COLUMNS));
-        assert_eq!(keys(serde_json::to_value(&cell).unwrap()), sorted(CELL_COLUMNS));
+        assert_eq!(
+            keys(serde_json::to_value(&row).unwrap()),
+            sorted(ROW_COLUMNS)
+        );
+        assert_eq!(
+            keys(serde_json::to_value(&cell).unwrap()),
+            sorted(CELL_COLUMNS)
+        );
         assert_eq!(
             keys(serde_json::to_value(&critical).unwrap()),
             sorted(CRITICAL_COLUMNS)

@@ -524,14 +524,16 @@ impl Plan {
             loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(job) = mine.get(k) else { break };
-                let r = if progress.cancelled() {
-                    Err(StudyError::Failed(format!(
-                        "the study was cancelled before point {}",
-                        job.name
-                    )))
-                } else {
-                    self.measure(job, concurrent)
-                };
+                if progress.cancelled() {
+                    results.lock().expect("no panics while locked")[k] =
+                        Some(Err(StudyError::Failed(format!(
+                            "the study was cancelled before point {}",
+                            job.name
+                        ))));
+                    next.store(mine.len(), Ordering::Relaxed);
+                    break;
+                }
+                let r = self.measure(job, concurrent);
                 progress.advance();
                 progress.message(&job.name);
                 let failed = r.is_err();
