@@ -215,7 +215,8 @@ The study is the library crate `drape-study` (`drape::study` in the facade): a `
 sweep, `Sweep::Young` or `Sweep::SpringK`, time steps, integrators, steps, perturbation, bisect; `Default`
 is the study `drape stability SCENE` runs) goes in, a `StabilityStudy` (what stability.json holds: every
 cell and critical row, `serde` `Serialize`) comes out. The binary only writes the files and draws
-stability.svg.
+stability.svg. From Python the same study is `drape.stability(scene, young=..., dt=..., integrators=...,
+steps=..., bisect=...)`, with `.cells` and `.critical` as numpy tables (docs/python.md, "Studies").
 
 ```rust
 use drape_study::{{SceneSource, stability::{{self, Scheme, StabilitySpec, Sweep}}}};
