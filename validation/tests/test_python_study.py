@@ -244,8 +244,8 @@ def test_one_stiffness_axis_at_a_time():
 
 def test_ctrl_c_stops_a_study_after_its_running_point():
     """Four points that each repeat until 1 s of runs: at least 4 s uninterrupted. SIGINT after 0.3 s lets
-    the first point finish (about 1 s), starts no other, and raises KeyboardInterrupt; meanwhile the GIL
-    is free (the timer thread runs)."""
+    the running run of the first point finish (milliseconds), repeats it no more, starts no other point,
+    and raises KeyboardInterrupt; meanwhile the GIL is free (a ticking thread runs)."""
     import os
     import signal
     import threading
@@ -273,6 +273,6 @@ def test_ctrl_c_stops_a_study_after_its_running_point():
         timer.cancel()
         ticker.join()
     elapsed = time.perf_counter() - start
-    assert elapsed < 3.0, f"the study ran on for {elapsed:.2f} s after Ctrl-C"
+    assert elapsed < 2.0, f"the study ran on for {elapsed:.2f} s after Ctrl-C"
     # Python threads ran while the study did: ~100 ticks a second with the GIL released
     assert len(ticks) > 30 * elapsed, (len(ticks), elapsed)

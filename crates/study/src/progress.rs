@@ -23,9 +23,10 @@ pub trait Progress: Sync {
     /// The study has finished running (successfully or not).
     fn finish(&self) {}
     /// Whether the caller wants the study stopped (Ctrl-C in a notebook). Asked before every point of a
-    /// convergence study and before every cell and every bisection of a stability study; once it
-    /// answers `true` the study starts nothing new and returns [`crate::StudyError::Failed`] ("... was
-    /// cancelled ..."). A point or cell already running is finished first. The default never cancels.
+    /// convergence study and before each repeat of a point's timing runs, and before every cell and
+    /// every bisection of a stability study; once it answers `true` the study starts nothing new and
+    /// returns [`crate::StudyError::Failed`] ("... was cancelled ..."). A run or cell already running is
+    /// finished first (a bisection runs to its end). The default never cancels.
     fn cancelled(&self) -> bool {
         false
     }

@@ -533,7 +533,7 @@ impl Plan {
                     next.store(mine.len(), Ordering::Relaxed);
                     break;
                 }
-                let r = self.measure(job, concurrent);
+                let r = self.measure(job, concurrent, progress);
                 progress.advance();
                 progress.message(&job.name);
                 let failed = r.is_err();
@@ -582,11 +582,19 @@ impl Plan {
 
     /// Runs one point until the time budget is spent, returning the first run's values and the median
     /// time.
-    fn measure(&self, job: &Job, concurrent: bool) -> Result<Point, StudyError> {
+    /// A cancelled study ([`Progress::cancelled`]) repeats no further run of the point.
+    fn measure(
+        &self,
+        job: &Job,
+        concurrent: bool,
+        progress: &dyn Progress,
+    ) -> Result<Point, StudyError> {
         let mut times = Vec::new();
         let mut first = None;
         let mut total = 0.0;
-        while times.len() < self.max_runs && (times.is_empty() || total < self.time_budget) {
+        while times.len() < self.max_runs
+            && (times.is_empty() || (total < self.time_budget && !progress.cancelled()))
+        {
             let start = Instant::now();
             let r = run_once(job, &self.header.probe, &self.base_dir)?;
             let elapsed = start.elapsed().as_secs_f64();
