@@ -521,7 +521,7 @@ impl PyStabilityStudy {
 /// the median). Raises `drape.InputError` for a bad option (the CLI's message), `drape.SceneError` for a
 /// bad scene file, `drape.SolveError` when a point fails, `KeyboardInterrupt` on Ctrl-C.
 #[pyfunction]
-#[pyo3(signature = (scene, refine = None, dt = None, probe = None, reference = "finest".to_string(),
+#[pyo3(signature = (scene, refine = None, dt = None, probe = None, reference = "finest",
     jobs = 1, shard = None, time_budget = 1.0, max_runs = 5))]
 #[allow(clippy::too_many_arguments)]
 pub fn converge(
@@ -530,7 +530,7 @@ pub fn converge(
     refine: Option<Vec<usize>>,
     dt: Option<Vec<f64>>,
     probe: Option<String>,
-    reference: String,
+    reference: &str,
     jobs: usize,
     shard: Option<String>,
     time_budget: f64,
@@ -568,7 +568,7 @@ pub fn converge(
             .map(Probe::parse)
             .transpose()
             .map_err(raise)?,
-        reference: ReferenceChoice::parse(&reference),
+        reference: ReferenceChoice::parse(reference),
         jobs,
         shard,
         time_budget,
