@@ -27,7 +27,11 @@ fn decompose(v: f64) -> Option<(i32, u32)> {
     }
     let k = v.log10().floor() as i32;
     for k in [k - 1, k, k + 1] {
-        let m = v / 10f64.powi(k);
+        let m = if k >= 0 {
+            v / 10f64.powi(k)
+        } else {
+            v * 10f64.powi(-k)
+        };
         let r = m.round();
         if (1.0..=9.0).contains(&r) && (m - r).abs() <= 1e-9 * r {
             return Some((k, r as u32));
@@ -45,6 +49,19 @@ pub fn log_label(v: f64) -> String {
     }
 }
 
+/// `m 10^k`, correctly rounded: `10^|k|` is exact in f64 for `|k| <= 22` (a product of exact powers), and
+/// one multiplication or division by it rounds once, so `3 x 10^-1` is the double nearest 0.3 (as the
+/// literal `0.3` is). `10f64.powi(k)` is not: LLVM may evaluate `powi` as repeated multiplication or as
+/// `1 / 10^|k|`, differently by build, and `3.0 * 0.1` is `0.30000000000000004`.
+fn times_decade(m: u32, k: i32) -> f64 {
+    let p = 10f64.powi(k.abs());
+    if k >= 0 {
+        f64::from(m) * p
+    } else {
+        f64::from(m) / p
+    }
+}
+
 /// The values `m 10^k` in `range` (inclusive, to a relative 1e-9) for the given mantissas, ascending.
 fn multiples(range: &Range<f64>, mantissas: &[u32]) -> Vec<f64> {
     let (lo, hi) = (range.start, range.end);
@@ -54,7 +71,7 @@ fn multiples(range: &Range<f64>, mantissas: &[u32]) -> Vec<f64> {
     let mut out = Vec::new();
     for k in (lo.log10().floor() as i32 - 1)..=(hi.log10().ceil() as i32 + 1) {
         for &m in mantissas {
-            let v = f64::from(m) * 10f64.powi(k);
+            let v = times_decade(m, k);
             if v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9) {
                 out.push(v);
             }
@@ -144,10 +161,11 @@ mod tests {
         // light ticks between them, none on a labelled value
         assert!(axis.minor.iter().all(|v| !axis.major.contains(v)));
         assert!(axis.minor.contains(&0.3) && axis.minor.contains(&0.07));
-        // a narrow range is labelled at every multiple
+        // a range holding a single multiple (0.0295..0.0378 after padding holds only 0.03) is widened to
+        // the multiples around it, 0.02 and 0.04, and labelled at every multiple; the tick values are
+        // the doubles nearest them (`times_decade` rounds once)
         let narrow = LogAxis::covering([0.031, 0.036], 1.05);
-        assert_eq!(narrow.major.len(), 2, "{narrow:?}");
-        assert!((narrow.major[0] - 0.03).abs() < 1e-15 && (narrow.major[1] - 0.04).abs() < 1e-15);
+        assert_eq!(narrow.major, [0.02, 0.03, 0.04], "{narrow:?}");
         assert!(narrow.range.start <= 0.031 / 1.05 && narrow.range.end >= 0.036 * 1.05);
     }
 

@@ -244,9 +244,13 @@ fn membrane_sweep_meets_the_three_claims() {
         .map(str::trim)
         .collect();
     for label in ["stable", "unstable", "failed", "estimate 2/ω_max"] {
-        assert!(texts.contains(&label), "no legend entry {label:?}: {texts:?}");
+        assert!(
+            texts.contains(&label),
+            "no legend entry {label:?}: {texts:?}"
+        );
     }
-    for label in ["10⁻⁵", "10⁻⁴", "10⁻³", "10⁻²", "10⁻¹", "10²", "10⁵", "10⁸"] {
+    for label in ["10⁻⁵", "10⁻⁴", "10⁻³", "10⁻²", "10⁻¹", "10²", "10⁵", "10⁸"]
+    {
         let n = texts.iter().filter(|t| **t == label).count();
         assert_eq!(n, 5, "{label} on {n} of the 5 panels");
     }

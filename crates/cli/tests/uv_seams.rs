@@ -44,7 +44,11 @@ steps = 4
         .arg("--out")
         .arg(&out));
     assert_exit(&o, 0);
-    assert!(!stderr(&o).contains("a seam would tear the cloth"), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("a seam would tear the cloth"),
+        "{}",
+        stderr(&o)
+    );
     let fin = Vtu::read(&out.join("final.vtu"));
     assert_eq!(
         fin.points.len(),
