@@ -218,8 +218,8 @@ cell and critical row, `serde` `Serialize`) comes out. The binary only writes th
 stability.svg. From Python the same study is `drape.stability(scene, young=..., dt=..., integrators=...,
 steps=..., bisect=...)`, with `.cells` and `.critical` as numpy tables (docs/python.md, "Studies").
 
-```rust
-use drape_study::{{SceneSource, stability::{{self, Scheme, StabilitySpec, Sweep}}}};
+```rust,no_run
+use drape::study::{{SceneSource, stability::{{self, Scheme, StabilitySpec, Sweep}}}};
 
 let scene = SceneSource::from_file("docs/scenes/default.toml")?;
 let spec = StabilitySpec {{
@@ -234,6 +234,7 @@ for c in &study.critical {{
     println!("{{}} at {{:e}}: measured {{:?}}, 2/omega_max {{:e}}", c.integrator.name(), c.stiffness,
         c.measured_stable, c.symplectic_estimate);
 }}
+# Ok::<(), drape::study::StudyError>(())
 ```
 
 (The doctest of `drape_study::stability`; `crates/study/tests/docs.rs` keeps the two equal.)

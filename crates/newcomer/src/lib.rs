@@ -12,7 +12,7 @@
 //! made whole with hidden `# ` lines rather than marked `ignore`. `tests/docs_are_compiled.rs` fails when
 //! a guide with a Rust block is added to `docs/` without being included here.
 //!
-//! Four guides are left out: `bending.md`, `membrane.md`, `springs.md` and `converge.md` hold no Rust,
+//! Three guides are left out: `bending.md`, `membrane.md` and `springs.md` hold no Rust,
 //! only formulas set as indented blocks, which rustdoc would compile as Rust. Should one of them gain a
 //! fenced Rust example, the scan test asks for it to be included (and its formulas fenced as `text`).
 //!
@@ -33,6 +33,10 @@ pub mod architecture {}
 #[doc = include_str!("../../../docs/cli.md")]
 #[doc(hidden)]
 pub mod cli {}
+
+#[doc = include_str!("../../../docs/converge.md")]
+#[doc(hidden)]
+pub mod converge {}
 
 #[doc = include_str!("../../../docs/forces.md")]
 #[doc(hidden)]

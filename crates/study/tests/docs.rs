@@ -8,15 +8,21 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The first fenced block after ```` ```rust ```` in a Markdown file.
+/// The first ```` ```rust,no_run ```` block of a Markdown file, without its hidden (`# `) lines.
 fn markdown_example(path: &str) -> String {
     let text = std::fs::read_to_string(root().join(path)).unwrap();
+    let fence = "```rust,no_run\n";
     let start = text
-        .find("```rust\n")
-        .unwrap_or_else(|| panic!("{path}: no ```rust block"))
-        + 8;
+        .find(fence)
+        .unwrap_or_else(|| panic!("{path}: no {fence} block"))
+        + fence.len();
     let end = start + text[start..].find("\n```").expect("a closed block");
-    text[start..end].to_string()
+    // without its hidden (`# `) lines, as the doctest is compared
+    text[start..end]
+        .lines()
+        .filter(|l| !l.starts_with("# "))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// A module's `//! ```no_run` doctest, without its hidden (`# `) lines.

@@ -23,7 +23,8 @@
 //! exactly: [`crate::json`]).
 //!
 //! ```no_run
-//! use drape_study::{SceneSource, converge::{self, ConvergeSpec, Probe}};
+//! # mod drape { pub use drape_study as study; }
+//! use drape::study::{SceneSource, converge::{self, ConvergeSpec, Probe}};
 //!
 //! let scene = SceneSource::from_file("docs/scenes/membrane_static.toml")?;
 //! let spec = ConvergeSpec {
@@ -35,7 +36,7 @@
 //! for row in study.rows() {
 //!     println!("{} {:?} {:?} {:?}", row.variant, row.h, row.error, row.order);
 //! }
-//! # Ok::<(), drape_study::StudyError>(())
+//! # Ok::<(), drape::study::StudyError>(())
 //! ```
 
 mod reference;

@@ -25,7 +25,8 @@
 //! determinant of its one-step matrix `[[1, h], [-h omega^2, 1 - h gamma]]`.
 //!
 //! ```no_run
-//! use drape_study::{SceneSource, stability::{self, Scheme, StabilitySpec, Sweep}};
+//! # mod drape { pub use drape_study as study; }
+//! use drape::study::{SceneSource, stability::{self, Scheme, StabilitySpec, Sweep}};
 //!
 //! let scene = SceneSource::from_file("docs/scenes/default.toml")?;
 //! let spec = StabilitySpec {
@@ -40,7 +41,7 @@
 //!     println!("{} at {:e}: measured {:?}, 2/omega_max {:e}", c.integrator.name(), c.stiffness,
 //!         c.measured_stable, c.symplectic_estimate);
 //! }
-//! # Ok::<(), drape_study::StudyError>(())
+//! # Ok::<(), drape::study::StudyError>(())
 //! ```
 
 mod cell;
