@@ -5,9 +5,9 @@
 
 use std::sync::Arc;
 
+use drape::nalgebra::DMatrix;
 use drape::prelude::*;
 use drape::springs::{BlockTriplets, FamilyParams, SpringParams, Springs};
-use drape::nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

@@ -89,9 +89,9 @@ pub mod prelude {
     };
     pub use drape_integrate::{
         BackwardEuler, BaraffWitkin, Bdf2, Components, Energies, ForwardEuler, IntegrateError,
-        Integrator, LinearParams, Model, NewtonParams, Pin, Pins, RunSummary, SolverKind,
-        State, StaticParams, StaticReport, StepReport, StepView, SymplecticEuler,
-        critical_time_step, run, solve_static,
+        Integrator, LinearParams, Model, NewtonParams, Pin, Pins, RunSummary, SolverKind, State,
+        StaticParams, StaticReport, StepReport, StepView, SymplecticEuler, critical_time_step, run,
+        solve_static,
     };
     pub use drape_mesh::io::{
         Field, FieldValues, PvdIndex, VtuFormat, VtuFrame, WriteError, read_obj, write_obj,

@@ -181,7 +181,12 @@ impl<K: ElementKernel<4>> PerElement<K, 4> {
     /// # Errors
     /// As [`PerElement::new`].
     pub fn hinges(mesh: &TriMesh, kernel: K) -> Result<Self, EnergyError> {
-        let elements = mesh.hinges().as_slice().iter().map(|h| h.vertices).collect();
+        let elements = mesh
+            .hinges()
+            .as_slice()
+            .iter()
+            .map(|h| h.vertices)
+            .collect();
         PerElement::new(kernel, elements, mesh.positions())
     }
 }

@@ -255,7 +255,11 @@ impl<E: ElementEnergy<N>, const N: usize> fmt::Debug for Checkable<E, N> {
             .field("fd", &self.fd)
             .field(
                 "others",
-                &self.others.iter().map(|o| (o.name(), o.method())).collect::<Vec<_>>(),
+                &self
+                    .others
+                    .iter()
+                    .map(|o| (o.name(), o.method()))
+                    .collect::<Vec<_>>(),
             )
             .finish()
     }

@@ -56,7 +56,11 @@ impl std::fmt::Debug for Potential {
             .field("num_vertices", &self.num_vertices)
             .field(
                 "terms",
-                &self.terms.iter().map(|t| (t.name(), t.method())).collect::<Vec<_>>(),
+                &self
+                    .terms
+                    .iter()
+                    .map(|t| (t.name(), t.method()))
+                    .collect::<Vec<_>>(),
             )
             .field("hessian_nnz", &self.hessian.pattern().nnz())
             .finish()

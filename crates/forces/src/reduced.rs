@@ -31,7 +31,9 @@ pub struct ReducedAd<E, const N: usize, const R: usize> {
     _reduced: PhantomData<[(); R]>,
 }
 
-impl<E: drape_energy::ElementEnergy<N>, const N: usize, const R: usize> std::fmt::Debug for ReducedAd<E, N, R> {
+impl<E: drape_energy::ElementEnergy<N>, const N: usize, const R: usize> std::fmt::Debug
+    for ReducedAd<E, N, R>
+{
     /// The adapter, its term's name and size (the term itself need not be `Debug`).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ReducedAd")
@@ -183,7 +185,9 @@ pub struct SparseReducedAd<E, const N: usize, const R: usize> {
     _reduced: PhantomData<[(); R]>,
 }
 
-impl<E: drape_energy::ElementEnergy<N>, const N: usize, const R: usize> std::fmt::Debug for SparseReducedAd<E, N, R> {
+impl<E: drape_energy::ElementEnergy<N>, const N: usize, const R: usize> std::fmt::Debug
+    for SparseReducedAd<E, N, R>
+{
     /// The adapter, its term's name and size (the term itself need not be `Debug`).
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SparseReducedAd")

@@ -92,7 +92,6 @@
 //! physics of each scheme and which to use when; measured costs are in `docs/performance.md`.
 
 #![allow(clippy::needless_range_loop)] // index loops over parallel DOF arrays read more plainly
-
 #![warn(missing_debug_implementations)] // every public type can be printed by a user
 mod error;
 mod explicit;

@@ -27,7 +27,10 @@ fn cloth(term: bool, model_g: Option<Vector3<f64>>) -> Result<(TriMesh, Model), 
         StvkMembrane::new(&mesh, soft, RestFrame::Flattened)?,
     )))];
     if term {
-        terms.push(Box::new(Hand::new(Arc::new(Gravity::new(masses.clone(), G)?))));
+        terms.push(Box::new(Hand::new(Arc::new(Gravity::new(
+            masses.clone(),
+            G,
+        )?))));
     }
     let mut model = Model::new(masses, Potential::new(mesh.num_vertices(), terms)?)?;
     if let Some(g) = model_g {
@@ -41,21 +44,40 @@ fn gravity_as_a_term_and_as_the_models_load_is_refused_by_every_integrator_and_t
 -> Result<(), Error> {
     let (mesh, mut model) = cloth(true, Some(G))?;
     assert_eq!(model.gravity_term(), Some((1, "gravity")));
-    let integrators: [Box<dyn Integrator>; 2] =
-        [Box::new(BackwardEuler::default()), Box::new(SymplecticEuler)];
+    let integrators: [Box<dyn Integrator>; 2] = [
+        Box::new(BackwardEuler::default()),
+        Box::new(SymplecticEuler),
+    ];
     for mut integrator in integrators {
         let mut state = State::at_rest(&mesh);
         let before = state.clone();
         let err = integrator.step(&mut model, &mut state, 1e-3).unwrap_err();
-        assert_eq!(err, IntegrateError::GravityTwice { term: 1, g: [0.0, 0.0, -9.81] });
-        assert_eq!(state, before, "{}: the state is untouched", integrator.name());
+        assert_eq!(
+            err,
+            IntegrateError::GravityTwice {
+                term: 1,
+                g: [0.0, 0.0, -9.81]
+            }
+        );
+        assert_eq!(
+            state,
+            before,
+            "{}: the state is untouched",
+            integrator.name()
+        );
         let text = err.to_string();
         assert!(text.contains("twice") && text.contains("term 1"), "{text}");
-        assert!(text.contains("remove the Gravity term") && text.contains("with_gravity"), "{text}");
+        assert!(
+            text.contains("remove the Gravity term") && text.contains("with_gravity"),
+            "{text}"
+        );
     }
     let mut state = State::at_rest(&mesh);
     let err = solve_static(&mut model, &mut state, &StaticParams::default()).unwrap_err();
-    assert!(matches!(err, IntegrateError::GravityTwice { term: 1, .. }), "{err}");
+    assert!(
+        matches!(err, IntegrateError::GravityTwice { term: 1, .. }),
+        "{err}"
+    );
     Ok(())
 }
 
@@ -74,7 +96,11 @@ fn either_way_alone_is_the_same_load() -> Result<(), Error> {
     // The same weight, the same motion (the term's gradient -m g is the model's load; to round-off).
     let d = max_distance(&finals[0].x, &finals[1].x);
     let fall = 0.5 * 9.81 * 0.03 * 0.03; // about how far the cloth fell in 3 steps of 10 ms
-    assert!(finals[0].x[0].z < -0.5 * fall, "it fell: {:?}", finals[0].x[0]);
+    assert!(
+        finals[0].x[0].z < -0.5 * fall,
+        "it fell: {:?}",
+        finals[0].x[0]
+    );
     assert!(d <= 1e-9 * fall, "{d:e}");
     Ok(())
 }
@@ -88,11 +114,17 @@ fn a_gravity_terms_energy_is_external_not_elastic() -> Result<(), Error> {
     let a = with_term.energies(&state)?;
     let b = with_load.energies(&state)?;
     let scale: f64 = with_term.masses().iter().sum::<f64>() * 9.81 * 0.25;
-    assert!(a.elastic.abs() <= 1e-15 * scale, "only the membrane is elastic, at rest: {a:?}");
+    assert!(
+        a.elastic.abs() <= 1e-15 * scale,
+        "only the membrane is elastic, at rest: {a:?}"
+    );
     assert_eq!(a.terms.len(), 2);
     assert_eq!(a.external, a.terms[1].energy);
     let weight: f64 = with_term.masses().iter().sum::<f64>() * 9.81;
-    assert!((a.external + weight * 0.25).abs() <= 1e-12 * weight, "{a:?}");
+    assert!(
+        (a.external + weight * 0.25).abs() <= 1e-12 * weight,
+        "{a:?}"
+    );
     // The model's own gravity is reported as gravity; the totals agree.
     assert_eq!(b.external, 0.0);
     assert_eq!(b.elastic, a.elastic);
@@ -105,6 +137,10 @@ fn a_gravity_terms_energy_is_external_not_elastic() -> Result<(), Error> {
 fn a_gravity_term_with_zero_model_gravity_is_not_refused() -> Result<(), Error> {
     let (mesh, mut model) = cloth(true, Some(Vector3::zeros()))?;
     let mut state = State::at_rest(&mesh);
-    assert!(BackwardEuler::default().step(&mut model, &mut state, 1e-2)?.converged);
+    assert!(
+        BackwardEuler::default()
+            .step(&mut model, &mut state, 1e-2)?
+            .converged
+    );
     Ok(())
 }

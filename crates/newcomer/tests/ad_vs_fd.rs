@@ -10,7 +10,11 @@ fn neo_hookean() -> Result<(TriMesh, Arc<NeoHookeanMembrane>), Box<dyn std::erro
         .diagonal(Diagonal::Alternating)
         .build()?;
     let material = PlaneStress::new("rubber", 2e5, 0.4, 1e-3)?;
-    let term = Arc::new(NeoHookeanMembrane::new(&mesh, material, RestFrame::Flattened)?);
+    let term = Arc::new(NeoHookeanMembrane::new(
+        &mesh,
+        material,
+        RestFrame::Flattened,
+    )?);
     Ok((mesh, term))
 }
 
@@ -35,7 +39,11 @@ fn ad_and_one_ring_fd_gradients_agree_entry_by_entry() -> Result<(), Box<dyn std
         .enumerate()
         .map(|(i, p)| {
             let s = i as f64;
-            Vector3::new(p.x * 1.1 + 0.01 * (s * 0.7).sin(), p.y * 0.95, 0.02 * (s * 1.3).cos())
+            Vector3::new(
+                p.x * 1.1 + 0.01 * (s * 0.7).sin(),
+                p.y * 0.95,
+                0.02 * (s * 1.3).cos(),
+            )
         })
         .collect();
     let n = mesh.num_vertices();

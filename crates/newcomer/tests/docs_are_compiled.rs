@@ -7,7 +7,14 @@ use std::path::Path;
 
 /// The attributes rustdoc accepts on a Rust block; a fence with only these (or nothing) is compiled.
 const RUSTDOC: [&str; 8] = [
-    "rust", "ignore", "no_run", "should_panic", "compile_fail", "edition2021", "edition2024", "",
+    "rust",
+    "ignore",
+    "no_run",
+    "should_panic",
+    "compile_fail",
+    "edition2021",
+    "edition2024",
+    "",
 ];
 
 /// The info strings of the code fences of a Markdown text, in order (opening fences only).
@@ -50,7 +57,10 @@ fn every_guide_with_a_rust_block_is_a_doctest_of_this_crate() {
             }
         }
     }
-    assert!(missing.is_empty(), "add to crates/newcomer/src/lib.rs: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "add to crates/newcomer/src/lib.rs: {missing:?}"
+    );
     // adding-a-term.md and mesh.md hold Rust examples today: the scan must see them.
     assert!(guides_with_rust >= 2, "{guides_with_rust}");
 }
@@ -70,7 +80,12 @@ fn an_ignored_block_says_why_on_its_first_line() {
             let t = l.trim_start();
             if t.starts_with("```") && t.contains("ignore") && is_rust(&t[3..]) {
                 let next = lines.get(i + 1).map(|s| s.trim_start()).unwrap_or("");
-                assert!(next.starts_with("//"), "{}:{}: say why the block is ignored", path.display(), i + 1);
+                assert!(
+                    next.starts_with("//"),
+                    "{}:{}: say why the block is ignored",
+                    path.display(),
+                    i + 1
+                );
             }
         }
     }

@@ -46,8 +46,8 @@ fn the_area_penalty_passes_the_derivative_check() -> Result<(), Box<dyn std::err
 }
 
 #[test]
-fn the_area_penalty_has_its_closed_form_and_no_force_at_rest() -> Result<(), Box<dyn std::error::Error>>
-{
+fn the_area_penalty_has_its_closed_form_and_no_force_at_rest()
+-> Result<(), Box<dyn std::error::Error>> {
     let mesh = Grid::new([4, 6], [2.0, 3.0]).build()?;
     let k = 40.0;
     let term = Arc::new(PerElement::triangles(&mesh, AreaPenalty { k })?);
@@ -64,7 +64,10 @@ fn the_area_penalty_has_its_closed_form_and_no_force_at_rest() -> Result<(), Box
             .collect();
         let want = 0.5 * k * 6.0 * (sx * sy - 1.0_f64).powi(2);
         let got = potential.value(&x)?;
-        assert!((got - want).abs() <= 1e-12 * (1.0 + want), "{sx} {sy}: {got} vs {want}");
+        assert!(
+            (got - want).abs() <= 1e-12 * (1.0 + want),
+            "{sx} {sy}: {got} vs {want}"
+        );
     }
     Ok(())
 }
@@ -79,7 +82,11 @@ fn a_bad_rest_state_is_refused_naming_the_element() {
             "refuses"
         }
         fn rest(&self, x: &[Vector3<f64>; 2]) -> Result<(), String> {
-            if x[0].x > 0.5 { Err("too far right".into()) } else { Ok(()) }
+            if x[0].x > 0.5 {
+                Err("too far right".into())
+            } else {
+                Ok(())
+            }
         }
         fn energy<T: Scalar>(&self, _: &(), x: &[Vector3<T>; 2]) -> T {
             x[0].x
@@ -87,15 +94,25 @@ fn a_bad_rest_state_is_refused_naming_the_element() {
     }
     let mesh = Grid::new([2, 2], [1.0, 1.0]).build().unwrap();
     let err = PerElement::edges(&mesh, Refuses).unwrap_err();
-    let first = mesh.edges().vertices().iter().position(|e| mesh.positions()[e[0] as usize].x > 0.5);
+    let first = mesh
+        .edges()
+        .vertices()
+        .iter()
+        .position(|e| mesh.positions()[e[0] as usize].x > 0.5);
     match &err {
         EnergyError::InvalidRest { term, element, why } => {
-            assert_eq!((*term, Some(*element), why.as_str()), ("refuses", first, "too far right"));
+            assert_eq!(
+                (*term, Some(*element), why.as_str()),
+                ("refuses", first, "too far right")
+            );
         }
         other => panic!("{other}"),
     }
     let out_of_range = PerElement::new(Refuses, vec![[0, 99]], mesh.positions()).unwrap_err();
-    assert!(out_of_range.to_string().contains("vertex 99"), "{out_of_range}");
+    assert!(
+        out_of_range.to_string().contains("vertex 99"),
+        "{out_of_range}"
+    );
 }
 
 /// A sheet hanging in its own plane from its top edge under gravity, with or without the area penalty.
@@ -142,11 +159,19 @@ fn a_static_solve_with_the_area_penalty_balances_the_weight_and_stiffens_the_she
             (gradient[d] - masses[d / 3] * g[d % 3]).abs()
         })
         .fold(0.0, f64::max);
-    assert!(worst <= 1e-6 * weight, "imbalance {worst:e} N against a weight of {weight} N");
+    assert!(
+        worst <= 1e-6 * weight,
+        "imbalance {worst:e} N against a weight of {weight} N"
+    );
     // The area penalty resists the stretch: the bottom corner sags less with it than without.
     let (_, without, plain) = hang(None)?;
     assert!(plain.converged, "{plain:?}");
     let sag = |s: &State| 0.0 - s.x[0].y;
-    assert!(sag(&state) > 0.0 && sag(&state) < sag(&without), "{} vs {}", sag(&state), sag(&without));
+    assert!(
+        sag(&state) > 0.0 && sag(&state) < sag(&without),
+        "{} vs {}",
+        sag(&state),
+        sag(&without)
+    );
     Ok(())
 }

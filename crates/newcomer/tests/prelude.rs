@@ -18,7 +18,11 @@ impl ElementKernel<2> for Spring {
     }
     fn rest(&self, x: &[Vector3<f64>; 2]) -> Result<f64, String> {
         let l = (x[1] - x[0]).norm();
-        if l > 0.0 { Ok(l) } else { Err("zero rest length".into()) }
+        if l > 0.0 {
+            Ok(l)
+        } else {
+            Err("zero rest length".into())
+        }
     }
     fn energy<T: Scalar>(&self, l0: &f64, x: &[Vector3<T>; 2]) -> T {
         let d = x[1] - x[0];
@@ -31,19 +35,27 @@ impl ElementKernel<2> for Spring {
 }
 
 #[test]
-fn the_prelude_alone_builds_steps_solves_checks_and_writes() -> Result<(), Box<dyn std::error::Error>> {
+fn the_prelude_alone_builds_steps_solves_checks_and_writes()
+-> Result<(), Box<dyn std::error::Error>> {
     let mesh: TriMesh = Grid::new([4, 4], [1.0, 1.0]).build()?;
     let cloth: PlaneStress = PlaneStress::new("cotton", 1e5, 0.3, 1e-3)?;
     let springs = Arc::new(PerElement::edges(&mesh, Spring { k: 10.0 })?);
     let terms: Vec<Box<dyn Energy>> = vec![
-        Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(&mesh, cloth, RestFrame::Flattened)?))),
+        Box::new(ReducedAd::new(Arc::new(StvkMembrane::new(
+            &mesh,
+            cloth,
+            RestFrame::Flattened,
+        )?))),
         Box::new(Hand::new(Arc::new(QuadraticBending::new(&mesh, cloth)?))),
         Box::new(OneRingFd::new(Arc::clone(&springs), mesh.positions())?),
     ];
     let potential: Potential = Potential::new(mesh.num_vertices(), terms)?;
     // What a user prints: the potential's terms and methods, an adapter's term, an integrator's params.
     let shown = format!("{potential:?}");
-    assert!(shown.contains("(\"stvk\", ReducedAd)") && shown.contains("(\"spring\", OneRingFd)"), "{shown}");
+    assert!(
+        shown.contains("(\"stvk\", ReducedAd)") && shown.contains("(\"spring\", OneRingFd)"),
+        "{shown}"
+    );
     assert!(format!("{:?}", Ad::new(Arc::clone(&springs))).contains("\"spring\""));
     assert!(format!("{:?}", BackwardEuler::default()).contains("params"));
     let pins: Pins = Pins::new(mesh.num_vertices(), vec![Pin::fixed(0), Pin::fixed(4)])?;
@@ -67,13 +79,19 @@ fn the_prelude_alone_builds_steps_solves_checks_and_writes() -> Result<(), Box<d
             1e-3
         };
         let mut reports: Vec<StepReport> = Vec::new();
-        let summary: RunSummary = run(&mut model, &mut state, integrator.as_mut(), dt, 2, |step| {
-            reports.push(*step.report);
-            let e: Energies = step.energies().expect("finite");
-            assert!(e.total.is_finite());
-            ControlFlow::Continue(())
-        })?;
-        assert_eq!((summary.steps, reports.len()), (2, 2), "{}", integrator.name());
+        let summary: RunSummary =
+            run(&mut model, &mut state, integrator.as_mut(), dt, 2, |step| {
+                reports.push(*step.report);
+                let e: Energies = step.energies().expect("finite");
+                assert!(e.total.is_finite());
+                ControlFlow::Continue(())
+            })?;
+        assert_eq!(
+            (summary.steps, reports.len()),
+            (2, 2),
+            "{}",
+            integrator.name()
+        );
         model.reset_run();
     }
     let report: StaticReport = solve_static(&mut model, &mut state, &StaticParams::default())?;
@@ -82,7 +100,10 @@ fn the_prelude_alone_builds_steps_solves_checks_and_writes() -> Result<(), Box<d
     let _: Components = Components::ALL;
 
     let check = Checkable::new(springs, mesh.positions())?;
-    let r: CheckReport = check.check(&check.perturbed(mesh.positions(), 0.05, 1), &CheckOptions::default())?;
+    let r: CheckReport = check.check(
+        &check.perturbed(mesh.positions(), 0.05, 1),
+        &CheckOptions::default(),
+    )?;
     assert!(r.passed(), "{r}");
     let _: Method = Method::Ad;
     let _: Projection = Projection::Clamp;
@@ -104,14 +125,33 @@ fn the_prelude_alone_builds_steps_solves_checks_and_writes() -> Result<(), Box<d
         .write(&frame)?;
     let mut pvd = PvdIndex::new(dir.join("run.pvd"));
     pvd.push(0.0, "frame.vtu")?;
-    write_obj(dir.join("final.obj"), &mesh, &state.x[..mesh.num_vertices()])?;
+    write_obj(
+        dir.join("final.obj"),
+        &mesh,
+        &state.x[..mesh.num_vertices()],
+    )?;
     let back = read_obj(dir.join("final.obj"))?;
     assert_eq!(back.mesh.num_vertices(), mesh.num_vertices());
     std::fs::remove_dir_all(&dir)?;
     let _: Option<Cylinder> = None;
-    let _ = (Sphere::new, Plane::XY, Diagonal::Crossed, FieldValues::Scalar);
-    let _ = (constant_masses, DsMembrane::new, NeoHookeanMembrane::new, BaraffWitkinMembrane::new);
-    let _ = (Gravity::new, SpringEnergy::new, MidedgeBending::new, HingeBending::new);
+    let _ = (
+        Sphere::new,
+        Plane::XY,
+        Diagonal::Crossed,
+        FieldValues::Scalar,
+    );
+    let _ = (
+        constant_masses,
+        DsMembrane::new,
+        NeoHookeanMembrane::new,
+        BaraffWitkinMembrane::new,
+    );
+    let _ = (
+        Gravity::new,
+        SpringEnergy::new,
+        MidedgeBending::new,
+        HingeBending::new,
+    );
     let _: Option<MidedgeFormulation> = None;
     Ok(())
 }

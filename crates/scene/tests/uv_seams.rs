@@ -240,7 +240,13 @@ fn uv_scale_multiplies_every_rest_area_by_its_square_and_sets_the_pattern_size()
     );
     for bad in ["uv_scale = 0.0", "uv_scale = -1.0", "uv_scale = nan"] {
         let e = skirt_scene_with(&stvk_uv(), bad).map(|_| ()).unwrap_err();
-        assert!(e.contains("skirt.toml:4:") && e.contains("mesh.uv_scale"), "{bad}: {e}");
-        assert!(bad.ends_with("nan") || e.contains("metres per UV unit"), "{bad}: {e}");
+        assert!(
+            e.contains("skirt.toml:4:") && e.contains("mesh.uv_scale"),
+            "{bad}: {e}"
+        );
+        assert!(
+            bad.ends_with("nan") || e.contains("metres per UV unit"),
+            "{bad}: {e}"
+        );
     }
 }
