@@ -246,3 +246,43 @@ def test_hessian_values_on_the_fixed_structure_are_the_hessian():
     H = model.hessian(x, d)
     Hs = model.hessian(x, d, term=0) + model.hessian(x, d, term=1)
     assert abs(H - Hs).max() <= 1e-13 * abs(H).max()
+
+
+def test_every_hessian_is_a_matrix_scipy_cannot_tell_from_its_own():
+    """After the first matrix of a structure (built by scipy's constructor), `hessian` makes the next
+    ones from that matrix's attributes and fresh arrays (docs/performance.md, "The scipy constructor"): each must be what the
+    constructor gives, with arrays of its own, in every operation a user may apply."""
+    import scipy.sparse
+    import scipy.sparse.linalg
+
+    mesh = grid()
+    model = drape.Model(mesh, energies=[KINDS["stvk"], KINDS["hinge"]])
+    x = perturbed(mesh)
+    for term in (None, 1):
+        calls = [model.hessian(x, term=term, projection="abs") for _ in range(3)]
+        indices, indptr, shape = model.hessian_structure(term=term)
+        reference = scipy.sparse.csc_matrix(
+            (model.hessian_values(x, term=term, projection="abs"), indices, indptr), shape=shape
+        )
+        for H in calls:
+            assert type(H) is scipy.sparse.csc_matrix
+            assert sorted(vars(H)) == sorted(vars(reference))
+            assert H.shape == shape and H.dtype == np.float64 and H.maxprint == reference.maxprint
+            H.check_format(full_check=True)
+            assert H.has_canonical_format and (H != reference).nnz == 0
+            v = np.linspace(-1.0, 1.0, shape[0])
+            assert np.array_equal(H @ v, reference @ v)
+            assert np.array_equal(H.toarray(), reference.toarray())
+            assert abs(H.T - H).max() <= 1e-12 * abs(H).max()
+            assert (H.tocsr() != reference.tocsr()).nnz == 0
+            shifted = H + scipy.sparse.identity(shape[0], format="csc")
+            u = scipy.sparse.linalg.spsolve(shifted, v)
+            assert np.allclose(shifted @ u, v, rtol=0, atol=1e-9 * np.abs(v).max())
+        # no two matrices share an array, so changing one in place leaves the next call alone
+        a, b = calls[1], calls[2]
+        for name in ("data", "indices", "indptr"):
+            assert not np.shares_memory(getattr(a, name), getattr(b, name))
+        a.data[:] = 0.0
+        a.indices[:] = 0
+        a.eliminate_zeros()
+        assert (model.hessian(x, term=term, projection="abs") != reference).nnz == 0

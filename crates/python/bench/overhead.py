@@ -10,8 +10,13 @@ its rest positions, and step it by backward Euler from its initial state (the sa
 the first few). Calls: `gradient` (energy + gradient into a new array), `hessian` (energy,
 gradient and the full symmetric Hessian as scipy.sparse; Rust: drape's upper triangle plus the same
 gather, `hessian_upper` without it), `hessian_values` (the data array of `hessian` without a scipy
-matrix), `step`. The fastest of repeated calls (at 256^2, the mean of the same three steps); the machine is
-shared, so figures move by 10-30% between runs.
+matrix), `step`.
+
+The overhead is measured on each call itself: the package records how long drape's own evaluation took
+inside the call (`Model._core_seconds`; a step's `wall_seconds`), and the call's time seen from Python
+minus that is the boundary's cost (reading the arrays, building numpy and scipy objects, the GIL). Two
+separate timings (Python, then a Rust process) differ by the machine's drift, 10-30% on a shared machine,
+which swamps a boundary of microseconds; the separate Rust process is still printed as a cross-check.
 """
 
 from __future__ import annotations
@@ -48,24 +53,48 @@ def timed(f, at_most: int) -> tuple[float, int]:
     return min(samples), n
 
 
-def python_side(cells: int) -> dict[str, float]:
+def paired(f, core, at_most: int) -> dict[str, float]:
+    """Times `f` from Python and reads, after each call, the seconds `core()` says drape's own evaluation
+    took inside that very call: their difference is the boundary's cost on that call, free of the
+    machine's drift between two separate measurements. Returns the fastest call, the fastest core and
+    the median and smallest per-call difference."""
+    t = time.perf_counter()
+    f()
+    cost = time.perf_counter() - t
+    n = int(min(max(3.0 / max(cost, 1e-9), 3), at_most))
+    outer, inner = [], []
+    for _ in range(n):
+        t = time.perf_counter()
+        out = f()
+        outer.append(time.perf_counter() - t)
+        inner.append(core(out))
+    diff = [o - i for o, i in zip(outer, inner)]
+    return {
+        "python": min(outer),
+        "core": min(inner),
+        "overhead": statistics.median(diff),
+        "overhead_min": min(diff),
+        "calls": n,
+    }
+
+
+def python_side(cells: int) -> dict[str, dict[str, float]]:
     scene = drape.Scene.from_str(scene_text(cells), name="overhead")
     model = scene.model()
     x = scene.rest_positions
     at_most = 2000 if cells <= 32 else 20
+
+    def core(_):
+        return model._core_seconds
+
     out = {}
-    out["gradient"], _ = timed(lambda: model.gradient(x), at_most)
-    out["hessian"], _ = timed(lambda: model.hessian(x), at_most)
-    out["hessian_values"], _ = timed(lambda: model.hessian_values(x), at_most)
+    out["gradient"] = paired(lambda: model.gradient(x), core, at_most)
+    out["hessian"] = paired(lambda: model.hessian(x), core, at_most)
+    out["hessian_values"] = paired(lambda: model.hessian_values(x), core, at_most)
     sim = scene.simulate()
-    steps = 200 if cells <= 32 else 3
-    samples = []
-    for _ in range(steps):
-        t = time.perf_counter()
-        sim.step()
-        samples.append(time.perf_counter() - t)
-    # the same steps on both sides: compare their total (at 8^2 the fastest, as for the calls)
-    out["step"] = min(samples) if cells <= 32 else sum(samples) / steps
+    # the same steps on both sides (the first ones from the initial state); a step's core is the
+    # integrator's own step, which the report times in Rust
+    out["step"] = paired(sim.step, lambda report: report.wall_seconds, 200 if cells <= 32 else 3)
     return out
 
 
@@ -100,19 +129,34 @@ def handoff(n: int = 1_000_000) -> None:
 def main() -> None:
     sizes = [int(a) for a in sys.argv[1:]] or [8, 256]
     rust = rust_side(sizes)
-    print("cells  call            python        rust (same call)   overhead")
+    print(
+        "overhead = the call timed from Python minus drape's own evaluation inside that same call\n"
+        "(median over the calls, smallest in brackets); 'rust' = the same call in a separate Rust\n"
+        "process (crates/python/examples/overhead.rs), a cross-check that moves with the machine's load\n"
+    )
+    print(
+        "cells  call             python    drape's own    overhead (median, min)          rust"
+    )
     for cells in sizes:
         py = python_side(cells)
         for call in ("gradient", "hessian", "hessian_values", "step"):
+            p = py[call]
             # hessian_values hands back the data array of `hessian` alone: the same Rust work
             r = rust[(cells, "hessian" if call == "hessian_values" else call)]
-            p = py[call]
             print(
-                f"{cells:>4}^2  {call:14s} {p * 1e6:12.1f} us {r * 1e6:12.1f} us"
-                f"   {(p - r) * 1e6:+9.1f} us ({100 * (p - r) / r:+.1f}%)"
+                f"{cells:>4}^2  {call:14s} {fmt(p['python'])} {fmt(p['core'])}"
+                f"   {fmt(p['overhead'])} ({100 * p['overhead'] / p['core']:+5.1f}%) [{fmt(p['overhead_min'])}]"
+                f" {fmt(r)}"
             )
-        print(f"{cells:>4}^2  (Rust hessian_upper, drape's own upper triangle: {rust[(cells, 'hessian_upper')] * 1e6:.1f} us)")
+        print(f"{cells:>4}^2  (Rust hessian_upper, drape's own upper triangle: {fmt(rust[(cells, 'hessian_upper')])})")
     handoff()
+
+
+def fmt(seconds: float) -> str:
+    """Microseconds below 10 ms, milliseconds above, in a fixed width."""
+    if abs(seconds) < 1e-2:
+        return f"{seconds * 1e6:9.1f} us"
+    return f"{seconds * 1e3:9.1f} ms"
 
 
 if __name__ == "__main__":

@@ -6,13 +6,16 @@
 //! [`Scene::from_str`]). Loads (gravity, drag, wind, point forces) and masses are not part of it.
 
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
 
 use drape_forces::{ElementBlocks, HessianPattern, Projection, SparseHessian};
 use drape_scene::Scene;
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyList, PyTuple, PyType};
 
 use crate::arrays;
 use crate::errors::{Kind, OrRaise, error};
@@ -35,7 +38,37 @@ pub struct PyModel {
     nodes: usize,
     full: Option<FullCsc>,
     term_hessians: Vec<Option<TermHessian>>,
+    /// Seconds the last `gradient`/`hessian`/`hessian_values` call spent in drape's own evaluation (the
+    /// Rust a Rust caller makes: the evaluation and, for a Hessian, the gather to the full matrix), as
+    /// f64 bits: the benchmark subtracts it from the call's time seen from Python to get the boundary's
+    /// cost on that very call.
+    core: AtomicU64,
+    /// How `hessian` builds its scipy matrix, per structure: the whole model's at 0, term `k`'s at
+    /// `k + 1`.
+    templates: Vec<Template>,
 }
+
+/// How `hessian` builds `scipy.sparse.csc_matrix` objects of one structure. scipy's constructor costs
+/// 20-35 us per call in Python-level checks of arrays drape made and checked itself (the whole 8^2
+/// budget); a matrix is its `__dict__` (`_shape`, `maxprint`, `data`, `indices`, `indptr`), so after
+/// one matrix built by the constructor, later ones are made with that attribute set and fresh arrays,
+/// which scipy cannot tell apart (validation/tests/test_python_model.py checks it). If a scipy version
+/// stores anything else on a new matrix, the constructor is used on every call.
+#[derive(Default)]
+enum Template {
+    /// No matrix of this structure built yet.
+    #[default]
+    Unknown,
+    /// The attributes other than the three arrays, as the constructor set them.
+    Attributes(Py<PyDict>),
+    /// This scipy stores more than drape knows of: always call the constructor.
+    Constructor,
+}
+
+/// The attributes scipy's constructor sets on a new `csc_matrix` (scipy 1.11 to 1.17): the arrays and
+/// the two the template keeps.
+const ARRAYS: [&str; 3] = ["data", "indices", "indptr"];
+const KEPT: [&str; 2] = ["_shape", "maxprint"];
 
 /// The unknowns a call was given, as drape's nodes: the vertices, then (for a midedge shell) one node
 /// per director whose first slot is the angle.
@@ -83,6 +116,8 @@ impl PyModel {
             nodes,
             full: None,
             term_hessians: (0..terms).map(|_| None).collect(),
+            core: AtomicU64::new(0),
+            templates: (0..=terms).map(|_| Template::Unknown).collect(),
         }
     }
 
@@ -133,6 +168,12 @@ impl PyModel {
     }
 
     /// The index of a term from an int or a name.
+    /// Records the seconds since `start` as the last call's own evaluation time.
+    fn record_core(&self, start: Instant) {
+        self.core
+            .store(start.elapsed().as_secs_f64().to_bits(), Ordering::Relaxed);
+    }
+
     fn term_index(&self, term: &Bound<'_, PyAny>) -> PyResult<usize> {
         let terms = self.scene.model().potential().terms();
         if let Ok(k) = term.extract::<i64>() {
@@ -223,7 +264,7 @@ impl PyModel {
         directors: Option<&Bound<'py, PyAny>>,
         term: Option<&Bound<'py, PyAny>>,
         projection: &str,
-        out: impl FnOnce(Python<'py>, &FullCsc, &[f64]) -> PyResult<R>,
+        out: impl FnOnce(Python<'py>, &FullCsc, &[f64], &AtomicU64, &mut Template) -> PyResult<R>,
     ) -> PyResult<R> {
         let projection = parse_projection(projection)?;
         let k = term.map(|t| self.term_index(t)).transpose()?;
@@ -248,10 +289,18 @@ impl PyModel {
                 self.total_structure();
                 let full = self.full.as_ref().expect("built above");
                 let potential = self.scene.model_mut().potential_mut();
-                let eval = py
-                    .detach(|| potential.gradient_hessian(nodes, projection))
-                    .or_raise(Kind::Eval)?;
-                out(py, full, eval.hessian.values())
+                let start = Instant::now();
+                let eval = py.detach(|| potential.gradient_hessian(nodes, projection));
+                self.core
+                    .store(start.elapsed().as_secs_f64().to_bits(), Ordering::Relaxed);
+                let values = eval.or_raise(Kind::Eval)?;
+                out(
+                    py,
+                    full,
+                    values.hessian.values(),
+                    &self.core,
+                    &mut self.templates[0],
+                )
             }
             Some(k) => {
                 let mut g = vec![0.0; 3 * self.nodes];
@@ -261,15 +310,24 @@ impl PyModel {
                 let TermHessian {
                     hessian, blocks, ..
                 } = th;
+                let start = Instant::now();
                 hessian.fill_zero();
-                py.detach(|| {
+                let done = py.detach(|| {
                     let sink = hessian
                         .sink(term.name(), blocks)
                         .expect("offsets built on this pattern");
                     term.add_hessian(nodes, &mut g, sink, projection)
-                })
-                .or_raise(Kind::Eval)?;
-                out(py, &th.full, th.hessian.values())
+                });
+                self.core
+                    .store(start.elapsed().as_secs_f64().to_bits(), Ordering::Relaxed);
+                done.or_raise(Kind::Eval)?;
+                out(
+                    py,
+                    &th.full,
+                    th.hessian.values(),
+                    &self.core,
+                    &mut self.templates[k + 1],
+                )
             }
         }
     }
@@ -289,29 +347,89 @@ impl PyModel {
     }
 
     /// The full matrix's values from the upper ones, as a new array.
+    /// The gather's time is added to `core`.
     fn values<'py>(
         py: Python<'py>,
         full: &FullCsc,
         upper: &[f64],
+        core: &AtomicU64,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let data = PyArray1::<f64>::zeros(py, full.src.len(), false);
         {
             let mut w = data.try_readwrite()?;
             let out = w.as_slice_mut()?;
+            let start = Instant::now();
             py.detach(|| full.gather(upper, out));
+            add_seconds(core, start);
         }
         Ok(data)
     }
 
-    /// A `scipy.sparse.csc_matrix` from a structure and the upper values.
-    fn csc<'py>(py: Python<'py>, full: &FullCsc, upper: &[f64]) -> PyResult<Bound<'py, PyAny>> {
-        let data = Self::values(py, full, upper)?;
+    /// A `scipy.sparse.csc_matrix` from a structure and the upper values (see [`Template`]).
+    fn csc<'py>(
+        py: Python<'py>,
+        full: &FullCsc,
+        upper: &[f64],
+        core: &AtomicU64,
+        template: &mut Template,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let data = Self::values(py, full, upper, core)?;
         let (indices, indptr) = Self::structure(py, full);
-        let csc = py.import("scipy.sparse")?.getattr("csc_matrix")?;
+        // the class looked up once per process (an import per call cost about 10 us at 8^2)
+        static CSC: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+        let csc = CSC.import(py, "scipy.sparse", "csc_matrix")?;
+        if let Template::Attributes(kept) = template {
+            let matrix = csc.call_method1(intern!(py, "__new__"), (csc,))?;
+            let attributes = matrix
+                .getattr(intern!(py, "__dict__"))?
+                .cast_into::<PyDict>()?;
+            attributes.update(kept.bind(py).as_mapping())?;
+            for (name, array) in ARRAYS.iter().zip([data.into_any(), indices, indptr]) {
+                attributes.set_item(name, array)?;
+            }
+            return Ok(matrix);
+        }
         let kwargs = PyDict::new(py);
-        kwargs.set_item("shape", (full.dim, full.dim))?;
-        csc.call(((data, indices, indptr),), Some(&kwargs))
+        kwargs.set_item(intern!(py, "shape"), (full.dim, full.dim))?;
+        let matrix = csc.call(((data, indices, indptr),), Some(&kwargs))?;
+        if matches!(template, Template::Unknown) {
+            *template = Self::template(&matrix).unwrap_or(Template::Constructor);
+        }
+        Ok(matrix)
     }
+
+    /// The template of a matrix the constructor just built, if its attributes are exactly those drape
+    /// knows of.
+    fn template(matrix: &Bound<'_, PyAny>) -> Option<Template> {
+        let attributes = matrix
+            .getattr("__dict__")
+            .ok()?
+            .cast_into::<PyDict>()
+            .ok()?;
+        let mut names: Vec<String> = attributes
+            .keys()
+            .iter()
+            .map(|k| k.extract::<String>())
+            .collect::<PyResult<_>>()
+            .ok()?;
+        names.sort();
+        let mut known: Vec<&str> = ARRAYS.iter().chain(KEPT.iter()).copied().collect();
+        known.sort();
+        if names != known {
+            return None;
+        }
+        let kept = PyDict::new(matrix.py());
+        for name in KEPT {
+            kept.set_item(name, attributes.get_item(name).ok()??).ok()?;
+        }
+        Some(Template::Attributes(kept.unbind()))
+    }
+}
+
+/// Adds the seconds since `start` to the f64 held as bits in `slot`.
+fn add_seconds(slot: &AtomicU64, start: Instant) {
+    let t = f64::from_bits(slot.load(Ordering::Relaxed)) + start.elapsed().as_secs_f64();
+    slot.store(t.to_bits(), Ordering::Relaxed);
 }
 
 static MODEL_DIRS: AtomicU64 = AtomicU64::new(0);
@@ -555,22 +673,26 @@ impl PyModel {
                 let mut w = out.try_readwrite()?;
                 let g = w.as_slice_mut()?;
                 self.with_nodes(x, directors, |nodes| {
-                    py.detach(|| match k {
+                    let start = Instant::now();
+                    let done = py.detach(|| match k {
                         None => potential.add_gradient(nodes, g),
                         Some(k) => potential.terms()[k].add_gradient(nodes, g),
-                    })
-                    .or_raise(Kind::Eval)
+                    });
+                    self.record_core(start);
+                    done.or_raise(Kind::Eval)
                 })?;
             }
             return Ok(out.into_any());
         }
         let g = self.with_nodes(x, directors, |nodes| {
             let mut g = vec![0.0; n3];
-            py.detach(|| match k {
+            let start = Instant::now();
+            let done = py.detach(|| match k {
                 None => potential.add_gradient(nodes, &mut g),
                 Some(k) => potential.terms()[k].add_gradient(nodes, &mut g),
-            })
-            .or_raise(Kind::Eval)?;
+            });
+            self.record_core(start);
+            done.or_raise(Kind::Eval)?;
             Ok(g)
         })?;
         self.split_gradient(py, g)
@@ -603,9 +725,14 @@ impl PyModel {
         term: Option<&Bound<'py, PyAny>>,
         projection: &str,
     ) -> PyResult<Bound<'py, PyAny>> {
-        self.with_hessian(py, x, directors, term, projection, |py, full, upper| {
-            Ok(Self::values(py, full, upper)?.into_any())
-        })
+        self.with_hessian(
+            py,
+            x,
+            directors,
+            term,
+            projection,
+            |py, full, upper, core, _| Ok(Self::values(py, full, upper, core)?.into_any()),
+        )
     }
 
     /// The structure of `hessian(...)` (of the whole model, or of one term): `(indices, indptr, shape)`
@@ -631,6 +758,15 @@ impl PyModel {
                 PyTuple::new(py, [full.dim, full.dim])?.into_any(),
             ],
         )
+    }
+
+    /// Benchmark helper (crates/python/bench/overhead.py): seconds the last `gradient`, `hessian` or
+    /// `hessian_values` call spent in drape's own evaluation, the part a Rust caller also pays (for a
+    /// Hessian the evaluation plus the gather to the full symmetric matrix). The call's time seen from
+    /// Python minus this is what the boundary cost on that call.
+    #[getter]
+    fn _core_seconds(&self) -> f64 {
+        f64::from_bits(self.core.load(Ordering::Relaxed))
     }
 
     fn __repr__(&self) -> String {
