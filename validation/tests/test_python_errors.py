@@ -4,6 +4,8 @@ the interpreter and never escapes as a Rust panic (PyO3's PanicException is a Ba
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -217,8 +219,18 @@ def test_generators_reject_bad_parameters():
         drape.Grid((2, 2), (1.0, 1.0), plane="xw")
     with pytest.raises(drape.InputError, match="vertex"):
         drape.Grid((2, 2), (1.0, 1.0)).vertex(3, 0)
-    with pytest.raises(OverflowError):
-        drape.Grid((-1, 2), (1.0, 1.0))
+    # counts and indices are Python ints: negative or too large ones are InputErrors naming the argument
+    for make, name in [
+        (lambda: drape.Grid((-1, 2), (1.0, 1.0)), "cells[0]"),
+        (lambda: drape.Grid((2, 2**64), (1.0, 1.0)), "cells[1]"),
+        (lambda: drape.Grid((2, 2), (1.0, 1.0)).vertex(0, -1), "vertex (0, -1)"),
+        (lambda: drape.Cylinder(1.0, 1.0, -8, 2), "segments_around"),
+        (lambda: drape.Cylinder(1.0, 1.0, 8, -2), "segments_along"),
+        (lambda: drape.Sphere(1.0, subdivisions=-1), "subdivisions"),
+        (lambda: drape.Sphere(1.0, subdivisions=2**33), "subdivisions"),
+    ]:
+        with pytest.raises(drape.InputError, match=re.escape(name)):
+            make()
     with pytest.raises(drape.MeshError):
         drape.Cylinder(-1.0, 1.0, 8, 2).build()
     with pytest.raises(drape.MeshError):

@@ -47,6 +47,8 @@ def test_run_without_steps_goes_to_the_scenes_end():
     table = sim.run()
     assert len(table["step"]) == 7 and sim.step_count == 7
     assert len(sim.run()["step"]) == 0
+    with pytest.raises(drape.InputError, match="steps = -1"):
+        sim.run(steps=-1)
 
 
 def test_energies_table_has_every_term_and_sums():

@@ -9,6 +9,8 @@ scenes are the CLI tests' small ones, so the file runs in seconds.
 
 from __future__ import annotations
 
+import re
+
 import json
 import math
 import subprocess
@@ -174,6 +176,15 @@ def test_bad_converge_options_raise_the_clis_message(tmp_path, options, kwargs):
 def test_bad_python_only_options_and_scenes_are_refused(tmp_path):
     with pytest.raises(drape.InputError, match="max_runs"):
         drape.converge(str(FREE_FALL), dt=[0.1], max_runs=0)
+    for kwargs, name in [
+        (dict(max_runs=-1), "max_runs = -1"),
+        (dict(jobs=-2), "jobs = -2"),
+        (dict(refine=[4, -8]), "refine[1] = -8"),
+    ]:
+        with pytest.raises(drape.InputError, match=re.escape(name)):
+            drape.converge(str(FREE_FALL), dt=[0.1], **kwargs)
+    with pytest.raises(drape.InputError, match=re.escape("steps = -5")):
+        drape.stability(str(FREE_FALL), dt=[0.1], steps=-5)
     with pytest.raises(drape.InputError, match="time_budget"):
         drape.converge(str(FREE_FALL), dt=[0.1], time_budget=float("nan"))
     with pytest.raises(drape.InputError, match="drape.Scene or a path"):

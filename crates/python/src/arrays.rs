@@ -264,3 +264,43 @@ pub fn triangles(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<[u32; 3]>> 
     }
     Ok(out)
 }
+
+/// A count or an index argument (`cells`, `segments_around`, `steps`, ...), given as a Python int:
+/// Python ints are signed and unbounded, so a negative or huge one is a `drape.InputError` that names
+/// the argument, not PyO3's bare `OverflowError` for a Rust `usize`.
+pub fn count<T: TryFrom<i128>>(value: i128, what: &str) -> PyResult<T> {
+    if value < 0 {
+        return Err(error(
+            Kind::Input,
+            format!("{what} = {value}: a count or an index cannot be negative; give 0 or more"),
+        ));
+    }
+    T::try_from(value).map_err(|_| {
+        error(
+            Kind::Input,
+            format!(
+                "{what} = {value}: too large (at most {}); give a smaller value",
+                max_of::<T>()
+            ),
+        )
+    })
+}
+
+/// The largest `i128` that converts to `T` (for the message of [`count`]).
+fn max_of<T: TryFrom<i128>>() -> i128 {
+    // bisect on the powers of two: T is one of u32, u64, usize
+    let mut bits = 1;
+    while bits < 127 && T::try_from((1i128 << bits) - 1).is_ok() {
+        bits += 1;
+    }
+    (1i128 << (bits - 1)) - 1
+}
+
+/// [`count`] over a list.
+pub fn counts<T: TryFrom<i128>>(values: Vec<i128>, what: &str) -> PyResult<Vec<T>> {
+    values
+        .into_iter()
+        .enumerate()
+        .map(|(k, v)| count(v, &format!("{what}[{k}]")))
+        .collect()
+}

@@ -225,12 +225,16 @@ impl PyGrid {
     #[new]
     #[pyo3(signature = (cells, size, diagonal = "ij", plane = "xy", origin = [0.0, 0.0, 0.0]))]
     fn new(
-        cells: [usize; 2],
+        cells: [i128; 2],
         size: [f64; 2],
         diagonal: &str,
         plane: &str,
         origin: [f64; 3],
     ) -> PyResult<PyGrid> {
+        let cells = [
+            arrays::count(cells[0], "cells[0]")?,
+            arrays::count(cells[1], "cells[1]")?,
+        ];
         let grid = Grid::new(cells, size)
             .diagonal(parse_diagonal(diagonal)?)
             .plane(parse_plane(plane)?)
@@ -244,9 +248,9 @@ impl PyGrid {
     }
 
     /// The id of vertex `(i, j)`, `0 <= i <= nx`, `0 <= j <= ny`.
-    fn vertex(&self, i: usize, j: usize) -> PyResult<u32> {
+    fn vertex(&self, i: i128, j: i128) -> PyResult<u32> {
         let [nx, ny] = self.grid.cells;
-        if i > nx || j > ny {
+        if i < 0 || j < 0 || i > nx as i128 || j > ny as i128 {
             return Err(error(
                 Kind::Input,
                 format!(
@@ -254,7 +258,7 @@ impl PyGrid {
                 ),
             ));
         }
-        Ok(self.grid.vertex(i, j))
+        Ok(self.grid.vertex(i as usize, j as usize))
     }
 
     fn __repr__(&self) -> String {
@@ -276,14 +280,16 @@ impl PyCylinder {
     fn new(
         radius: f64,
         length: f64,
-        segments_around: usize,
-        segments_along: usize,
+        segments_around: i128,
+        segments_along: i128,
         angle: f64,
         origin: [f64; 3],
-    ) -> PyCylinder {
-        let cylinder = Cylinder::panel(radius, length, angle, segments_around, segments_along)
-            .origin(vector3(origin));
-        PyCylinder { cylinder }
+    ) -> PyResult<PyCylinder> {
+        let around = arrays::count(segments_around, "segments_around")?;
+        let along = arrays::count(segments_along, "segments_along")?;
+        let cylinder =
+            Cylinder::panel(radius, length, angle, around, along).origin(vector3(origin));
+        Ok(PyCylinder { cylinder })
     }
 
     fn build(&self) -> PyResult<PyTriMesh> {
@@ -308,10 +314,11 @@ pub struct PySphere {
 impl PySphere {
     #[new]
     #[pyo3(signature = (radius, subdivisions = 3, centre = [0.0, 0.0, 0.0]))]
-    fn new(radius: f64, subdivisions: u32, centre: [f64; 3]) -> PySphere {
-        PySphere {
+    fn new(radius: f64, subdivisions: i128, centre: [f64; 3]) -> PyResult<PySphere> {
+        let subdivisions = arrays::count(subdivisions, "subdivisions")?;
+        Ok(PySphere {
             sphere: Sphere::new(radius, subdivisions).centre(vector3(centre)),
-        }
+        })
     }
 
     fn build(&self) -> PyResult<PyTriMesh> {

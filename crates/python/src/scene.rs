@@ -572,11 +572,12 @@ impl PySimulation {
     #[pyo3(signature = (steps = None, callback = None, energies = false))]
     fn run<'py>(
         slf: &Bound<'py, Self>,
-        steps: Option<u64>,
+        steps: Option<i128>,
         callback: Option<Bound<'py, PyAny>>,
         energies: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let py = slf.py();
+        let steps: Option<u64> = steps.map(|s| arrays::count(s, "steps")).transpose()?;
         let steps = match steps {
             Some(s) => s,
             None => {

@@ -36,6 +36,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde_json::Value;
 
+use crate::arrays;
 use crate::errors::{Kind, OrRaise, error};
 use crate::scene::PyScene;
 
@@ -527,15 +528,18 @@ impl PyStabilityStudy {
 pub fn converge(
     py: Python<'_>,
     scene: &Bound<'_, PyAny>,
-    refine: Option<Vec<usize>>,
+    refine: Option<Vec<i128>>,
     dt: Option<Vec<f64>>,
     probe: Option<String>,
     reference: &str,
-    jobs: usize,
+    jobs: i128,
     shard: Option<String>,
     time_budget: f64,
-    max_runs: usize,
+    max_runs: i128,
 ) -> PyResult<PyConvergeStudy> {
+    let refine = refine.map(|r| arrays::counts(r, "refine")).transpose()?;
+    let jobs: usize = arrays::count(jobs, "jobs")?;
+    let max_runs: usize = arrays::count(max_runs, "max_runs")?;
     if jobs == 0 {
         return Err(error(
             Kind::Input,
@@ -597,10 +601,11 @@ pub fn stability(
     spring_k: Option<Vec<f64>>,
     dt: Option<Vec<f64>>,
     integrators: Option<Vec<String>>,
-    steps: usize,
+    steps: i128,
     perturbation: f64,
     bisect: bool,
 ) -> PyResult<PyStabilityStudy> {
+    let steps: usize = arrays::count(steps, "steps")?;
     let sweep = match (young, spring_k) {
         (Some(_), Some(_)) => {
             return Err(error(
