@@ -1,6 +1,6 @@
 //! The one trait every energy term implements, and the optional faster forms a term may add.
 
-use nalgebra::{Matrix3, SVector, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
 use crate::scalar::Scalar;
 
@@ -249,5 +249,29 @@ pub trait SparseReducedEnergy<const N: usize, const R: usize>: ReducedEnergy<N, 
     /// it where the Hessian blocks are the bulk of the map's cost.
     fn sparse_reduced_jacobian(&self, e: usize, x: &[Vector3<f64>; N]) -> SparseReducedMap<R> {
         self.sparse_reduced_map(e, x)
+    }
+
+    /// The element's value, gradient and Hessian by the same chain rule as the map, fused with it:
+    /// `psi(q)` gives `(psi, grad psi, Hess psi)` at the term's `q` (drape-forces passes AD of
+    /// [`reduced_energy`](ReducedEnergy::reduced_energy)), and the term writes
+    /// `grad = J^T grad psi`, `Hess = J^T (Hess psi) J + sum_k (d psi / d q_k) Hess q_k` into `out`
+    /// (every field) without storing the map. A term overrides it where its `Hess q_k` are sums of a few
+    /// products whose scale it can fold in before forming blocks (and whose shared factors it can form
+    /// once); it must agree with the map path to rounding, and write `psi`'s value with zero derivatives
+    /// where `q` is invalid. Returns `false` (the default: not provided), and drape-forces then chains
+    /// [`sparse_reduced_map`](SparseReducedEnergy::sparse_reduced_map).
+    #[inline]
+    fn fused_element_into<P>(
+        &self,
+        e: usize,
+        x: &[Vector3<f64>; N],
+        psi: P,
+        out: &mut ElementDerivatives<N>,
+    ) -> bool
+    where
+        P: FnOnce(&SVector<f64, R>) -> (f64, SVector<f64, R>, SMatrix<f64, R, R>),
+    {
+        let _ = (e, x, psi, out);
+        false
     }
 }

@@ -40,9 +40,9 @@ fn main() {
     );
     println!("per face, 1 thread, median of {REPEATS} passes (value + gradient + Hessian)");
     println!(
-        "| formulation | sparse reduced AD, q = II (R = 3), in place | the same, returned by value | reduced AD, dense map, R = 3 | reduced AD, dense map, q = (alpha, 2A, abs e) (R = 7) | plain AD ({AD_FACES} faces) | plain / sparse |"
+        "| formulation | sparse reduced AD, q = II (R = 3), fused, in place | the same by the stored map, in place | fused, returned by value | reduced AD, dense map, R = 3 | reduced AD, dense map, q = (alpha, 2A, abs e) (R = 7) | plain AD ({AD_FACES} faces) | plain / sparse |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     let mut rng = SplitMix64::new(5);
     let single = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -69,12 +69,19 @@ fn main() {
         let reduced7 = ReducedAd::<_, 9, 7>::new(Arc::clone(&term));
         let sparse = SparseReducedAd::<_, 9, 3>::new(Arc::clone(&term));
         let ad = Ad::new(Arc::clone(&term));
-        let (t_sparse, t_sparse_value, t_red, t_red7, t_ad) = single.install(|| {
+        let (t_sparse, t_map, t_sparse_value, t_red, t_red7, t_ad) = single.install(|| {
             // In place, as assembly calls it (`element_into` on the slot it scatters from).
             let mut d = ElementDerivatives::zero();
             let t_sparse = median(REPEATS, || {
                 for (f, x) in xs.iter().enumerate() {
                     sparse.element_into(f, std::hint::black_box(x), &mut d);
+                    std::hint::black_box(&d);
+                }
+            });
+            // The map path the fused one replaced: the 3.5 KB map stored, then the generic chain rule.
+            let t_map = median(REPEATS, || {
+                for (f, x) in xs.iter().enumerate() {
+                    sparse.map_element_into(f, std::hint::black_box(x), &mut d);
                     std::hint::black_box(&d);
                 }
             });
@@ -98,16 +105,17 @@ fn main() {
                     std::hint::black_box(reduced7.element(f, std::hint::black_box(x)));
                 }
             });
-            (t_sparse, t_sparse_value, t_red, t_red7, t_ad)
+            (t_sparse, t_map, t_sparse_value, t_red, t_red7, t_ad)
         });
         let (sparse_ns, ad_ns) = (
             t_sparse.as_secs_f64() * 1e9 / xs.len() as f64,
             t_ad.as_secs_f64() * 1e9 / AD_FACES as f64,
         );
         println!(
-            "| {} | {} | {} | {} | {} | {} | {:.0}x |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0}x |",
             formulation.as_str(),
             per_item(t_sparse, xs.len()).trim(),
+            per_item(t_map, xs.len()).trim(),
             per_item(t_sparse_value, xs.len()).trim(),
             per_item(t_red, xs.len()).trim(),
             per_item(t_red7, xs.len()).trim(),

@@ -226,6 +226,27 @@ where
     #[inline]
     pub fn element_into(&self, e: usize, x: &[Vector3<f64>; N], out: &mut ElementDerivatives<N>) {
         let term = &*self.base.term;
+        let psi = |q: &SVector<f64, R>| {
+            num_dual::hessian(
+                |q: SVector<Dual2SVec64<R>, R>| term.reduced_energy(e, &q),
+                q,
+            )
+        };
+        if !term.fused_element_into(e, x, psi, out) {
+            self.map_element_into(e, x, out);
+        }
+    }
+
+    /// [`SparseReducedAd::element_into`] by the map path even where the term provides a fused one
+    /// ([`SparseReducedEnergy::fused_element_into`]): the reference the fused path is tested against,
+    /// and the benchmark's comparison.
+    pub fn map_element_into(
+        &self,
+        e: usize,
+        x: &[Vector3<f64>; N],
+        out: &mut ElementDerivatives<N>,
+    ) {
+        let term = &*self.base.term;
         let map = term.sparse_reduced_map(e, x);
         let (value, g, hq) = num_dual::hessian(
             |q: SVector<Dual2SVec64<R>, R>| term.reduced_energy(e, &q),

@@ -12,8 +12,8 @@ use super::dihedral::{
     dihedral_angle_derivatives_upper_into, dihedral_angle_gradient,
 };
 use crate::element::{
-    ElementEnergy, ReducedEnergy, ReducedMap, SparseCoordinate, SparseReducedEnergy,
-    SparseReducedMap,
+    ElementDerivatives, ElementEnergy, ReducedEnergy, ReducedMap, SparseCoordinate,
+    SparseReducedEnergy, SparseReducedMap,
 };
 use crate::error::EnergyError;
 use crate::material::PlaneStress;
@@ -942,6 +942,22 @@ impl SparseReducedEnergy<9, 3> for MidedgeBending {
     fn sparse_reduced_jacobian(&self, f: usize, x: &[Vector3<f64>; 9]) -> SparseReducedMap<3> {
         self.sparse_map::<false>(f, x)
     }
+
+    /// The same chain rule as the map, fused with it (see [`MidedgeBending::fused_face`]).
+    #[inline]
+    fn fused_element_into<P>(
+        &self,
+        f: usize,
+        x: &[Vector3<f64>; 9],
+        psi: P,
+        out: &mut ElementDerivatives<9>,
+    ) -> bool
+    where
+        P: FnOnce(&SVector<f64, 3>) -> (f64, SVector<f64, 3>, Matrix3<f64>),
+    {
+        self.fused_face(f, x, psi, out);
+        true
+    }
 }
 
 impl MidedgeBending {
@@ -1052,6 +1068,175 @@ impl MidedgeBending {
             c.len = nv + 1;
         }
         true
+    }
+}
+
+impl MidedgeBending {
+    /// Value, gradient and Hessian of face `f` by the chain rule of [`SparseReducedEnergy::sparse_reduced_map`]
+    /// without storing the map: the three angles (with their derivatives) and `q` first, then
+    /// `(psi, G, H_q) = psi(q)`, then each coordinate's `G_i Hess II_i` added straight into `out`, its
+    /// scale folded into the vectors and scalars of the product rule before any block is formed:
+    ///
+    /// ```text
+    /// Hess psi = J^T H_q J + sum_i G_i Hess II_i,
+    /// G_i Hess II_i = g (G_i r)^T + (G_i k) g^T + 2 G_i f Hess h + G_i h f' Hess theta,
+    /// ```
+    ///
+    /// and the `v Hess(2A)` part of the three `Hess h` (the face's area Hessian, shared by its edges)
+    /// added once, scaled by `sum_i 2 G_i f_i / |e_i|`. Where the configuration has no energy `out` gets
+    /// `psi(NaN)` (`+inf`) and zero derivatives, as the map path gives.
+    #[inline]
+    fn fused_face<P>(
+        &self,
+        f: usize,
+        x: &[Vector3<f64>; 9],
+        psi: P,
+        out: &mut ElementDerivatives<9>,
+    ) where
+        P: FnOnce(&SVector<f64, 3>) -> (f64, SVector<f64, 3>, Matrix3<f64>),
+    {
+        out.gradient = [Vector3::zeros(); 9];
+        out.hessian = [[Matrix3::zeros(); 9]; 9];
+        let mut angles: [EdgeAngle; 3] = std::array::from_fn(|_| EdgeAngle::new());
+        let mut alphas = [0.0; 3];
+        let face = Self::face_factors::<true>(x);
+        let valid = face.as_ref().is_some_and(|_| {
+            (0..3).all(|i| {
+                self.edge_angle_derivatives::<true>(f, i, x, &mut angles[i])
+                    && self
+                        .checked_alpha(f, i, angles[i].theta, x)
+                        .map(|a| alphas[i] = a)
+                        .is_some()
+            })
+        });
+        let Some(face) = face.filter(|_| valid) else {
+            out.value = psi(&SVector::repeat(f64::NAN)).0;
+            return;
+        };
+        let u = face.twice_area;
+        let v: [f64; 3] = face.lengths.map(|l| 1.0 / l);
+        let fs: [(f64, f64, f64); 3] = alphas.map(|a| self.formulation.derivatives(a));
+        let q = SVector::<f64, 3>::from_fn(|i, _| 2.0 * u * v[i] * fs[i].0);
+        let (value, gq, hq) = psi(&q);
+        out.value = value;
+        // each coordinate's gradient on its slots (nodes), for J^T H_q J
+        let mut jac = [[Vector3::zeros(); 5]; 3];
+        let mut slots = [[0usize; 5]; 3];
+        let mut lens = [0usize; 3];
+        let mut area_coef = 0.0;
+        let h = &mut out.hessian;
+        for i in 0..3 {
+            let angle = &angles[i];
+            let s_dir = self.rest[f].signs[i];
+            let (f0, f1, f2) = fs[i];
+            let gi = gq[i];
+            let local = [(i + 1) % 3, (i + 2) % 3, i];
+            let vi = v[i];
+            let t = face.opposite[i] * vi;
+            let gv = t * (vi * vi);
+            let gu = local.map(|j| face.area_gradient[j]);
+            let hi = u * vi;
+            let gh = [gu[0] * vi + gv * u, gu[1] * vi - gv * u, gu[2] * vi];
+            let g: [Vector3<f64>; 4] = std::array::from_fn(|a| {
+                if angle.curved {
+                    angle.gradient[a] * 0.5
+                } else {
+                    Vector3::zeros()
+                }
+            });
+            // k and r of the map's doc comment, times G_i
+            let k: [Vector3<f64>; 3] = gh.map(|gh| gh * (2.0 * f1 * gi));
+            let r: [Vector3<f64>; 4] = std::array::from_fn(|a| {
+                let r = g[a] * (2.0 * hi * f2 * gi);
+                if a < 3 { r + k[a] } else { r }
+            });
+            let c_h = 2.0 * f0 * gi;
+            let c_alpha = hi * f1 * gi;
+            area_coef += c_h * vi;
+            let nv = if angle.far { 4 } else { 3 };
+            let node = |a: usize| if a < 3 { local[a] } else { 3 + i };
+            for a in 0..nv {
+                slots[i][a] = node(a);
+                jac[i][a] = g[a] * (2.0 * hi * f1)
+                    + if a < 3 {
+                        gh[a] * (2.0 * f0)
+                    } else {
+                        Vector3::zeros()
+                    };
+            }
+            slots[i][nv] = 6 + i;
+            jac[i][nv] = Vector3::new(2.0 * hi * f1 * s_dir, 0.0, 0.0);
+            lens[i] = nv + 1;
+            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) * (vi * vi * vi * u * c_h);
+            let gv_h = gv * c_h;
+            for a in 0..nv {
+                for b in a..nv {
+                    let mut block = g[a] * r[b].transpose();
+                    if a < 3 && b < 3 {
+                        block += k[a] * g[b].transpose();
+                        // c_h (u Hess v + grad u grad v^T + grad v grad u^T); v Hess u comes once below
+                        let (sa, sb) = (v_sign(a), v_sign(b));
+                        if sa * sb != 0.0 {
+                            block += hv * (sa * sb);
+                        }
+                        if sb != 0.0 {
+                            block += gu[a] * (gv_h * sb).transpose();
+                        }
+                        if sa != 0.0 {
+                            block += (gv_h * sa) * gu[b].transpose();
+                        }
+                    } else if a < 3 {
+                        block += k[a] * g[b].transpose();
+                    }
+                    if angle.curved {
+                        block += angle.hessian[a][b] * c_alpha;
+                    }
+                    let (na, nb) = (node(a), node(b));
+                    if na <= nb {
+                        h[na][nb] += block;
+                    } else {
+                        h[nb][na] += block.transpose();
+                    }
+                }
+                // the director's column: its node (6 + i) follows every vertex
+                let column = r[a] * s_dir;
+                let mut target = h[node(a)][6 + i].column_mut(0);
+                target += column;
+            }
+            h[6 + i][6 + i][(0, 0)] += 2.0 * hi * f2 * s_dir * s_dir * gi;
+        }
+        #[allow(clippy::needless_range_loop)] // two 3 x 3 block arrays indexed alike
+        for j in 0..3 {
+            for k in j..3 {
+                h[j][k] += face.area_hessian[j][k] * area_coef;
+            }
+        }
+        // J^T H_q J and the gradient J^T G
+        let mut w = [[Vector3::zeros(); 9]; 3];
+        for k in 0..3 {
+            for s in 0..lens[k] {
+                let a = slots[k][s];
+                out.gradient[a] += jac[k][s] * gq[k];
+                for l in 0..3 {
+                    w[l][a] += jac[k][s] * hq[(k, l)];
+                }
+            }
+        }
+        for l in 0..3 {
+            for t in 0..lens[l] {
+                let b = slots[l][t];
+                let jt = jac[l][t].transpose();
+                for a in 0..=b {
+                    h[a][b] += w[l][a] * jt;
+                }
+            }
+        }
+        for a in 1..9 {
+            let (upper, lower) = h.split_at_mut(a);
+            for (b, row) in upper.iter().enumerate() {
+                lower[0][b] = row[a].transpose();
+            }
+        }
     }
 }
 

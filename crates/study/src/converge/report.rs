@@ -173,7 +173,8 @@ impl ConvergeStudy {
         }
         let _ = writeln!(
             s,
-            "wall time: median of `runs` runs (scene build + solve), repeated until 1 s or 5 runs"
+            "wall time: median of `runs` runs (scene build + solve), each point repeated until its time \
+             budget or its run limit (--time-budget, default 1 s; --max-runs, default 5)"
         );
         if concurrent {
             let _ = writeln!(
