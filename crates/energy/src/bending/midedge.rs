@@ -983,7 +983,6 @@ impl MidedgeBending {
         let Some(face) = Self::face_factors::<HESS>(x) else {
             return false;
         };
-        let u = face.twice_area;
         let mut angle = EdgeAngle::new();
         for (i, &s_dir) in self.rest[f].signs.iter().enumerate() {
             if !self.edge_angle_derivatives::<HESS>(f, i, x, &mut angle) {
@@ -992,78 +991,33 @@ impl MidedgeBending {
             let Some(alpha) = self.checked_alpha(f, i, angle.theta, x) else {
                 return false;
             };
-            // Local slots: 0 = v_{i+1}, 1 = v_{i+2}, 2 = v_i, 3 = o_i, 4 = d_i.
-            let local = [(i + 1) % 3, (i + 2) % 3, i];
-            // h = u v, u = 2A, v = 1 / |e_i|, on slots 0..3 (v on 0, 1 only).
-            let v = 1.0 / face.lengths[i];
-            let t = face.opposite[i] * v;
-            let gv = t * (v * v);
-            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) * (v * v * v);
-            let gu = local.map(|j| face.area_gradient[j]);
-            let h = u * v;
-            let gh = [gu[0] * v + gv * u, gu[1] * v - gv * u, gu[2] * v];
-            let (f0, f1, f2) = self.formulation.derivatives(alpha);
-            // g = grad alpha on slots 0..4 (zero for a free edge), r and k as in the doc comment.
-            let g: [Vector3<f64>; 4] = std::array::from_fn(|a| {
-                if angle.curved {
-                    angle.gradient[a] * 0.5
-                } else {
-                    Vector3::zeros()
-                }
-            });
-            let k: [Vector3<f64>; 3] = gh.map(|gh| gh * (2.0 * f1));
-            let r: [Vector3<f64>; 4] = std::array::from_fn(|a| {
-                let r = g[a] * (2.0 * h * f2);
-                if a < 3 { r + k[a] } else { r }
-            });
-            map.q[i] = 2.0 * h * f0;
+            let p = EdgeProduct::new(
+                &face,
+                &angle,
+                i,
+                self.formulation.derivatives(alpha),
+                s_dir,
+                1.0,
+            );
+            map.q[i] = p.value;
             let c = &mut map.coordinates[i];
-            let c_h = 2.0 * f0;
-            let c_alpha = h * f1; // 2 h f' times the 1/2 of Hess alpha = Hess theta / 2
-            let nv = if angle.far { 4 } else { 3 };
-            // The director slot `d = nv`: d alpha / d phi = s_i on `.x`.
-            let d = nv;
-            for a in 0..nv {
-                c.slots[a] = if a < 3 { local[a] } else { 3 + i } as u8;
-                c.gradient[a] =
-                    g[a] * (2.0 * h * f1) + if a < 3 { gh[a] * c_h } else { Vector3::zeros() };
+            let nv = p.nv;
+            for a in 0..=nv {
+                c.slots[a] = p.node(a) as u8;
+                c.gradient[a] = p.jacobian[a];
             }
-            c.slots[d] = (6 + i) as u8;
-            c.gradient[d] = Vector3::new(2.0 * h * f1 * s_dir, 0.0, 0.0);
             if HESS {
                 for a in 0..nv {
                     for b in a..nv {
-                        let mut block = g[a] * r[b].transpose();
-                        if a < 3 && b < 3 {
-                            block += k[a] * g[b].transpose();
-                            // Hess h = v Hess u + u Hess v + grad u grad v^T + grad v grad u^T.
-                            let (sa, sb) = (v_sign(a), v_sign(b));
-                            let mut hh = face.area_hessian[local[a]][local[b]] * v;
-                            if sa * sb != 0.0 {
-                                hh += hv * (sa * sb * u);
-                            }
-                            if sb != 0.0 {
-                                hh += gu[a] * (gv * sb).transpose();
-                            }
-                            if sa != 0.0 {
-                                hh += (gv * sa) * gu[b].transpose();
-                            }
-                            block += hh * c_h;
-                        } else if a < 3 {
-                            block += k[a] * g[b].transpose();
-                        }
-                        if angle.curved {
-                            block += angle.hessian[a][b] * c_alpha;
-                        }
-                        c.set_hessian(a, b, block);
+                        c.set_hessian(a, b, p.block(a, b, &angle, Some(&face)));
                     }
                     let mut column = Matrix3::zeros();
-                    column.set_column(0, &(r[a] * s_dir));
-                    c.set_hessian(a, d, column);
+                    column.set_column(0, &p.director_column(a));
+                    c.set_hessian(a, nv, column);
                 }
                 let mut dd = Matrix3::zeros();
-                dd[(0, 0)] = 2.0 * h * f2 * s_dir * s_dir;
-                c.set_hessian(d, d, dd);
+                dd[(0, 0)] = p.director_director;
+                c.set_hessian(nv, nv, dd);
             }
             c.len = nv + 1;
         }
@@ -1113,10 +1067,11 @@ impl MidedgeBending {
             out.value = psi(&SVector::repeat(f64::NAN)).0;
             return;
         };
-        let u = face.twice_area;
-        let v: [f64; 3] = face.lengths.map(|l| 1.0 / l);
         let fs: [(f64, f64, f64); 3] = alphas.map(|a| self.formulation.derivatives(a));
-        let q = SVector::<f64, 3>::from_fn(|i, _| 2.0 * u * v[i] * fs[i].0);
+        // as EdgeProduct::new forms II_i, bit for bit
+        let q = SVector::<f64, 3>::from_fn(|i, _| {
+            2.0 * (face.twice_area * (1.0 / face.lengths[i])) * fs[i].0
+        });
         let (value, gq, hq) = psi(&q);
         out.value = value;
         // each coordinate's gradient on its slots (nodes), for J^T H_q J
@@ -1127,71 +1082,19 @@ impl MidedgeBending {
         let h = &mut out.hessian;
         for i in 0..3 {
             let angle = &angles[i];
-            let s_dir = self.rest[f].signs[i];
-            let (f0, f1, f2) = fs[i];
-            let gi = gq[i];
-            let local = [(i + 1) % 3, (i + 2) % 3, i];
-            let vi = v[i];
-            let t = face.opposite[i] * vi;
-            let gv = t * (vi * vi);
-            let gu = local.map(|j| face.area_gradient[j]);
-            let hi = u * vi;
-            let gh = [gu[0] * vi + gv * u, gu[1] * vi - gv * u, gu[2] * vi];
-            let g: [Vector3<f64>; 4] = std::array::from_fn(|a| {
-                if angle.curved {
-                    angle.gradient[a] * 0.5
-                } else {
-                    Vector3::zeros()
-                }
-            });
-            // k and r of the map's doc comment, times G_i
-            let k: [Vector3<f64>; 3] = gh.map(|gh| gh * (2.0 * f1 * gi));
-            let r: [Vector3<f64>; 4] = std::array::from_fn(|a| {
-                let r = g[a] * (2.0 * hi * f2 * gi);
-                if a < 3 { r + k[a] } else { r }
-            });
-            let c_h = 2.0 * f0 * gi;
-            let c_alpha = hi * f1 * gi;
-            area_coef += c_h * vi;
-            let nv = if angle.far { 4 } else { 3 };
-            let node = |a: usize| if a < 3 { local[a] } else { 3 + i };
-            for a in 0..nv {
-                slots[i][a] = node(a);
-                jac[i][a] = g[a] * (2.0 * hi * f1)
-                    + if a < 3 {
-                        gh[a] * (2.0 * f0)
-                    } else {
-                        Vector3::zeros()
-                    };
+            let p = EdgeProduct::new(&face, angle, i, fs[i], self.rest[f].signs[i], gq[i]);
+            area_coef += p.area_coefficient();
+            let nv = p.nv;
+            for a in 0..=nv {
+                slots[i][a] = p.node(a);
+                jac[i][a] = p.jacobian[a];
             }
-            slots[i][nv] = 6 + i;
-            jac[i][nv] = Vector3::new(2.0 * hi * f1 * s_dir, 0.0, 0.0);
             lens[i] = nv + 1;
-            let hv = (t * t.transpose() * 3.0 - Matrix3::identity()) * (vi * vi * vi * u * c_h);
-            let gv_h = gv * c_h;
             for a in 0..nv {
                 for b in a..nv {
-                    let mut block = g[a] * r[b].transpose();
-                    if a < 3 && b < 3 {
-                        block += k[a] * g[b].transpose();
-                        // c_h (u Hess v + grad u grad v^T + grad v grad u^T); v Hess u comes once below
-                        let (sa, sb) = (v_sign(a), v_sign(b));
-                        if sa * sb != 0.0 {
-                            block += hv * (sa * sb);
-                        }
-                        if sb != 0.0 {
-                            block += gu[a] * (gv_h * sb).transpose();
-                        }
-                        if sa != 0.0 {
-                            block += (gv_h * sa) * gu[b].transpose();
-                        }
-                    } else if a < 3 {
-                        block += k[a] * g[b].transpose();
-                    }
-                    if angle.curved {
-                        block += angle.hessian[a][b] * c_alpha;
-                    }
-                    let (na, nb) = (node(a), node(b));
+                    // the v Hess(2A) part is added once for the three edges, below
+                    let block = p.block(a, b, angle, None);
+                    let (na, nb) = (p.node(a), p.node(b));
                     if na <= nb {
                         h[na][nb] += block;
                     } else {
@@ -1199,11 +1102,10 @@ impl MidedgeBending {
                     }
                 }
                 // the director's column: its node (6 + i) follows every vertex
-                let column = r[a] * s_dir;
-                let mut target = h[node(a)][6 + i].column_mut(0);
-                target += column;
+                let mut target = h[p.node(a)][6 + i].column_mut(0);
+                target += p.director_column(a);
             }
-            h[6 + i][6 + i][(0, 0)] += 2.0 * hi * f2 * s_dir * s_dir * gi;
+            h[6 + i][6 + i][(0, 0)] += p.director_director;
         }
         #[allow(clippy::needless_range_loop)] // two 3 x 3 block arrays indexed alike
         for j in 0..3 {
@@ -1237,6 +1139,173 @@ impl MidedgeBending {
                 lower[0][b] = row[a].transpose();
             }
         }
+    }
+}
+
+/// One edge's product rule for `II_i = 2 h f(alpha_i)`, `h = 2A / |e_i|` (see
+/// [`SparseReducedEnergy::sparse_reduced_map`] for the formulas), on the local slots
+/// `[v_{i+1}, v_{i+2}, v_i, o_i]` (the far vertex only on an interior edge, `nv` of them) and the director
+/// (slot `nv`), with every Hessian term scaled by `scale`: 1 for the map, `G_i = d psi / d II_i` for the
+/// fused face, which so folds `G_i` into a few vectors and scalars before any block is formed. The one
+/// place both paths take `II_i`'s derivatives from.
+struct EdgeProduct {
+    /// `II_i`.
+    value: f64,
+    /// Local vertex slots 0..3 as the face's vertices.
+    local: [usize; 3],
+    /// Edge `i` of the face (its far vertex is node `3 + i`, its director `6 + i`).
+    edge: usize,
+    /// Position slots: 4 on an interior edge, else 3.
+    nv: usize,
+    /// `grad II_i` on the slots `0..=nv` (unscaled).
+    jacobian: [Vector3<f64>; 5],
+    /// `grad alpha_i` (zero for a free edge).
+    g: [Vector3<f64>; 4],
+    /// `scale k`, `k = 2 f' grad h`.
+    k: [Vector3<f64>; 3],
+    /// `scale r`, `r = 2 h f'' g + k`.
+    r: [Vector3<f64>; 4],
+    /// `grad 2A` on the three vertex slots.
+    gu: [Vector3<f64>; 3],
+    /// `scale 2 f grad(1 / |e_i|)` (on slot 0; its negative on slot 1).
+    gv: Vector3<f64>,
+    /// `scale 2 f 2A Hess(1 / |e_i|)` (slots 0, 1, with sign).
+    hv: Matrix3<f64>,
+    /// `scale 2 f`: the factor of `Hess h`.
+    c_h: f64,
+    /// `1 / |e_i|`.
+    v: f64,
+    /// `scale h f'`: the factor of `Hess theta` (`Hess alpha = Hess theta / 2`).
+    c_alpha: f64,
+    /// `scale s_i`: the director's sign, scaled.
+    s: f64,
+    /// `scale 2 h f'' s_i^2`: the director-director entry.
+    director_director: f64,
+}
+
+impl EdgeProduct {
+    /// The product rule of edge `i` of a face with `face`'s factors, its angle's derivatives, `(f, f',
+    /// f'')` at `alpha_i` and the director's sign `s_dir`, scaled by `scale`.
+    #[inline]
+    fn new(
+        face: &FaceFactors,
+        angle: &EdgeAngle,
+        i: usize,
+        (f0, f1, f2): (f64, f64, f64),
+        s_dir: f64,
+        scale: f64,
+    ) -> EdgeProduct {
+        let local = [(i + 1) % 3, (i + 2) % 3, i];
+        // h = u v, u = 2A, v = 1 / |e_i|, on slots 0..3 (v on 0, 1 only)
+        let u = face.twice_area;
+        let v = 1.0 / face.lengths[i];
+        let t = face.opposite[i] * v;
+        let gv = t * (v * v);
+        let gu = local.map(|j| face.area_gradient[j]);
+        let h = u * v;
+        let gh = [gu[0] * v + gv * u, gu[1] * v - gv * u, gu[2] * v];
+        let g: [Vector3<f64>; 4] = std::array::from_fn(|a| {
+            if angle.curved {
+                angle.gradient[a] * 0.5
+            } else {
+                Vector3::zeros()
+            }
+        });
+        let nv = if angle.far { 4 } else { 3 };
+        let mut jacobian = [Vector3::zeros(); 5];
+        for a in 0..nv {
+            jacobian[a] = g[a] * (2.0 * h * f1)
+                + if a < 3 {
+                    gh[a] * (2.0 * f0)
+                } else {
+                    Vector3::zeros()
+                };
+        }
+        // the director: d alpha / d phi = s_i on `.x`
+        jacobian[nv] = Vector3::new(2.0 * h * f1 * s_dir, 0.0, 0.0);
+        let k: [Vector3<f64>; 3] = gh.map(|gh| gh * (2.0 * f1 * scale));
+        let r: [Vector3<f64>; 4] = std::array::from_fn(|a| {
+            let r = g[a] * (2.0 * h * f2 * scale);
+            if a < 3 { r + k[a] } else { r }
+        });
+        let c_h = 2.0 * f0 * scale;
+        EdgeProduct {
+            value: 2.0 * h * f0,
+            local,
+            edge: i,
+            nv,
+            jacobian,
+            g,
+            k,
+            r,
+            gu,
+            gv: gv * c_h,
+            hv: (t * t.transpose() * 3.0 - Matrix3::identity()) * (v * v * v * u * c_h),
+            c_h,
+            v,
+            c_alpha: h * f1 * scale,
+            s: s_dir,
+            director_director: 2.0 * h * f2 * s_dir * s_dir * scale,
+        }
+    }
+
+    /// The element node of slot `a` (`0..=nv`).
+    #[inline]
+    fn node(&self, a: usize) -> usize {
+        match a {
+            0..3 => self.local[a],
+            _ if a == self.nv => 6 + self.edge,
+            _ => 3 + self.edge,
+        }
+    }
+
+    /// `scale` times block `(a, b)`, `a <= b < nv`, of `Hess II_i` (`grad_a grad_b^T`):
+    /// `g_a r_b^T + k_a g_b^T + 2 f Hess h + 2 h f' Hess alpha`, with
+    /// `Hess h = v Hess(2A) + 2A Hess v + grad(2A) grad v^T + grad v grad(2A)^T`; the `v Hess(2A)` part
+    /// only when `area` gives the face's area Hessian (the fused face adds it once for three edges).
+    #[inline]
+    fn block(
+        &self,
+        a: usize,
+        b: usize,
+        angle: &EdgeAngle,
+        area: Option<&FaceFactors>,
+    ) -> Matrix3<f64> {
+        let mut block = self.g[a] * self.r[b].transpose();
+        if a < 3 {
+            block += self.k[a] * self.g[b].transpose();
+        }
+        if a < 3 && b < 3 {
+            let (sa, sb) = (v_sign(a), v_sign(b));
+            if sa * sb != 0.0 {
+                block += self.hv * (sa * sb);
+            }
+            if sb != 0.0 {
+                block += self.gu[a] * (self.gv * sb).transpose();
+            }
+            if sa != 0.0 {
+                block += (self.gv * sa) * self.gu[b].transpose();
+            }
+            if let Some(face) = area {
+                block += face.area_hessian[self.local[a]][self.local[b]] * (self.v * self.c_h);
+            }
+        }
+        if angle.curved {
+            block += angle.hessian[a][b] * self.c_alpha;
+        }
+        block
+    }
+
+    /// `scale` times the director block of slot `a < nv`: its one column, `s_i r_a`.
+    #[inline]
+    fn director_column(&self, a: usize) -> Vector3<f64> {
+        self.r[a] * self.s
+    }
+
+    /// The coefficient of the face's area Hessian in `scale Hess II_i`: `2 f scale / |e_i|`.
+    #[inline]
+    fn area_coefficient(&self) -> f64 {
+        self.c_h * self.v
     }
 }
 
