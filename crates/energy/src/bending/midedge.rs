@@ -1153,8 +1153,9 @@ struct EdgeProduct {
     value: f64,
     /// Local vertex slots 0..3 as the face's vertices.
     local: [usize; 3],
-    /// Edge `i` of the face (its far vertex is node `3 + i`, its director `6 + i`).
-    edge: usize,
+    /// The element node of each slot: the vertex slots, the far vertex `3 + i` on an interior edge, the
+    /// director `6 + i` at slot `nv`.
+    nodes: [usize; 5],
     /// Position slots: 4 on an interior edge, else 3.
     nv: usize,
     /// `grad II_i` on the slots `0..=nv` (unscaled).
@@ -1229,10 +1230,12 @@ impl EdgeProduct {
             if a < 3 { r + k[a] } else { r }
         });
         let c_h = 2.0 * f0 * scale;
+        let mut nodes = [local[0], local[1], local[2], 3 + i, 6 + i];
+        nodes[nv] = 6 + i;
         EdgeProduct {
             value: 2.0 * h * f0,
             local,
-            edge: i,
+            nodes,
             nv,
             jacobian,
             g,
@@ -1252,11 +1255,7 @@ impl EdgeProduct {
     /// The element node of slot `a` (`0..=nv`).
     #[inline]
     fn node(&self, a: usize) -> usize {
-        match a {
-            0..3 => self.local[a],
-            _ if a == self.nv => 6 + self.edge,
-            _ => 3 + self.edge,
-        }
+        self.nodes[a]
     }
 
     /// `scale` times block `(a, b)`, `a <= b < nv`, of `Hess II_i` (`grad_a grad_b^T`):
