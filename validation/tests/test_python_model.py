@@ -286,3 +286,19 @@ def test_every_hessian_is_a_matrix_scipy_cannot_tell_from_its_own():
         a.indices[:] = 0
         a.eliminate_zeros()
         assert (model.hessian(x, term=term, projection="abs") != reference).nnz == 0
+
+
+def test_core_seconds_time_the_evaluation_inside_each_call():
+    """`Model._core_seconds` (crates/python/bench/overhead.py's measure of the boundary) is the part of
+    the last call spent in drape's own evaluation: positive and never more than the call itself."""
+    import time
+
+    mesh = grid(16)
+    model = drape.Model(mesh, energies=[KINDS["stvk"], KINDS["hinge"]])
+    x = perturbed(mesh)
+    for call in (model.gradient, model.hessian, model.hessian_values):
+        for _ in range(3):
+            t = time.perf_counter()
+            call(x)
+            outer = time.perf_counter() - t
+            assert 0.0 < model._core_seconds <= outer, (call.__name__, model._core_seconds, outer)
