@@ -234,6 +234,50 @@ impl<const R: usize> SparseReducedMap<R> {
     }
 }
 
+/// The chain rule's first-order part for a sparse map: `h += J^T H_q J` on the upper blocks (`a <= b`
+/// by node), `coordinates[k]` being `q_k`'s nodes and its gradient on each (`grad_{x_a} q_k`). Shared by
+/// drape-forces' `SparseReducedAd` and the terms that fuse the chain rule with their map
+/// ([`SparseReducedEnergy::fused_element_into`]). Finish with [`mirror_upper`].
+#[inline]
+pub fn add_sparse_gauss_newton<const N: usize, const R: usize>(
+    coordinates: [(&[u8], &[Vector3<f64>]); R],
+    hq: &SMatrix<f64, R, R>,
+    h: &mut [[Matrix3<f64>; N]; N],
+) {
+    // W_l = sum_k H_q[k, l] J_k as dense columns over the N nodes
+    let mut w = [[Vector3::zeros(); N]; R];
+    for (k, (slots, gradient)) in coordinates.iter().enumerate() {
+        for (&a, j) in slots.iter().zip(gradient.iter()) {
+            for l in 0..R {
+                w[l][a as usize] += j * hq[(k, l)];
+            }
+        }
+    }
+    for (l, (slots, gradient)) in coordinates.iter().enumerate() {
+        for (&b, j) in slots.iter().zip(gradient.iter()) {
+            let b = b as usize;
+            let jt = j.transpose();
+            // block (a, b) of W_l J_l^T for a <= b: the sum over l is symmetric, so its upper blocks
+            // are all that is needed
+            for a in 0..=b {
+                h[a][b] += w[l][a] * jt;
+            }
+        }
+    }
+}
+
+/// Sets every block below the diagonal to the transpose of its mirror above: `h[b][a] = h[a][b]^T`,
+/// `a < b`.
+#[inline]
+pub fn mirror_upper<const N: usize>(h: &mut [[Matrix3<f64>; N]; N]) {
+    for a in 1..N {
+        let (upper, lower) = h.split_at_mut(a);
+        for (b, row) in upper.iter().enumerate() {
+            lower[0][b] = row[a].transpose();
+        }
+    }
+}
+
 /// A [`ReducedEnergy`] whose map is sparse: each reduced coordinate depends on a few of the element's
 /// nodes. [`sparse_reduced_map`](SparseReducedEnergy::sparse_reduced_map) must describe the same map as
 /// [`reduced_map`](ReducedEnergy::reduced_map) (implement one through the other, e.g.

@@ -51,6 +51,7 @@ pub use bending::*;
 pub use element::{
     ElementDerivatives, ElementEnergy, HandDerived, MapHessians, ReducedEnergy, ReducedMap,
     SPARSE_PAIRS, SPARSE_SLOTS, SparseCoordinate, SparseReducedEnergy, SparseReducedMap,
+    add_sparse_gauss_newton, mirror_upper,
 };
 pub use error::EnergyError;
 pub use gravity::*;

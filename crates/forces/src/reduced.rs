@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use drape_energy::{
     ElementDerivatives, ReducedEnergy, ReducedMap, SparseCoordinate, SparseReducedEnergy,
-    SparseReducedMap,
+    SparseReducedMap, add_sparse_gauss_newton, mirror_upper,
 };
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use num_dual::{Dual2SVec64, DualSVec64};
@@ -294,26 +294,15 @@ fn sparse_hessian<const N: usize, const R: usize>(
     hq: &SMatrix<f64, R, R>,
     h: &mut [[Matrix3<f64>; N]; N],
 ) {
-    // W_l as dense columns over the N nodes.
-    let mut w = [[Vector3::zeros(); N]; R];
-    for (k, ck) in map.coordinates.iter().enumerate() {
-        for s in 0..ck.len {
-            let a = ck.slots[s] as usize;
-            for l in 0..R {
-                w[l][a] += ck.gradient[s] * hq[(k, l)];
-            }
-        }
-    }
+    add_sparse_gauss_newton(
+        std::array::from_fn(|k| {
+            let c = &map.coordinates[k];
+            (&c.slots[..c.len], &c.gradient[..c.len])
+        }),
+        hq,
+        h,
+    );
     for (l, cl) in map.coordinates.iter().enumerate() {
-        for t in 0..cl.len {
-            let b = cl.slots[t] as usize;
-            let jt = cl.gradient[t].transpose();
-            // Block (a, b) of W_l J_l^T for a <= b: the sum over l is J^T H_q J, symmetric, so its
-            // upper blocks are all that is needed.
-            for a in 0..=b {
-                h[a][b] += w[l][a] * jt;
-            }
-        }
         for s in 0..cl.len {
             let a = cl.slots[s] as usize;
             for t in s..cl.len {
@@ -327,12 +316,7 @@ fn sparse_hessian<const N: usize, const R: usize>(
             }
         }
     }
-    for a in 1..N {
-        let (upper, lower) = h.split_at_mut(a);
-        for (b, row) in upper.iter().enumerate() {
-            lower[0][b] = row[a].transpose();
-        }
-    }
+    mirror_upper(h);
 }
 
 impl<E: SparseReducedEnergy<N, R>, const N: usize, const R: usize> Kernel<N>

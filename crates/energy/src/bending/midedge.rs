@@ -13,7 +13,7 @@ use super::dihedral::{
 };
 use crate::element::{
     ElementDerivatives, ElementEnergy, ReducedEnergy, ReducedMap, SparseCoordinate,
-    SparseReducedEnergy, SparseReducedMap,
+    SparseReducedEnergy, SparseReducedMap, add_sparse_gauss_newton, mirror_upper,
 };
 use crate::error::EnergyError;
 use crate::material::PlaneStress;
@@ -1076,7 +1076,7 @@ impl MidedgeBending {
         out.value = value;
         // each coordinate's gradient on its slots (nodes), for J^T H_q J
         let mut jac = [[Vector3::zeros(); 5]; 3];
-        let mut slots = [[0usize; 5]; 3];
+        let mut slots = [[0u8; 5]; 3];
         let mut lens = [0usize; 3];
         let mut area_coef = 0.0;
         let h = &mut out.hessian;
@@ -1086,7 +1086,7 @@ impl MidedgeBending {
             area_coef += p.area_coefficient();
             let nv = p.nv;
             for a in 0..=nv {
-                slots[i][a] = p.node(a);
+                slots[i][a] = p.node(a) as u8;
                 jac[i][a] = p.jacobian[a];
             }
             lens[i] = nv + 1;
@@ -1113,32 +1113,18 @@ impl MidedgeBending {
                 h[j][k] += face.area_hessian[j][k] * area_coef;
             }
         }
-        // J^T H_q J and the gradient J^T G
-        let mut w = [[Vector3::zeros(); 9]; 3];
+        // the gradient J^T G and J^T H_q J
         for k in 0..3 {
             for s in 0..lens[k] {
-                let a = slots[k][s];
-                out.gradient[a] += jac[k][s] * gq[k];
-                for l in 0..3 {
-                    w[l][a] += jac[k][s] * hq[(k, l)];
-                }
+                out.gradient[slots[k][s] as usize] += jac[k][s] * gq[k];
             }
         }
-        for l in 0..3 {
-            for t in 0..lens[l] {
-                let b = slots[l][t];
-                let jt = jac[l][t].transpose();
-                for a in 0..=b {
-                    h[a][b] += w[l][a] * jt;
-                }
-            }
-        }
-        for a in 1..9 {
-            let (upper, lower) = h.split_at_mut(a);
-            for (b, row) in upper.iter().enumerate() {
-                lower[0][b] = row[a].transpose();
-            }
-        }
+        add_sparse_gauss_newton(
+            std::array::from_fn(|k| (&slots[k][..lens[k]], &jac[k][..lens[k]])),
+            &hq,
+            h,
+        );
+        mirror_upper(h);
     }
 }
 
