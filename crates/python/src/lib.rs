@@ -63,12 +63,7 @@ fn _drape(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// call does (in place when C-contiguous float64, shape and finiteness checked) and returns `n`.
 #[pyfunction]
 fn _read_positions(x: &Bound<'_, PyAny>) -> PyResult<usize> {
-    let n = x
-        .getattr("shape")
-        .and_then(|s| s.get_item(0))
-        .and_then(|n| n.extract::<usize>())
-        .unwrap_or(0);
-    let view = arrays::positions(x, "x", n)?;
+    let view = arrays::positions(x, "x", rows(x))?;
     Ok(arrays::as_vectors(view.as_slice()?).len())
 }
 
@@ -76,11 +71,15 @@ fn _read_positions(x: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// `Simulation.positions` does.
 #[pyfunction]
 fn _copy_positions<'py>(x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let n = x
-        .getattr("shape")
+    let view = arrays::positions(x, "x", rows(x))?;
+    arrays::vectors_out(x.py(), arrays::as_vectors(view.as_slice()?))
+}
+
+/// The benchmark helpers' `n`: the array's leading dimension (0 if it has none, which
+/// `arrays::positions` then reports as a shape error).
+fn rows(x: &Bound<'_, PyAny>) -> usize {
+    x.getattr("shape")
         .and_then(|s| s.get_item(0))
         .and_then(|n| n.extract::<usize>())
-        .unwrap_or(0);
-    let view = arrays::positions(x, "x", n)?;
-    arrays::vectors_out(x.py(), arrays::as_vectors(view.as_slice()?))
+        .unwrap_or(0)
 }
