@@ -18,7 +18,7 @@ The binary is built with `cargo build --release -p drape-cli` the first time `dr
 a process (cached), unless the environment variable `DRAPE_BIN` names an existing binary. `DRAPE_PROFILE`
 picks another cargo profile: README's test command sets `DRAPE_PROFILE=test`, whose `drape` (optimised,
 opt-level 2, no LTO, in `target/debug`) `cargo test --workspace` has just built, so pytest reuses it
-instead of spending minutes on a fat-LTO release build. The answers are the same (no fast-math: every
+(`cargo_selection` says how) instead of spending minutes on a fat-LTO release build. The answers are the same (no fast-math: every
 profile rounds alike); the release profile is for the benchmarks (`validation/bench/`) and the notebooks.
 """
 
@@ -52,26 +52,55 @@ def cargo_profile() -> str:
     return os.environ.get("DRAPE_PROFILE", "release")
 
 
+def cargo_selection(package: str, target: list[str]) -> list[str]:
+    """The `cargo build` arguments that build `target` (e.g. `["--bin", "drape"]`) of `package` with
+    drapeval's profile.
+
+    With the `test` profile the selection is the whole workspace's binaries and examples, not the one
+    package: cargo unifies features over the packages (and, with examples, the dev-dependencies) a build
+    selects, so `-p drape-cli` alone sees other features of num-complex, once_cell, syn, ... than
+    `cargo test --workspace` did and recompiles faer, nalgebra and every drape crate (about 3.5 of CI's 30
+    minutes). The workspace selection is exactly the set `cargo test --workspace` resolved, so right after
+    it this only checks that everything is fresh. Other profiles (release: fat LTO) build just `target`."""
+    if cargo_profile() == "test":
+        return ["--profile", "test", "--workspace", "--bins", "--examples"]
+    return ["--profile", cargo_profile(), "-p", package, *target]
+
+
+def cargo_output(kind: str, name: str) -> Path:
+    """Where cargo puts binary (`kind = ""`) or example (`kind = "examples"`) `name` for drapeval's
+    profile; built first if it is stale (`cargo_selection`)."""
+    target = ["--bin", name] if not kind else ["--example", name]
+    package = {"drape": "drape-cli", "write_samples": "drape-mesh"}[name]
+    cmd = ["cargo", "build", "--quiet", *cargo_selection(package, target)]
+    done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise DrapeError(f"{' '.join(cmd)} failed ({done.returncode}):\n{done.stderr}")
+    # cargo's built-in profiles dev and test write to target/debug, every other profile to target/NAME
+    profile = cargo_profile()
+    path = REPO / "target" / ("debug" if profile in ("dev", "test") else profile) / kind / name
+    if not path.is_file():
+        raise DrapeError(f"{' '.join(cmd)} succeeded but {path} does not exist")
+    return path
+
+
 @functools.cache
 def drape_binary() -> Path:
-    """The `drape` binary, built once per process (`cargo build --profile $DRAPE_PROFILE -p drape-cli`,
-    default profile `release`)."""
+    """The `drape` binary, built once per process with drapeval's cargo profile (`$DRAPE_PROFILE`, default
+    `release`; `cargo_selection` says what is built), unless `$DRAPE_BIN` names one."""
     env = os.environ.get("DRAPE_BIN")
     if env:
         path = Path(env)
         if not path.is_file():
             raise DrapeError(f"DRAPE_BIN={env} is not a file; unset it to build target/release/drape")
         return path
-    profile = cargo_profile()
-    cmd = ["cargo", "build", "--quiet", "--profile", profile, "-p", "drape-cli"]
-    done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise DrapeError(f"{' '.join(cmd)} failed ({done.returncode}):\n{done.stderr}")
-    # cargo's built-in profiles dev and test write to target/debug, every other profile to target/NAME
-    path = REPO / "target" / ("debug" if profile in ("dev", "test") else profile) / "drape"
-    if not path.is_file():
-        raise DrapeError(f"cargo built drape-cli but {path} does not exist")
-    return path
+    return cargo_output("", "drape")
+
+
+@functools.cache
+def example_binary(name: str) -> Path:
+    """The example `name` (one of the workspace's `examples/`), built once per process like `drape_binary`."""
+    return cargo_output("examples", name)
 
 
 def scene_text(name: str, **values) -> str:

@@ -8,7 +8,8 @@ their bits (which also tells ``-0.0`` from ``0.0``): drape promises bit-for-bit 
 enough".
 
 Run from the repository root:  ``validation/.venv/bin/pytest validation``
-(the first run builds the example with drapeval's cargo profile: release, or ``$DRAPE_PROFILE``).
+(the first run builds the example with drapeval's cargo profile: release, or ``$DRAPE_PROFILE``;
+``drapeval.cargo_selection`` says what is built).
 """
 
 import json
@@ -25,12 +26,17 @@ import drapeval
 REPO = Path(__file__).resolve().parents[2]
 
 
+def write_samples():
+    """The write_samples example's binary (built on first use with drapeval's cargo profile)."""
+    try:
+        return drapeval.example_binary("write_samples")
+    except drapeval.DrapeError as e:
+        pytest.fail(str(e))
+
+
 def cargo_example(*args):
-    """Runs the write_samples example through cargo from the repository root; returns its stdout."""
-    cmd = [
-        "cargo", "run", "--quiet", "--profile", drapeval.cargo_profile(), "-p", "drape-mesh",
-        "--example", "write_samples", "--", *map(str, args),
-    ]
+    """Runs the write_samples example from the repository root; returns its stdout."""
+    cmd = [str(write_samples()), *map(str, args)]
     done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     if done.returncode != 0:
         pytest.fail(f"{' '.join(cmd)} failed ({done.returncode}):\n{done.stderr}")
@@ -206,8 +212,7 @@ def test_drape_fan_triangulates_quads_written_by_meshio(tmp_path):
 def test_drape_reports_a_bad_obj_with_its_line(tmp_path):
     path = tmp_path / "bad.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n")
-    cmd = ["cargo", "run", "--quiet", "--profile", drapeval.cargo_profile(), "-p", "drape-mesh", "--example", "write_samples",
-           "--", "--read-obj", str(path)]
+    cmd = [str(write_samples()), "--read-obj", str(path)]
     done = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     assert done.returncode == 1
     assert "bad.obj:3:" in done.stderr, done.stderr
