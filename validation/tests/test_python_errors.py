@@ -228,6 +228,12 @@ def test_generators_reject_bad_parameters():
         (lambda: drape.Cylinder(1.0, 1.0, 8, -2), "segments_along"),
         (lambda: drape.Sphere(1.0, subdivisions=-1), "subdivisions"),
         (lambda: drape.Sphere(1.0, subdivisions=2**33), "subdivisions"),
+        # a fixed-length argument of another length names itself and the length it takes
+        (lambda: drape.Grid((2, 3, 4), (1.0, 1.0)), "`cells` has 3 entries; give 2"),
+        (lambda: drape.Grid((2, 3), (1.0,)), "`size` has 1 entries; give 2"),
+        (lambda: drape.Grid((2, 3), (1.0, 1.0), origin=(0.0, 0.0)), "`origin` has 2 entries; give 3"),
+        (lambda: drape.Cylinder(1.0, 1.0, 8, 2, origin=[0.0]), "`origin` has 1 entries; give 3"),
+        (lambda: drape.Sphere(1.0, centre=[0.0] * 4), "`centre` has 4 entries; give 3"),
     ]:
         with pytest.raises(drape.InputError, match=re.escape(name)):
             make()

@@ -116,6 +116,13 @@ def test_terms_sum_to_the_model_and_are_selected_by_index_or_name():
     assert e[0] > 0 and e[1] > 0
     assert model.energy(x) == pytest.approx(sum(e), rel=1e-15)
     assert model.energy(x, term="hinge") == e[1]
+    # a term is also found by the scene's kind for it (`neo-hookean` is the term `neo_hookean`)
+    other = drape.Model(mesh, energies=[KINDS["neo-hookean"], KINDS["quadratic-bending"]])
+    assert [t["name"] for t in other.terms] == ["neo_hookean", "quadratic"]
+    assert other.energy(x, term="neo-hookean") == other.energy(x, term="neo_hookean") == other.energy(x, term=0)
+    assert other.energy(x, term="quadratic-bending") == other.energy(x, term=1)
+    with pytest.raises(drape.InputError, match="no such term"):
+        other.energy(x, term="stvk")
     g = model.gradient(x, term="stvk") + model.gradient(x, term="hinge")
     np.testing.assert_allclose(model.gradient(x), g, rtol=0, atol=1e-13 * np.max(np.abs(g)))
     H = model.hessian(x)

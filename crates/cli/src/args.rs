@@ -30,6 +30,8 @@ pub enum Command {
 }
 
 #[derive(Debug, Args)]
+// a negative number is a bad value of its option ("invalid digit"), not an unknown option
+#[command(allow_negative_numbers = true)]
 pub struct RunArgs {
     /// The scene file (TOML). Without one, runs the embedded default scene (docs/scenes/default.toml).
     pub scene: Option<PathBuf>,
@@ -63,6 +65,8 @@ pub struct RunArgs {
 }
 
 #[derive(Debug, Args)]
+// a negative number is a bad value of its option ("invalid digit"), not an unknown option
+#[command(allow_negative_numbers = true)]
 pub struct CheckArgs {
     /// The scene file (TOML). Without one, checks the embedded default scene.
     pub scene: Option<PathBuf>,
@@ -92,6 +96,8 @@ pub struct InfoArgs {
 }
 
 #[derive(Debug, Args)]
+// a negative number is a bad value of its option ("invalid digit"), not an unknown option
+#[command(allow_negative_numbers = true)]
 pub struct ConvergeArgs {
     /// The scene file (TOML); not with --merge.
     #[arg(required_unless_present = "merge", conflicts_with = "merge")]
@@ -156,6 +162,8 @@ pub struct ConvergeArgs {
 }
 
 #[derive(Debug, Args)]
+// a negative number is a bad value of its option ("invalid digit"), not an unknown option
+#[command(allow_negative_numbers = true)]
 pub struct StabilityArgs {
     /// The scene file (TOML) whose stiffness and time step are swept.
     pub scene: PathBuf,

@@ -66,15 +66,18 @@ fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => {
             // --help and --version are not errors; everything else clap reports is bad usage (2).
-            let code = if e.use_stderr() {
-                exit::INPUT
-            } else {
-                exit::OK
-            };
-            let _ = e.print();
-            return ExitCode::from(code);
+            if !e.use_stderr() {
+                let _ = e.print();
+                return ExitCode::from(exit::OK);
+            }
+            eprintln!("drape: error: {}", usage_error(&e.render().to_string()));
+            return ExitCode::from(exit::INPUT);
         }
     };
+    if let Err(e) = check_environment() {
+        eprintln!("drape: error: {e}");
+        return e.exit_code();
+    }
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Check(a) => check::check(a)
@@ -87,4 +90,41 @@ fn main() -> ExitCode {
         eprintln!("drape: error: {e}");
         e.exit_code()
     })
+}
+
+/// clap's report of bad usage as one paragraph, as docs/cli.md promises for every error: its message and
+/// tip without the `error:` prefix, the Usage block (which shows one form of the command and can mislead
+/// after "cannot be used with") replaced by a pointer to `--help`.
+fn usage_error(rendered: &str) -> String {
+    let body = rendered.split("\nUsage:").next().unwrap_or(rendered);
+    let body = body.split("\nFor more information").next().unwrap_or(body);
+    let text = body
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let text = text.strip_prefix("error: ").unwrap_or(&text);
+    format!(
+        "{text} (`drape --help` and `drape COMMAND --help` list the commands and their options)"
+    )
+}
+
+/// Environment variables drape reads, checked before any command starts: a value drape would otherwise
+/// have to ignore is bad input.
+fn check_environment() -> Result<(), CliError> {
+    if let Ok(v) = std::env::var("DRAPE_MEMORY_AVAILABLE") {
+        let ok = v
+            .trim()
+            .parse::<f64>()
+            .is_ok_and(|gb| gb > 0.0 && gb.is_finite());
+        if !ok {
+            return Err(CliError::Input(format!(
+                "DRAPE_MEMORY_AVAILABLE = {v:?} is not a memory size; give the memory `solver = \"auto\"` may \
+                 plan with in GB (1e9 bytes) as a positive number, e.g. DRAPE_MEMORY_AVAILABLE=8, or unset it to \
+                 use the machine's available memory"
+            )));
+        }
+    }
+    Ok(())
 }

@@ -114,9 +114,9 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
     let nodes = loaded.scene.model().num_nodes();
     if nodes != h.vertices || checkpoint::mesh_hash(&mesh) != h.scene.mesh_hash {
         return Err(CliError::Input(format!(
-            "the mesh of {scene_name} is not the one the run in {} started with ({} unknowns of 3 now, {} \
-             then, or the same count with other positions): restore the mesh file, or start a new run with \
-             --force",
+            "the mesh of {scene_name} is not the one the run in {} started with (it has {} nodes now and \
+             had {} then, or the same count at other positions): restore the mesh file, or start a new run \
+             with --force",
             dir.display(),
             nodes,
             h.vertices

@@ -145,3 +145,59 @@ fn an_unknown_output_format_names_key_value_and_choices_and_nothing_is_written()
     assert_nothing_written(&out);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Bad usage reads like every other error (docs/cli.md): one paragraph starting with `drape: error:`,
+/// clap's message kept, its Usage block (one form of the command, misleading after "cannot be used
+/// with") replaced by a pointer to --help; exit 2 and nothing written.
+#[test]
+fn bad_usage_is_one_paragraph_naming_the_option() {
+    let dir = temp_dir("usage");
+    let out = dir.join("out");
+    let cases: [(&[&str], &str); 3] = [
+        (&["run", "--bogus"], "--bogus"),
+        (&["run", "--resume", "somewhere", "scene.toml"], "--resume"),
+        (&["run", "--steps", "-3"], "-3"),
+    ];
+    for (args, named) in cases {
+        let o = run(drape().current_dir(&dir).args(args));
+        assert_exit(&o, 2);
+        let err = stderr(&o);
+        assert!(err.starts_with("drape: error: "), "{args:?}: {err}");
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: one paragraph: {err}"
+        );
+        assert!(err.contains(named), "{args:?} names {named}: {err}");
+        assert!(!err.contains("Usage:"), "{args:?}: {err}");
+        assert!(err.contains("--help"), "{args:?}: {err}");
+    }
+    assert_nothing_written(&out);
+    assert_nothing_written(&dir.join("drape-out"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A DRAPE_MEMORY_AVAILABLE that is not a positive number is bad input, not silently ignored.
+#[test]
+fn a_memory_override_that_is_not_a_number_is_refused() {
+    let dir = temp_dir("memory_env");
+    for v in ["abc", "-1", "0", "nan"] {
+        let o = run(drape()
+            .current_dir(&dir)
+            .env("DRAPE_MEMORY_AVAILABLE", v)
+            .arg("run"));
+        assert_exit(&o, 2);
+        let err = stderr(&o);
+        assert!(
+            err.starts_with("drape: error: DRAPE_MEMORY_AVAILABLE"),
+            "{v}: {err}"
+        );
+        assert_nothing_written(&dir.join("drape-out"));
+    }
+    let o = run(drape()
+        .current_dir(&dir)
+        .env("DRAPE_MEMORY_AVAILABLE", "8")
+        .args(["info"]));
+    assert_exit(&o, 0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

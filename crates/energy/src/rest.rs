@@ -118,11 +118,18 @@ pub fn rest_edge_matrices(
             .collect()),
         RestFrame::Uv => {
             if !mesh.has_uv() {
+                // Baraff-Witkin's warp and weft are the UV axes: for it UV is the only fix
+                let fix = if term == "baraff_witkin" {
+                    "give the mesh UV (`vt` lines in the OBJ): Baraff-Witkin's warp and weft are the UV axes"
+                } else {
+                    "give the mesh UV, or use the `Flattened` rest frame (rest = \"flattened\": the rest \
+                     shape from the 3D positions)"
+                };
                 return Err(EnergyError::MissingData {
                     term,
-                    what: "the rest frame is `Uv` but the mesh has no material coordinates (UV); \
-                           give the mesh UV, or use the `Flattened` rest frame (rest shape from the 3D positions)"
-                        .to_string(),
+                    what: format!(
+                        "the rest frame is `Uv` but the mesh has no material coordinates (UV); {fix}"
+                    ),
                 });
             }
             (0..mesh.num_triangles())

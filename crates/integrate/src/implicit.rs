@@ -250,6 +250,7 @@ fn implicit_step(
         f_ext: &f_ext,
         step_scale: step_scale(model, state, h),
         linear: false,
+        final_residual: false,
     };
     let setup = t0.elapsed();
     let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;

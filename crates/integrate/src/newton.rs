@@ -38,9 +38,11 @@ use crate::solve::{SolveBuffers, SolveParams, forcing_term};
 ///   words: the step's RMS displacement divided by `h` is below `step_tolerance` times the velocity
 ///   scale. A static solve has no `h` and uses `1e-12 L + rms(x - x_0)`.
 ///
-/// Both are scale-free: the same tolerances serve a handkerchief and a sail, in any units. A line search
-/// that finds no decrease when the predicted decrease `-g . dx` is already below the round-off of `Phi`
-/// also ends the iteration as converged (stagnation at the answer). That round-off is estimated as
+/// Both are scale-free: the same tolerances serve a handkerchief and a sail, in any units. A predicted
+/// decrease `-g . dx` below the round-off of `Phi` also ends the iteration as converged (stagnation at
+/// the answer): at once if the line search finds no decrease, and after the step if it accepts it while
+/// `F` itself is round-off (`F <= 64 eps (|x|_max + L) |diag H|`). The latter is what ends a static solve
+/// that starts at its load-free equilibrium, where `|g|` and `F` are both round-off. That round-off is estimated as
 /// `eps (8 (|E| + |quad| + F max(rms moved, 1)) + l^2 sum_j |H_jj|)` (`l^2` the area per vertex): the
 /// last term is the size of the elastic energy's terms, which near rest is far above their cancelled sum.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,6 +140,11 @@ pub(crate) struct Problem<'a> {
     /// solve with the tangent at the start; [`crate::StaticParams::linear`]). The iteration after it
     /// only evaluates the residual, which `max_iterations = 1` makes the last.
     pub linear: bool,
+    /// When the iteration stops on its step criterion or at round-off, evaluate the residual at the
+    /// returned state (one gradient evaluation) instead of reporting the one before the last step: a
+    /// static solve, whose report is read for it. A time step skips that cost and reports the residual
+    /// before its last Newton step.
+    pub final_residual: bool,
 }
 
 /// What a minimisation did.
@@ -211,7 +218,8 @@ pub(crate) fn minimise(
     // the last iteration's |g| and forcing term, for Eisenstat-Walker
     let mut previous: Option<(f64, f64)> = None;
     let nv = model.num_vertices();
-    let area_per_vertex = bounding_diagonal(&x_start[..nv]).powi(2) / nv as f64;
+    let length = bounding_diagonal(&x_start[..nv]);
+    let area_per_vertex = length.powi(2) / nv as f64;
     let mut weights = Vec::new();
     dof_weights(model, area_per_vertex.sqrt(), &mut weights);
     for iteration in 0..=params.max_iterations {
@@ -238,49 +246,33 @@ pub(crate) fn minimise(
                 .sum();
             diagonal * area_per_vertex
         };
+        // The round-off of the elastic forces themselves: eps (|x|_max + L) |diag H|. A force scale F of that
+        // size means there is nothing in balance but round-off (a static solve at its load-free
+        // equilibrium), where |g| / F is of order 1 whatever Newton does.
+        let force_roundoff = {
+            let h = eval.hessian;
+            let col_ptr = h.pattern().col_ptr();
+            let values = h.values();
+            let diagonal: f64 = (0..col_ptr.len() - 1)
+                .filter(|&j| col_ptr[j + 1] > col_ptr[j])
+                .map(|j| values[col_ptr[j + 1] as usize - 1].powi(2))
+                .sum();
+            let reach = x.iter().map(|p| p.amax()).fold(0.0, f64::max) + length;
+            f64::EPSILON * reach * diagonal.sqrt()
+        };
         let dim = system.dim();
         buffers.g.resize(dim, 0.0);
         buffers.d.resize(dim, 0.0);
-        let (mut n_ext, mut n_int, mut n_in) = (0.0, 0.0, 0.0);
-        for (k, &d) in free.iter().enumerate() {
-            let (j, i, c) = (d as usize, d as usize / 3, d as usize % 3);
-            let w = weights[k];
-            let (gi, fe, ii) = (
-                eval.gradient[j],
-                problem.f_ext[j],
-                (x[i][c] - problem.y[i][c]) * problem.c[i],
-            );
-            buffers.g[k] = ii + gi - fe;
-            buffers.d[k] = problem.c[i];
-            n_ext += (fe / w).powi(2);
-            n_int += (gi / w).powi(2);
-            n_in += (ii / w).powi(2);
-        }
-        // the elastic forces of the pinned DOFs are the reactions: part of the forces in balance
-        for pin in pins.pins() {
-            let i = pin.vertex as usize;
-            if i >= nv {
-                continue; // a director's unused slots carry no force; a clamped director's reaction is a moment
-            }
-            for c in (0..3).filter(|&c| pin.holds(c)) {
-                n_int += eval.gradient[3 * i + c] * eval.gradient[3 * i + c];
-            }
-        }
-        // floor: the inertial force that moves each vertex by the absolute step scale (zero in statics)
-        let floor = problem.step_scale
-            * free
-                .iter()
-                .map(|&d| problem.c[d as usize / 3].powi(2))
-                .sum::<f64>()
-                .sqrt();
-        let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt() + floor;
-        let g_norm = buffers
-            .g
-            .iter()
-            .zip(&weights)
-            .map(|(v, w)| (v / w).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        let (force_scale, g_norm) = balance(
+            pins,
+            eval.gradient,
+            x,
+            problem,
+            &weights,
+            nv,
+            &mut buffers.g,
+            &mut buffers.d,
+        );
         if !g_norm.is_finite() {
             let k = buffers.g.iter().position(|v| !v.is_finite()).unwrap_or(0);
             return Err(IntegrateError::NonFinite {
@@ -438,13 +430,98 @@ pub(crate) fn minimise(
             });
         }
         std::mem::swap(x, &mut buffers.trial);
-        if small_step && alpha == 1.0 {
+        let at_roundoff = -slope <= roundoff && force_scale <= 64.0 * force_roundoff;
+        if (small_step && alpha == 1.0) || at_roundoff {
+            // A small full step; or, when the forces in balance are themselves round-off (a static solve
+            // that starts at its load-free equilibrium), a step whose predicted decrease was below the
+            // round-off of Phi. There |g| / F is round-off over round-off, and a round-off gradient moves
+            // the sheet by more than the static step scale 1e-12 L, so neither criterion above can end
+            // the solve. (Under any real load, however small, F is far above that round-off.)
             out.converged = true;
-            // the residual after the step is not evaluated; report the one before it
+            if problem.final_residual {
+                // the residual at the returned state (one gradient evaluation)
+                let t0 = Instant::now();
+                let (_, potential, pins, _) = model.system_and_potential();
+                let (_, gradient) = potential.gradient(x).map_err(|e| eval_error(e, step))?;
+                let (force_scale, g_norm) = balance(
+                    pins,
+                    gradient,
+                    x,
+                    problem,
+                    &weights,
+                    nv,
+                    &mut buffers.g,
+                    &mut buffers.d,
+                );
+                out.residual = if force_scale > 0.0 {
+                    g_norm / force_scale
+                } else {
+                    0.0
+                };
+                out.timings.assembly += t0.elapsed();
+            }
+            // otherwise the residual after the step is not evaluated; the one before it is reported
             break;
         }
     }
     Ok(out)
+}
+
+/// The free-DOF gradient of `Phi` into `g` (and the inertial weights `c` into `d`), and the force balance
+/// Newton's criterion reads: `(F, |g|)`, `F` the scale of the forces in balance (see [`NewtonParams`]),
+/// both in the DOF weights' norm.
+#[allow(clippy::too_many_arguments)]
+fn balance(
+    pins: &crate::pins::Pins,
+    gradient: &[f64],
+    x: &[Vector3<f64>],
+    problem: &Problem,
+    weights: &[f64],
+    nv: usize,
+    g: &mut [f64],
+    d: &mut [f64],
+) -> (f64, f64) {
+    let free = pins.free_dofs();
+    let (mut n_ext, mut n_int, mut n_in) = (0.0, 0.0, 0.0);
+    for (k, &dof) in free.iter().enumerate() {
+        let (j, i, c) = (dof as usize, dof as usize / 3, dof as usize % 3);
+        let w = weights[k];
+        let (gi, fe, ii) = (
+            gradient[j],
+            problem.f_ext[j],
+            (x[i][c] - problem.y[i][c]) * problem.c[i],
+        );
+        g[k] = ii + gi - fe;
+        d[k] = problem.c[i];
+        n_ext += (fe / w).powi(2);
+        n_int += (gi / w).powi(2);
+        n_in += (ii / w).powi(2);
+    }
+    // the elastic forces of the pinned DOFs are the reactions: part of the forces in balance
+    for pin in pins.pins() {
+        let i = pin.vertex as usize;
+        if i >= nv {
+            continue; // a director's unused slots carry no force; a clamped director's reaction is a moment
+        }
+        for c in (0..3).filter(|&c| pin.holds(c)) {
+            n_int += gradient[3 * i + c] * gradient[3 * i + c];
+        }
+    }
+    // floor: the inertial force that moves each vertex by the absolute step scale (zero in statics)
+    let floor = problem.step_scale
+        * free
+            .iter()
+            .map(|&dof| problem.c[dof as usize / 3].powi(2))
+            .sum::<f64>()
+            .sqrt();
+    let force_scale = n_ext.sqrt() + n_int.sqrt() + n_in.sqrt() + floor;
+    let g_norm = g
+        .iter()
+        .zip(weights)
+        .map(|(v, w)| (v / w).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    (force_scale, g_norm)
 }
 
 /// The root mean square of the vertex velocities over the free vertex DOFs (m/s; per vertex, so 3x the

@@ -44,8 +44,10 @@ pub struct StepReport {
     pub newton_iterations: usize,
     /// Line-search halvings, over all iterations.
     pub line_search_backtracks: usize,
-    /// The final relative residual `|grad Phi| / F` (see [`crate::NewtonParams`]); 0 for explicit
-    /// schemes and Baraff-Witkin.
+    /// The relative residual `|grad Phi| / F` (see [`crate::NewtonParams`]) of the last iterate Newton
+    /// evaluated: when the step stops on its step criterion, the one before its last Newton step (the
+    /// returned state is closer to balance; evaluating it would cost a gradient per step). 0 for
+    /// explicit schemes and Baraff-Witkin.
     pub residual: f64,
     /// Whether the stopping criterion was met (always `true` for explicit schemes and Baraff-Witkin).
     pub converged: bool,

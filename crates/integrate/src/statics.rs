@@ -86,7 +86,8 @@ pub struct StaticReport {
     pub load_fraction: f64,
     /// Newton iterations over all load steps (undone increments included).
     pub newton_iterations: usize,
-    /// The final relative residual `|grad Phi| / F` ([`NewtonParams`]).
+    /// The relative residual `|grad Phi| / F` ([`NewtonParams`]) at the returned state (evaluated there
+    /// also when Newton stopped on its step criterion).
     pub residual: f64,
     /// Whether every load step met the stopping criterion.
     pub converged: bool,
@@ -184,6 +185,7 @@ pub fn solve_static_with_load_scale(
             f_ext: &f,
             step_scale,
             linear: true,
+            final_residual: false,
         };
         return linear_static(model, state, &params.newton, &problem, x, v);
     }
@@ -208,6 +210,7 @@ pub fn solve_static_with_load_scale(
             f_ext: &f,
             step_scale,
             linear: false,
+            final_residual: true,
         };
         let mut trial = x.clone();
         let attempt = minimise(

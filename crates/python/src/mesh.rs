@@ -180,6 +180,17 @@ fn vector3(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
 }
 
+/// A sequence argument of fixed length `N`: `drape.InputError` naming `name` for any other length (PyO3's
+/// own `[T; N]` conversion raises a bare `ValueError`).
+fn fixed<T: Copy, const N: usize>(v: Vec<T>, name: &str) -> PyResult<[T; N]> {
+    <[T; N]>::try_from(v.as_slice()).map_err(|_| {
+        error(
+            Kind::Input,
+            format!("`{name}` has {} entries; give {N}", v.len()),
+        )
+    })
+}
+
 fn parse_plane(s: &str) -> PyResult<Plane> {
     Ok(match s {
         "xy" => Plane::XY,
@@ -223,14 +234,17 @@ pub struct PyGrid {
 #[pymethods]
 impl PyGrid {
     #[new]
-    #[pyo3(signature = (cells, size, diagonal = "ij", plane = "xy", origin = [0.0, 0.0, 0.0]))]
+    #[pyo3(signature = (cells, size, diagonal = "ij", plane = "xy", origin = vec![0.0, 0.0, 0.0]))]
     fn new(
-        cells: [i128; 2],
-        size: [f64; 2],
+        cells: Vec<i128>,
+        size: Vec<f64>,
         diagonal: &str,
         plane: &str,
-        origin: [f64; 3],
+        origin: Vec<f64>,
     ) -> PyResult<PyGrid> {
+        let cells: [i128; 2] = fixed(cells, "cells")?;
+        let size: [f64; 2] = fixed(size, "size")?;
+        let origin: [f64; 3] = fixed(origin, "origin")?;
         let cells = [
             arrays::count(cells[0], "cells[0]")?,
             arrays::count(cells[1], "cells[1]")?,
@@ -276,15 +290,16 @@ pub struct PyCylinder {
 #[pymethods]
 impl PyCylinder {
     #[new]
-    #[pyo3(signature = (radius, length, segments_around, segments_along, angle = std::f64::consts::TAU, origin = [0.0, 0.0, 0.0]))]
+    #[pyo3(signature = (radius, length, segments_around, segments_along, angle = std::f64::consts::TAU, origin = vec![0.0, 0.0, 0.0]))]
     fn new(
         radius: f64,
         length: f64,
         segments_around: i128,
         segments_along: i128,
         angle: f64,
-        origin: [f64; 3],
+        origin: Vec<f64>,
     ) -> PyResult<PyCylinder> {
+        let origin: [f64; 3] = fixed(origin, "origin")?;
         let around = arrays::count(segments_around, "segments_around")?;
         let along = arrays::count(segments_along, "segments_along")?;
         let cylinder =
@@ -313,8 +328,9 @@ pub struct PySphere {
 #[pymethods]
 impl PySphere {
     #[new]
-    #[pyo3(signature = (radius, subdivisions = 3, centre = [0.0, 0.0, 0.0]))]
-    fn new(radius: f64, subdivisions: i128, centre: [f64; 3]) -> PyResult<PySphere> {
+    #[pyo3(signature = (radius, subdivisions = 3, centre = vec![0.0, 0.0, 0.0]))]
+    fn new(radius: f64, subdivisions: i128, centre: Vec<f64>) -> PyResult<PySphere> {
+        let centre: [f64; 3] = fixed(centre, "centre")?;
         let subdivisions = arrays::count(subdivisions, "subdivisions")?;
         Ok(PySphere {
             sphere: Sphere::new(radius, subdivisions).centre(vector3(centre)),

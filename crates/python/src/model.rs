@@ -192,9 +192,17 @@ impl PyModel {
                 "term: give a term's index or name (see model.terms)",
             )
         })?;
-        let found: Vec<usize> = (0..terms.len())
+        // a term's own name (model.terms), or the scene's kind for it: `neo-hookean` for `neo_hookean`,
+        // `quadratic-bending` for `quadratic`
+        let kind = |s: &str| s.replace('-', "_").trim_end_matches("_bending").to_string();
+        let mut found: Vec<usize> = (0..terms.len())
             .filter(|&k| terms[k].name() == name)
             .collect();
+        if found.is_empty() {
+            found = (0..terms.len())
+                .filter(|&k| kind(terms[k].name()) == kind(&name))
+                .collect();
+        }
         match found.as_slice() {
             [k] => Ok(*k),
             [] => Err(error(

@@ -47,6 +47,7 @@ gravity = [0.0, 0.0, -7e-4]
 [solve]
 kind = "static"
 load_steps = 1
+projection = "none"
 tolerance = 1e-7
 "#;
 
@@ -470,4 +471,125 @@ fn a_mirror_plane_with_hinge_bending_or_without_a_normal_is_refused() {
         ) + STATIC),
     );
     assert!(e.to_string().contains("normal"), "{e}");
+}
+
+/// A static solve that starts at its own equilibrium with no load (a clamped or pinned sheet at rest)
+/// converges at once and leaves the sheet where it was, for every bending model and for a membrane alone.
+/// Its forces are round-off, so only the stagnation rule can end it: before that rule every load step ran
+/// to its iteration limit and the solve failed after 1400 iterations.
+#[test]
+fn a_static_solve_from_a_load_free_equilibrium_converges_at_once() {
+    for bending in ["", "hinge", "quadratic-bending", "midedge-bending"] {
+        for support in ["[[clamp]]\nedges = [\"x0\"]", "[[pin]]\nedges = [\"x0\"]"] {
+            if bending == "quadratic-bending" && support.starts_with("[[clamp]]") {
+                continue; // clamps with quadratic bending are refused by the scene (Unsupported)
+            }
+            if bending.is_empty() && support.starts_with("[[clamp]]") {
+                continue; // a clamp needs a bending term
+            }
+            let term = if bending.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "[[energy]]\nkind = \"{bending}\"\nyoung = 1.0e5\npoisson = 0.3\nthickness = 1.0e-3\n"
+                )
+            };
+            let text = format!(
+                r#"
+[mesh]
+grid = {{ size = [1.0, 0.5], cells = [4, 2] }}
+[mass]
+density = 0.2
+[[energy]]
+kind = "stvk"
+young = 1.0e5
+poisson = 0.3
+thickness = 1.0e-3
+{term}
+{support}
+[solve]
+kind = "static"
+"#
+            );
+            let mut s = scene(&text);
+            let mut state = s.initial_state();
+            let start = state.x.clone();
+            let params = s.static_params().expect("a static scene");
+            let r = solve_static(s.model_mut(), &mut state, &params)
+                .unwrap_or_else(|e| panic!("{bending} {support}: {e}"));
+            assert!(r.converged, "{bending} {support}: {r:?}");
+            assert!(
+                r.newton_iterations <= 3 * r.load_steps.max(1),
+                "{bending} {support}: {} Newton iterations over {} load steps",
+                r.newton_iterations,
+                r.load_steps
+            );
+            let moved = start
+                .iter()
+                .zip(&state.x)
+                .map(|(a, b)| (a - b).norm())
+                .fold(0.0, f64::max);
+            assert!(moved < 1e-12, "{bending} {support}: moved {moved:e}");
+        }
+    }
+}
+
+/// A static solve's reported residual is that of the state it returns, also when Newton stopped on its
+/// step criterion: the free-DOF force imbalance recomputed here from the energy's gradient and the load
+/// is the same size. (It was the residual before the last Newton step, orders of magnitude larger.)
+#[test]
+fn a_static_reports_the_residual_of_the_state_it_returns() {
+    for bending in ["midedge-bending", "hinge"] {
+        let text = format!(
+            r#"
+[mesh]
+grid = {{ size = [1.0, 1.0], cells = [8, 8] }}
+[mass]
+density = 1.0
+[[energy]]
+kind = "stvk"
+young = 1.0e7
+poisson = 0.3
+thickness = 0.01
+[[energy]]
+kind = "{bending}"
+young = 1.0e7
+poisson = 0.3
+thickness = 0.01
+[[pin]]
+where = "x == 0 or x == 1 or y == 0 or y == 1"
+[load]
+gravity = [0.0, 0.0, -1e-3]
+[solve]
+kind = "static"
+"#
+        );
+        let mut s = scene(&text);
+        let mut state = s.initial_state();
+        // a loose step tolerance, so that Newton stops on its step criterion well before round-off
+        let mut params = s.static_params().expect("a static scene");
+        params.newton.step_tolerance = 0.05;
+        params.newton.gradient_tolerance = 1e-14;
+        let r = solve_static(s.model_mut(), &mut state, &params).unwrap();
+        assert!(r.converged, "{bending}: {r:?}");
+        let model = s.model_mut();
+        let g = model.gravity();
+        let masses = model.masses().to_vec();
+        let free = model.pins().free_dofs().to_vec();
+        let n = masses.len();
+        let (_, gradient) = model.potential_mut().gradient(&state.x).unwrap();
+        let (mut imbalance, mut load) = (0.0, 0.0);
+        for &d in free.iter().filter(|&&d| (d as usize) < 3 * n) {
+            let (i, c) = (d as usize / 3, d as usize % 3);
+            let f = masses[i] * g[c];
+            imbalance += (gradient[d as usize] - f).powi(2);
+            load += f * f;
+        }
+        let independent = (imbalance / load).sqrt();
+        assert!(
+            r.residual <= 4.0 * independent && r.residual >= independent / 10.0,
+            "{bending}: reported {:e}, recomputed {independent:e}",
+            r.residual
+        );
+    }
 }

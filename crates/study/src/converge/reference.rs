@@ -200,8 +200,8 @@ fn array(text: &str, section: &str, name: Option<&str>) -> Result<String, String
         if matches {
             if !tag.contains("format=\"ascii\"") {
                 return Err(format!(
-                    "the {} array is not ASCII; write the file with meshio.write(..., binary=False), or \
-                     run drape with `[output] format = \"ascii\"`",
+                    "the {} array is not ASCII; write the reference mesh with meshio.write(..., \
+                     binary=False) (docs/converge.md, \"Reference solution files\")",
                     name.unwrap_or(section)
                 ));
             }
