@@ -409,6 +409,7 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
                 "linear": params.linear,
                 "load_steps": r.load_steps,
                 "load_cuts": r.load_cuts,
+                "exact_retries": r.exact_retries,
                 "load_fraction": r.load_fraction,
                 "newton_iterations": r.newton_iterations,
                 "residual": r.residual,

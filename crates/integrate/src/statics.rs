@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 
 use crate::error::IntegrateError;
 use crate::model::Model;
-use crate::newton::{Buffers, NewtonParams, Problem, bounding_diagonal, minimise};
+use crate::newton::{Buffers, NewtonParams, Outcome, Problem, bounding_diagonal, minimise};
 use crate::report::Timings;
 use crate::state::State;
 
@@ -43,6 +43,15 @@ pub struct StaticParams {
     /// `residual` is the nonlinear equations' relative residual at `x`, a measure of how far the load
     /// is from the linear regime; `converged` means the linear solve succeeded.
     pub linear: bool,
+    /// An increment that fails with a projected tangent (`newton.projection` other than `None`) is
+    /// retried once from the same start with the exact tangent (`Projection::None`, regularise-and-retry
+    /// guarding its indefinite directions) before it is cut. A projected Newton converges only linearly
+    /// near a bent answer: on a midedge cantilever bent to 73% of its length (20 x 4 cells) `abs` needed 117
+    /// iterations and `clamp` 81 where the exact tangent needs 46, so within the scene default of 100
+    /// iterations `abs` failed, and cutting the load did not help (8281 iterations in all, then failure).
+    /// The projection still serves the increments it can do: a flat sheet under in-plane load, where the
+    /// exact tangent is indefinite from the start. The report counts the retries (`exact_retries`).
+    pub exact_retry: bool,
 }
 
 impl StaticParams {
@@ -64,6 +73,7 @@ impl Default for StaticParams {
             adaptive: true,
             min_increment: 1e-4,
             linear: false,
+            exact_retry: true,
             newton: NewtonParams {
                 max_iterations: 100,
                 gradient_tolerance: 1e-10,
@@ -95,6 +105,9 @@ pub struct StaticReport {
     pub regularizations: usize,
     /// Line-search halvings over all iterations.
     pub line_search_backtracks: usize,
+    /// Increments that failed with the projected tangent and were retried with the exact one
+    /// ([`StaticParams::exact_retry`]), successful or not.
+    pub exact_retries: usize,
     /// Numeric factorisations over all iterations ([`crate::StepReport::factorizations`]).
     pub factorizations: usize,
     /// CG iterations over all iterations ([`crate::StepReport::linear_iterations`]).
@@ -213,7 +226,7 @@ pub fn solve_static_with_load_scale(
             final_residual: true,
         };
         let mut trial = x.clone();
-        let attempt = minimise(
+        let mut attempt = minimise(
             model,
             &mut trial,
             &problem,
@@ -221,23 +234,18 @@ pub fn solve_static_with_load_scale(
             &mut buffers,
             None,
         );
-        let failed = match &attempt {
-            Ok(o) => {
-                report.newton_iterations += o.iterations;
-                report.regularizations += o.regularizations;
-                report.line_search_backtracks += o.backtracks;
-                report.factorizations += o.factorizations;
-                report.linear_iterations += o.linear_iterations;
-                report.timings += o.timings;
-                // stopped near the answer (see StaticParams::adaptive): a tolerance under the round-off
-                // floor, which a smaller increment cannot help; kept, reported unconverged
-                !o.converged
-                    && (o.residual.is_nan()
-                        || o.residual > StaticParams::near_answer(&params.newton))
-            }
-            Err(IntegrateError::Solver { .. } | IntegrateError::NonFinite { .. }) => true,
-            Err(_) => false,
-        };
+        let mut failed = increment_failed(&attempt, &params.newton, &mut report);
+        if failed && params.exact_retry && params.newton.projection != Projection::None {
+            // the same increment from the same start on the exact tangent (StaticParams::exact_retry)
+            report.exact_retries += 1;
+            let exact = NewtonParams {
+                projection: Projection::None,
+                ..params.newton
+            };
+            trial.clone_from(&x);
+            attempt = minimise(model, &mut trial, &problem, &exact, &mut buffers, None);
+            failed = increment_failed(&attempt, &exact, &mut report);
+        }
         if params.adaptive && failed {
             let cut = 0.5 * (target - done);
             if cut >= params.min_increment * (1.0 - 1e-12) {
@@ -274,6 +282,30 @@ pub fn solve_static_with_load_scale(
     next.check_finite(None)?;
     *state = next;
     Ok(report)
+}
+
+/// Adds an increment's work to `report`; whether it failed: an error of the solver or a non-finite
+/// value, or the iteration limit away from the answer. An increment that stops near the answer
+/// ([`StaticParams::near_answer`]: a tolerance under the round-off floor, which a smaller increment cannot
+/// help) is kept and reported unconverged.
+fn increment_failed(
+    attempt: &Result<Outcome, IntegrateError>,
+    newton: &NewtonParams,
+    report: &mut StaticReport,
+) -> bool {
+    match attempt {
+        Ok(o) => {
+            report.newton_iterations += o.iterations;
+            report.regularizations += o.regularizations;
+            report.line_search_backtracks += o.backtracks;
+            report.factorizations += o.factorizations;
+            report.linear_iterations += o.linear_iterations;
+            report.timings += o.timings;
+            !o.converged && (o.residual.is_nan() || o.residual > StaticParams::near_answer(newton))
+        }
+        Err(IntegrateError::Solver { .. } | IntegrateError::NonFinite { .. }) => true,
+        Err(_) => false,
+    }
 }
 
 /// [`StaticParams::linear`]: one solve with the exact tangent at `x` (pins applied) for `problem`

@@ -247,9 +247,11 @@ fn adaptive_load_stepping_cuts_where_newton_fails_and_lands_on_the_fixed_answer(
     assert!(sag > 0.05, "sag {sag}");
 
     // the full load at once takes N Newton iterations; with N / 2 allowed, fixed stepping fails ...
+    // (cutting is what this test is about: no retry on the exact tangent first)
     let mut once = State::at_rest(&mesh);
     let whole = StaticParams {
         adaptive: false,
+        exact_retry: false,
         newton: newton_limited(100),
         ..StaticParams::default()
     };
@@ -273,6 +275,7 @@ fn adaptive_load_stepping_cuts_where_newton_fails_and_lands_on_the_fixed_answer(
         &mut adaptive,
         &StaticParams {
             newton: limited,
+            exact_retry: false,
             ..StaticParams::default()
         },
     )?;

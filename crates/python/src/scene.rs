@@ -441,6 +441,7 @@ impl StaticSolution {
         d.set_item("linear", self.linear)?;
         d.set_item("load_steps", r.load_steps)?;
         d.set_item("load_cuts", r.load_cuts)?;
+        d.set_item("exact_retries", r.exact_retries)?;
         d.set_item("load_fraction", r.load_fraction)?;
         d.set_item("newton_iterations", r.newton_iterations)?;
         d.set_item("residual", r.residual)?;

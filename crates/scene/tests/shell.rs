@@ -593,3 +593,65 @@ kind = "static"
         );
     }
 }
+
+/// A midedge cantilever bent to 73% of its length: the scene's default static solve (`abs`) converges
+/// only linearly near the bent answer and runs out of its 100 iterations; the retry of that increment on
+/// the exact tangent solves it, to the answer `projection = "none"` finds. Without the retry the solve
+/// cuts the load again and again and fails.
+#[test]
+fn a_failed_projected_increment_is_retried_on_the_exact_tangent() {
+    let text = |projection: &str| {
+        format!(
+            r#"
+[mesh]
+grid = {{ size = [1.0, 0.2], cells = [20, 4], diagonal = "alternating" }}
+[mass]
+density = 1.0
+[[energy]]
+kind = "stvk"
+young = 1e6
+poisson = 0.3
+thickness = 1e-2
+[[energy]]
+kind = "midedge-bending"
+young = 1e6
+poisson = 0.3
+thickness = 1e-2
+[[clamp]]
+where = "x <= 0"
+[load]
+gravity = [0.0, 0.0, -1.0]
+[solve]
+kind = "static"
+{projection}
+"#
+        )
+    };
+    let solve = |text: &str, retry: bool| {
+        let mut s = scene(text);
+        let mut state = s.initial_state();
+        let mut params = s.static_params().expect("a static scene");
+        params.exact_retry = retry;
+        // a bound on the failing variant's cuts, to keep the test short
+        params.min_increment = 0.1;
+        let r = solve_static(s.model_mut(), &mut state, &params).unwrap();
+        (r, state.x)
+    };
+    let (exact, x_exact) = solve(&text("projection = \"none\""), true);
+    assert!(exact.converged && exact.exact_retries == 0, "{exact:?}");
+    let tip = x_exact.iter().map(|p| -p.z).fold(0.0, f64::max);
+    assert!(tip > 0.5, "the cantilever bends far: tip {tip}");
+
+    let (r, x) = solve(&text(""), true);
+    assert!(r.converged && r.exact_retries == 1, "{r:?}");
+    assert!(r.residual < 1e-10, "{r:?}");
+    let d = x
+        .iter()
+        .zip(&x_exact)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    assert!(d < 1e-8 * tip, "{d:e} from the exact tangent's answer");
+
+    let (r, _) = solve(&text(""), false);
+    assert!(!r.converged && r.exact_retries == 0, "{r:?}");
+}
