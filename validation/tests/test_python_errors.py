@@ -172,12 +172,17 @@ def test_scene_errors_name_file_line_and_fix(tmp_path):
     with pytest.raises(drape.SceneError) as e:
         drape.Scene.from_str('[mesh]\ngrid = { size = [1.0, 1.0], cells = [2, 2] }\n[mass]\ndensty = 1.0\n[solve]\nkind = "static"\n', name="bad.toml")
     assert str(e.value).startswith("bad.toml:4:") and "density" in str(e.value)
-    with pytest.raises(drape.SceneError, match="cannot read"):
+    # a scene file that cannot be read is a FileError (an OSError), as a missing OBJ is
+    with pytest.raises(drape.FileError, match="cannot read"):
         drape.Scene.from_toml(tmp_path / "missing.toml")
+    with pytest.raises(OSError, match="cannot read"):
+        drape.Scene.from_toml(tmp_path)
+    with pytest.raises(drape.FileError, match="cannot read"):
+        drape.converge(tmp_path / "missing.toml", refine=[2, 4])
     with pytest.raises(drape.SceneError):
         drape.Scene.from_str("this is not toml = = =")
     (tmp_path / "bin.toml").write_bytes(b"\xff\xfe\x00garbage")
-    with pytest.raises(drape.SceneError, match="UTF-8"):
+    with pytest.raises(drape.FileError, match="UTF-8"):
         drape.Scene.from_toml(tmp_path / "bin.toml")
     static = drape.Scene.from_toml(REPO / "docs" / "scenes" / "membrane_static.toml")
     with pytest.raises(drape.SceneError, match="solve_static"):

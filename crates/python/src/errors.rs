@@ -71,3 +71,13 @@ impl<T, E: std::fmt::Display> OrRaise<T> for Result<T, E> {
         self.map_err(|e| error(kind, e.to_string()))
     }
 }
+
+/// A scene file that cannot be loaded: `FileError` when the file itself cannot be read (missing, a
+/// folder, not UTF-8), `SceneError` for what is wrong in its text.
+pub fn scene_load_error(e: drape_scene::SceneError) -> PyErr {
+    let kind = match e.kind() {
+        drape_scene::SceneErrorKind::Read { .. } => Kind::File,
+        _ => Kind::Scene,
+    };
+    error(kind, e.to_string())
+}

@@ -70,7 +70,7 @@ impl PyScene {
     /// file's folder). Errors raise `drape.SceneError` with drape's `FILE:LINE:COL: message`.
     #[staticmethod]
     fn from_toml(path: PathBuf) -> PyResult<PyScene> {
-        let scene = Scene::from_file(&path).or_raise(Kind::Scene)?;
+        let scene = Scene::from_file(&path).map_err(crate::errors::scene_load_error)?;
         let base = path
             .parent()
             .map(Path::to_path_buf)

@@ -182,7 +182,7 @@ fn scene_source(scene: &Bound<'_, PyAny>) -> PyResult<SceneSource> {
         )
     })?;
     // drape-scene's FILE:LINE:COL errors as SceneError, as Scene.from_toml raises them.
-    drape_scene::Scene::from_file(&path).or_raise(Kind::Scene)?;
+    drape_scene::Scene::from_file(&path).map_err(crate::errors::scene_load_error)?;
     SceneSource::from_file(&path).map_err(raise)
 }
 
