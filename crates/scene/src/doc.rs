@@ -48,6 +48,30 @@ impl<'s> Doc<'s> {
     pub fn error(&self, span: &Range<usize>, kind: SceneErrorKind) -> SceneError {
         self.error_at(Some(span.start), kind)
     }
+
+    /// The byte offset of the value at `path` in the text (a table's key, then an array's index as a
+    /// number: `["pin", "1", "release_at"]`), for errors found after parsing. `None` if the text does
+    /// not parse or has no such value.
+    pub fn offset_of(&self, path: &[&str]) -> Option<usize> {
+        let root = DeTable::parse(self.text).ok()?;
+        let mut span = root.span();
+        let mut value: Option<&DeValue> = None;
+        let mut table: &DeTable = root.get_ref();
+        for part in path {
+            let next = match value {
+                Some(DeValue::Array(items)) => items.get(part.parse::<usize>().ok()?)?,
+                Some(DeValue::Table(t)) => t.get(*part)?,
+                Some(_) => return None,
+                None => table.get(*part)?,
+            };
+            span = next.span();
+            value = Some(next.get_ref());
+            if let DeValue::Table(t) = next.get_ref() {
+                table = t;
+            }
+        }
+        Some(span.start)
+    }
 }
 
 /// The closest of `candidates` to `word` by edit distance, if close enough to be a likely typo.

@@ -442,15 +442,20 @@ impl Scene {
         &self,
         params: &drape_springs::SpringParams,
     ) -> Result<drape_springs::MassSpring, SceneError> {
-        let unsupported = |key: &str, why: &str| {
-            SceneError::new(
-                self.name.clone(),
-                None,
+        // the place of the offending value in the scene text: `path` as Doc::offset_of takes it
+        let doc = Doc::new(&self.name, &self.text);
+        let unsupported_at = |path: &[&str], key: &str, why: &str| {
+            doc.error_at(
+                doc.offset_of(path),
                 SceneErrorKind::Unsupported {
                     key: key.to_string(),
                     why: why.to_string(),
                 },
             )
+        };
+        let unsupported = |key: &str, why: &str| unsupported_at(&[key], key, why);
+        let first = |f: &dyn Fn(&spec::PinSpec) -> bool| {
+            self.spec.pins.iter().position(f).unwrap_or(0).to_string()
         };
         let other = |e: drape_springs::SpringError| {
             SceneError::new(
@@ -468,7 +473,9 @@ impl Scene {
             ));
         }
         if self.spec.pins.iter().any(|p| p.release_at.is_some()) {
-            return Err(unsupported(
+            let k = first(&|p| p.release_at.is_some());
+            return Err(unsupported_at(
+                &["pin", &k, "release_at"],
                 "pin",
                 "the mass-spring baseline holds its pins for the whole run; remove `release_at`",
             ));
@@ -479,7 +486,9 @@ impl Scene {
             .iter()
             .any(|p| p.components != drape_integrate::Components::ALL)
         {
-            return Err(unsupported(
+            let k = first(&|p| p.components != drape_integrate::Components::ALL);
+            return Err(unsupported_at(
+                &["pin", &k, "components"],
                 "pin.components",
                 "the mass-spring baseline pins whole vertices; remove `components` (hold x, y and z)",
             ));
@@ -497,7 +506,8 @@ impl Scene {
             ));
         }
         if self.spec.initial_positions != spec::InitialPositions::Rest {
-            return Err(unsupported(
+            return Err(unsupported_at(
+                &["initial"],
                 "initial",
                 "the mass-spring baseline starts at the rest mesh; remove `initial.positions` / \
                  `initial.random`",
@@ -506,7 +516,9 @@ impl Scene {
         let mut pinned = Vec::new();
         for pin in self.model.pins().pins() {
             if pin.motion != drape_integrate::Motion::Fixed {
-                return Err(unsupported(
+                let k = first(&|p| p.motion != spec::MotionSpec::default());
+                return Err(unsupported_at(
+                    &["pin", &k],
                     "pin",
                     "the mass-spring baseline holds pins fixed; remove `velocity` / `rotate`",
                 ));
@@ -530,7 +542,8 @@ impl Scene {
                 system = system.with_wind(drape_springs::ClassicWind { amplitude: scale })
             }
             Some(_) => {
-                return Err(unsupported(
+                return Err(unsupported_at(
+                    &["load", "wind"],
                     "load.wind",
                     "the mass-spring baseline has only the classic wind",
                 ));

@@ -324,18 +324,34 @@ steps = 1
 "#
         )
     };
-    for (extra, key) in [
+    // each refusal names the key and its place: (extra text, key, line of the refused value counted from
+    // the first line of `extra`, which is line 9 of the scene)
+    for (extra, key, line) in [
         (
             "[[pin]]\nvertices = [0]\ncomponents = [\"z\"]",
             "pin.components",
+            2,
         ),
-        ("[[force]]\nvertices = [0]\nforce = [0, 0, 1]", "force"),
+        (
+            "[[pin]]\nvertices = [0]\n[[pin]]\nvertices = [1]\nrelease_at = 0.5",
+            "pin",
+            4,
+        ),
+        ("[[force]]\nvertices = [0]\nforce = [0, 0, 1]", "force", 0),
         (
             "[[symmetry]]\nwhere = \"x <= 0\"\nnormal = \"x\"",
             "symmetry",
+            0,
+        ),
+        (
+            "[load]\nwind = { kind = \"constant\", force_per_area = [0, 0, 1] }",
+            "load.wind",
+            1,
         ),
     ] {
-        let s = scene(&springs(extra));
+        let text = springs(extra);
+        let s = Scene::from_str(&text, "test.toml", Path::new("."))
+            .unwrap_or_else(|e| panic!("{extra}: {e}"));
         let e = s
             .baseline()
             .expect("a springs scene has a baseline")
@@ -344,6 +360,12 @@ steps = 1
             SceneErrorKind::Unsupported { key: k, .. } => assert_eq!(k, key),
             other => panic!("{other:?}"),
         }
+        assert_eq!(e.line(), Some(9 + line), "{extra}: {e}");
+        assert!(
+            e.to_string()
+                .starts_with(&format!("test.toml:{}:", 9 + line)),
+            "{e}"
+        );
     }
 }
 
