@@ -282,7 +282,7 @@ fn a_missing_obj_is_refused_with_the_key_and_the_path_rule() {
     let c = case(
         "scene.toml",
         ":2:",
-        "paths are relative to the scene file's folder",
+        "a relative path is taken from the scene file's folder",
     );
     assert_refused(&dir, &scene, "scene.toml", &c);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -631,7 +631,7 @@ pub(crate) fn initial_positions(
             };
             if let Err(e) = std::fs::metadata(path) {
                 return Err(bad(format!(
-                    "cannot open {}: {e} (paths are relative to the scene file's folder)",
+                    "cannot open {}: {e} (a relative path is taken from the scene file's folder, or from the base folder a scene given as text was read with)",
                     path.display()
                 )));
             }

@@ -160,7 +160,7 @@ pub enum SceneErrorKind {
     },
 
     /// The OBJ file named by the scene does not exist or cannot be opened.
-    #[error("cannot open the mesh file {} named by `mesh.obj`: {message} (paths are relative to the scene file's folder)", path.display())]
+    #[error("cannot open the mesh file {} named by `mesh.obj`: {message} (a relative path is taken from the scene file's folder, or from the base folder a scene given as text was read with)", path.display())]
     MeshFile { path: PathBuf, message: String },
 
     /// The OBJ file is malformed or describes an invalid mesh (drape-mesh's error, with its file and line).
