@@ -15,7 +15,10 @@
 //! bottom of the V sits near `s = eps^(1/3) ~ 6e-6` at a relative error near `eps^(2/3) ~ 1e-10`. A wrong
 //! derivative shows as a floor: the error stops falling at some value far above round-off, whatever the
 //! step. Only the best step of each column is held against the tolerance, so a V that is merely shifted
-//! (a stiff term, a badly scaled mesh) does not fail; a floor does.
+//! (a stiff term, a badly scaled mesh) does not fail; a floor does. A V shifted past the sweep's smallest
+//! step (a sliver triangle, whose derivatives change over its height, far below the mean one-ring
+//! distance) is followed further: while the smallest step's FD Hessian fails and its error still falls by
+//! 10x a decade, the sweep goes on a decade at a time, down to `1e-12`.
 //!
 //! Errors are relative to the norm of the AD reference over the checked vertices: `|a - b| / |b|`. At an
 //! exact rest state the reference gradient is zero and the ratio meaningless (reported as `inf`); check a
@@ -461,9 +464,7 @@ where
             .sum();
 
         // The sweep.
-        let mut steps = Vec::with_capacity(options.steps.len());
-        let mut best_columns: Option<(f64, Vec<Column>)> = None;
-        for &s in &options.steps {
+        let measure = |s: f64| -> Result<(StepErrors, Vec<Column>), EvalError> {
             let mut gd2 = 0.0;
             let mut hd2 = 0.0;
             let mut columns = Vec::with_capacity(sample.len());
@@ -487,6 +488,11 @@ where
                 gradient: ratio(gd2, g_ref2),
                 hessian: ratio(hd2, h_ref2),
             };
+            Ok((errors, columns))
+        };
+        let mut steps: Vec<StepErrors> = Vec::with_capacity(options.steps.len());
+        let mut best_columns: Option<(f64, Vec<Column>)> = None;
+        let mut keep = |errors: StepErrors, columns: Vec<Column>, steps: &mut Vec<StepErrors>| {
             if best_columns
                 .as_ref()
                 .is_none_or(|(e, _)| errors.hessian < *e)
@@ -494,6 +500,25 @@ where
                 best_columns = Some((errors.hessian, columns));
             }
             steps.push(errors);
+        };
+        for &s in &options.steps {
+            let (errors, columns) = measure(s)?;
+            keep(errors, columns, &mut steps);
+        }
+        // A V shifted to the right (a term whose derivatives change over a length far below the mean
+        // one-ring distance, as in a sliver triangle): while the smallest step's FD Hessian still fails
+        // and its error still falls like truncation (by at least 10x a decade), go on a decade at a
+        // time, down to 1e-12.
+        // (Judged on the Hessian column: at a stationary state the gradient's ratios mean nothing.)
+        let failing = |e: &StepErrors| !(e.hessian <= options.tolerances.fd_hessian);
+        while let [.., before, last] = steps.as_slice() {
+            let falling = last.hessian < 0.1 * before.hessian;
+            let next = last.step / 10.0;
+            if !(failing(last) && falling && next >= 1e-12 && last.step < before.step) {
+                break;
+            }
+            let (errors, columns) = measure(next)?;
+            keep(errors, columns, &mut steps);
         }
 
         // Asymmetry of the FD Hessian over pairs of checked vertices.

@@ -164,3 +164,39 @@ fn sampling_caps_the_checked_vertices_and_perturbation_is_seeded_and_bounded() {
     assert_eq!(report.vertices_total, mesh.num_vertices());
     assert!(report.passed(), "{report}");
 }
+
+/// A valid mesh with a sliver triangle (area / l^2 = 2.5e-7, far above drape's degeneracy bound): the
+/// FD Hessian's V is shifted past the default sweep's smallest step, since the sliver's derivatives change
+/// over its height. The check follows the V down (it still falls like truncation at 1e-8) and passes at
+/// a smaller step, while the default sweep alone would have failed a correct term.
+#[test]
+fn a_sliver_triangle_shifts_the_v_and_the_sweep_follows_it() {
+    let d = 1e-6;
+    let positions = vec![
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(1.0, 1.0, 0.0),
+        Vector3::new(0.0, 1.0, 0.0),
+        Vector3::new(0.5, 0.5 - d, 0.0),
+    ];
+    let mesh = TriMesh::new(positions, vec![[0, 1, 4], [1, 2, 4], [0, 4, 2], [0, 2, 3]]).unwrap();
+    let stvk = Arc::new(StvkMembrane::new(&mesh, cloth(), RestFrame::Flattened).unwrap());
+    let term = Checkable::new(stvk, mesh.positions())
+        .unwrap()
+        .with_reduced();
+    let options = CheckOptions::default();
+    let report = term.check(mesh.positions(), &options).unwrap();
+    let default_steps = options.steps.len();
+    assert!(report.steps.len() > default_steps, "{report}");
+    let at_default_end = report.steps[default_steps - 1].hessian;
+    assert!(
+        at_default_end > options.tolerances.fd_hessian,
+        "the default sweep alone would pass: {report}"
+    );
+    let (step, best) = report.best_hessian().unwrap();
+    assert!(
+        step < options.steps[default_steps - 1] && best <= options.tolerances.fd_hessian,
+        "{report}"
+    );
+    assert!(report.steps.last().unwrap().step >= 1e-12, "{report}");
+}
