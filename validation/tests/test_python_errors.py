@@ -151,6 +151,8 @@ def test_duplicate_term_names_must_be_selected_by_index(mesh):
         ([{"kind": "stvk", "young": object()}], drape.InputError, "energies[0].young"),
         (5, drape.InputError, "a list of dicts"),
         ([{"kind": "baraff-witkin", "k_u": 1.0, "k_v": 1.0, "k_s": 1.0}], drape.SceneError, "UV"),
+        ({"kind": "stvk", "young": 1e5, "poisson": 0.3, "thickness": 1e-3}, drape.InputError, "a dict; give a list of dicts"),
+        ("stvk", drape.InputError, "a str; give a list of dicts"),
     ],
 )
 def test_model_rejects_bad_energies_with_scene_messages(energies, cls, words):
@@ -158,6 +160,8 @@ def test_model_rejects_bad_energies_with_scene_messages(energies, cls, words):
     with pytest.raises(cls) as e:
         drape.Model(mesh, energies=energies)
     assert words in str(e.value)
+    # the model's mesh is the caller's: the temporary OBJ drape.Model reads it through is never named
+    assert "drape-model-" not in str(e.value) and ".obj" not in str(e.value), str(e.value)
 
 
 def test_model_rejects_unknown_forces(mesh):

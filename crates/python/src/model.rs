@@ -535,6 +535,16 @@ fn toml_value(v: &Bound<'_, PyAny>, key: &str) -> PyResult<toml::Value> {
 
 /// The scene text of a bare model: `mesh.obj` (written by the caller), the energies, no loads.
 fn model_scene_text(energies: &Bound<'_, PyAny>, forces: &str) -> PyResult<String> {
+    if energies.cast::<PyDict>().is_ok() || energies.cast::<pyo3::types::PyString>().is_ok() {
+        // iterable, but as keys or characters: say what to give rather than "energies[0]: a str"
+        return Err(error(
+            Kind::Input,
+            format!(
+                "energies: a {}; give a list of dicts, one per [[energy]] entry (one term:                  energies=[{{...}}])",
+                energies.get_type().name()?
+            ),
+        ));
+    }
     let mut list = Vec::new();
     for (i, item) in energies
         .try_iter()
@@ -587,8 +597,11 @@ impl PyModel {
             drape_mesh::io::write_obj(dir.join("mesh.obj"), &mesh.mesh, mesh.mesh.positions())
                 .or_raise(Kind::File)?;
             Scene::from_str(&text, "drape.Model", &dir).map_err(|e| {
-                // the text is generated: its line numbers mean nothing to the caller, the key does
-                error(Kind::Scene, format!("drape.Model energies: {}", e.kind))
+                // the text is generated: its line numbers mean nothing to the caller, the key does;
+                // nor does the temporary OBJ's path, which is the caller's mesh
+                let obj = dir.join("mesh.obj").display().to_string();
+                let message = e.kind.to_string().replace(&obj, "the mesh");
+                error(Kind::Scene, format!("drape.Model energies: {message}"))
             })
         })();
         let _ = std::fs::remove_dir_all(&dir);
