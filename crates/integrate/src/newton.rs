@@ -232,33 +232,24 @@ pub(crate) fn minimise(
             .map_err(|e| eval_error(e, step))?;
         let energy = eval.energy;
         out.projected += eval.projected;
-        // The size of the elastic energy's terms, not of their sum: l^2 sum_j |H_jj| with l^2 = L^2 / n
-        // (the area per vertex of a sheet). Near rest an energy such as neo-Hookean's
-        // `tr C - 2 - 2 ln J` cancels to ~0 while its round-off stays ~eps mu h A per element; the
-        // line search's allowance must see that size, or it cannot tell noise from an increase.
-        let stiffness_energy = {
+        // Two sizes read off the Hessian's diagonal (the last entry of each upper-triangular column):
+        // * the size of the elastic energy's terms, not of their sum: l^2 sum_j |H_jj| with l^2 = L^2 / n
+        //   (the area per vertex of a sheet). Near rest an energy such as neo-Hookean's
+        //   `tr C - 2 - 2 ln J` cancels to ~0 while its round-off stays ~eps mu h A per element; the
+        //   line search's allowance must see that size, or it cannot tell noise from an increase;
+        // * the round-off of the elastic forces themselves: eps (|x|_max + L) |diag H|. A force scale F
+        //   of that size means there is nothing in balance but round-off (a static solve at its
+        //   load-free equilibrium), where |g| / F is of order 1 whatever Newton does.
+        let (stiffness_energy, force_roundoff) = {
             let h = eval.hessian;
             let col_ptr = h.pattern().col_ptr();
             let values = h.values();
-            let diagonal: f64 = (0..col_ptr.len() - 1)
+            let (sum, squares) = (0..col_ptr.len() - 1)
                 .filter(|&j| col_ptr[j + 1] > col_ptr[j])
-                .map(|j| values[col_ptr[j + 1] as usize - 1].abs())
-                .sum();
-            diagonal * area_per_vertex
-        };
-        // The round-off of the elastic forces themselves: eps (|x|_max + L) |diag H|. A force scale F of that
-        // size means there is nothing in balance but round-off (a static solve at its load-free
-        // equilibrium), where |g| / F is of order 1 whatever Newton does.
-        let force_roundoff = {
-            let h = eval.hessian;
-            let col_ptr = h.pattern().col_ptr();
-            let values = h.values();
-            let diagonal: f64 = (0..col_ptr.len() - 1)
-                .filter(|&j| col_ptr[j + 1] > col_ptr[j])
-                .map(|j| values[col_ptr[j + 1] as usize - 1].powi(2))
-                .sum();
+                .map(|j| values[col_ptr[j + 1] as usize - 1])
+                .fold((0.0, 0.0), |(a, q), v: f64| (a + v.abs(), q + v * v));
             let reach = x.iter().map(|p| p.amax()).fold(0.0, f64::max) + length;
-            f64::EPSILON * reach * diagonal.sqrt()
+            (sum * area_per_vertex, f64::EPSILON * reach * squares.sqrt())
         };
         let dim = system.dim();
         buffers.g.resize(dim, 0.0);
