@@ -230,6 +230,11 @@ impl OutputDir {
         }
         if with_frames {
             fs::create_dir_all(&frames).map_err(|e| io(&frames, e))?;
+        } else if frames.is_dir() {
+            // an earlier run's folder, now without its frames: a run that writes none (a static solve)
+            // leaves no empty `frames/` behind; one that still holds other files stays (`remove_dir`
+            // removes only an empty folder)
+            let _ = fs::remove_dir(&frames);
         }
         Ok(())
     }

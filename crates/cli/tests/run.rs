@@ -214,6 +214,30 @@ fn force_replaces_another_run_leaving_no_stale_frames_and_keeping_other_files() 
     assert_exit(&second, 0);
     std::fs::remove_file(out.join("notes.txt")).unwrap();
     check_dynamic_outputs(&out, 2);
+    // a static run in its place writes no frames and leaves no empty frames/ folder; a user's file in
+    // frames/ keeps the folder (and the file)
+    let membrane = common::scene("membrane_static.toml");
+    let static_run = |out: &std::path::Path| {
+        run(drape()
+            .args(["run", "--quiet", "--force", "--out"])
+            .arg(out)
+            .arg(&membrane))
+    };
+    assert_exit(&static_run(&out), 0);
+    assert!(!out.join("frames").exists(), "an empty frames/ was left");
+    assert!(out.join("final.vtu").is_file() && out.join("summary.json").is_file());
+    let first = run(drape()
+        .args(["run", "--quiet", "--force", "--steps", "2", "--out"])
+        .arg(&out)
+        .arg(&scene));
+    assert_exit(&first, 0);
+    std::fs::write(out.join("frames").join("mine.txt"), b"mine").unwrap();
+    assert_exit(&static_run(&out), 0);
+    let left: Vec<_> = std::fs::read_dir(out.join("frames"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["mine.txt"], "only the user's file stays in frames/");
     std::fs::remove_dir_all(out.parent().unwrap()).unwrap();
 }
 
