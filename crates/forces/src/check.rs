@@ -510,7 +510,8 @@ where
         // and its error still falls like truncation (by at least 10x a decade), go on a decade at a
         // time, down to 1e-12.
         // (Judged on the Hessian column: at a stationary state the gradient's ratios mean nothing.)
-        let failing = |e: &StepErrors| !(e.hessian <= options.tolerances.fd_hessian);
+        let failing =
+            |e: &StepErrors| e.hessian.is_nan() || e.hessian > options.tolerances.fd_hessian;
         while let [.., before, last] = steps.as_slice() {
             let falling = last.hessian < 0.1 * before.hessian;
             let next = last.step / 10.0;
