@@ -113,18 +113,11 @@ fn usage_error(rendered: &str) -> String {
 /// Environment variables drape reads, checked before any command starts: a value drape would otherwise
 /// have to ignore is bad input.
 fn check_environment() -> Result<(), CliError> {
-    if let Ok(v) = std::env::var("DRAPE_MEMORY_AVAILABLE") {
-        let ok = v
-            .trim()
-            .parse::<f64>()
-            .is_ok_and(|gb| gb > 0.0 && gb.is_finite());
-        if !ok {
-            return Err(CliError::Input(format!(
-                "DRAPE_MEMORY_AVAILABLE = {v:?} is not a memory size; give the memory `solver = \"auto\"` may \
-                 plan with in GB (1e9 bytes) as a positive number, e.g. DRAPE_MEMORY_AVAILABLE=8, or unset it to \
-                 use the machine's available memory"
-            )));
-        }
-    }
-    Ok(())
+    drape_integrate::memory_override().map(|_| ()).map_err(|v| {
+        CliError::Input(format!(
+            "DRAPE_MEMORY_AVAILABLE = {v:?} is not a memory size; give the memory `solver = \"auto\"` may \
+             plan with in GB (1e9 bytes) as a positive number, e.g. DRAPE_MEMORY_AVAILABLE=8, or unset it to \
+             use the machine's available memory"
+        ))
+    })
 }

@@ -119,7 +119,9 @@ pub fn rest_edge_matrices(
         RestFrame::Uv => {
             if !mesh.has_uv() {
                 // Baraff-Witkin's warp and weft are the UV axes: for it UV is the only fix
-                let fix = if term == "baraff_witkin" {
+                let fix = if term
+                    == <crate::membrane::BaraffWitkin as crate::membrane::MembraneMaterial>::name()
+                {
                     "give the mesh UV (`vt` lines in the OBJ): Baraff-Witkin's warp and weft are the UV axes"
                 } else {
                     "give the mesh UV, or use the `Flattened` rest frame (rest = \"flattened\": the rest \

@@ -302,8 +302,11 @@ fn uv_frame_needs_material_coordinates() {
         matches!(err, EnergyError::MissingData { term: "stvk", .. }),
         "{err}"
     );
-    assert!(err.to_string().contains("Flattened"), "{err}");
+    assert!(err.to_string().contains("rest = \"flattened\""), "{err}");
     let err = BaraffWitkinMembrane::new(&tube, sheet()).unwrap_err();
+    // Baraff-Witkin's warp and weft are the UV axes: the flattened frame it refuses is not offered
+    assert!(!err.to_string().contains("lattened"), "{err}");
+    assert!(err.to_string().contains("give the mesh UV"), "{err}");
     assert!(
         matches!(
             err,

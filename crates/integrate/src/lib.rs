@@ -116,7 +116,7 @@ pub use field::{
     Aerodynamic, AerodynamicParams, ClassicWind, ConstantWind, ForceField, PointLoads,
 };
 pub use implicit::{BackwardEuler, BaraffWitkin, Bdf2, LinearParams};
-pub use linear::{AutoInfo, FactorInfo, SolverKind, available_memory};
+pub use linear::{AutoInfo, FactorInfo, SolverKind, available_memory, memory_override};
 pub use model::{Energies, Model};
 pub use newton::{NewtonParams, bounding_diagonal};
 pub use ordering::Ordering;

@@ -1196,17 +1196,26 @@ fn factor_par() -> Par {
     }
 }
 
+/// The environment variable `DRAPE_MEMORY_AVAILABLE` (GB, 1e9 bytes) in bytes: `Ok(None)` when it is
+/// not set, `Err` with its text when it is not a positive finite number ([`available_memory`] then
+/// ignores it; the `drape` command refuses it).
+pub fn memory_override() -> Result<Option<f64>, String> {
+    match std::env::var("DRAPE_MEMORY_AVAILABLE") {
+        Err(_) => Ok(None),
+        Ok(v) => match v.trim().parse::<f64>() {
+            Ok(gb) if gb > 0.0 && gb.is_finite() => Ok(Some(gb * 1e9)),
+            _ => Err(v),
+        },
+    }
+}
+
 /// The memory this machine has available, in bytes: the environment variable `DRAPE_MEMORY_AVAILABLE`
 /// (GB, 1e9 bytes) if it is set to a positive number, else `MemAvailable` of `/proc/meminfo` (4 GiB
 /// where that file does not exist), or less where a cgroup limit (`memory.max` less `memory.current`,
 /// or cgroup v1's `memory.limit_in_bytes` less its usage) leaves less.
 pub fn available_memory() -> f64 {
-    if let Some(gb) = std::env::var("DRAPE_MEMORY_AVAILABLE")
-        .ok()
-        .and_then(|v| v.trim().parse::<f64>().ok())
-        .filter(|gb| *gb > 0.0 && gb.is_finite())
-    {
-        return gb * 1e9;
+    if let Ok(Some(bytes)) = memory_override() {
+        return bytes;
     }
     let machine = std::fs::read_to_string("/proc/meminfo")
         .ok()

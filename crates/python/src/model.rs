@@ -540,7 +540,7 @@ fn model_scene_text(energies: &Bound<'_, PyAny>, forces: &str) -> PyResult<Strin
         return Err(error(
             Kind::Input,
             format!(
-                "energies: a {}; give a list of dicts, one per [[energy]] entry (one term:                  energies=[{{...}}])",
+                "energies: a {}; give a list of dicts, one per [[energy]] entry (one term: energies=[{{...}}])",
                 energies.get_type().name()?
             ),
         ));

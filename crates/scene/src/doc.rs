@@ -54,23 +54,16 @@ impl<'s> Doc<'s> {
     /// not parse or has no such value.
     pub fn offset_of(&self, path: &[&str]) -> Option<usize> {
         let root = DeTable::parse(self.text).ok()?;
-        let mut span = root.span();
-        let mut value: Option<&DeValue> = None;
-        let mut table: &DeTable = root.get_ref();
-        for part in path {
-            let next = match value {
-                Some(DeValue::Array(items)) => items.get(part.parse::<usize>().ok()?)?,
-                Some(DeValue::Table(t)) => t.get(*part)?,
-                Some(_) => return None,
-                None => table.get(*part)?,
+        let (first, rest) = path.split_first()?;
+        let mut value = root.get_ref().get(*first)?;
+        for part in rest {
+            value = match value.get_ref() {
+                DeValue::Array(items) => items.get(part.parse::<usize>().ok()?)?,
+                DeValue::Table(t) => t.get(*part)?,
+                _ => return None,
             };
-            span = next.span();
-            value = Some(next.get_ref());
-            if let DeValue::Table(t) = next.get_ref() {
-                table = t;
-            }
         }
-        Some(span.start)
+        Some(value.span().start)
     }
 }
 
