@@ -40,12 +40,14 @@ mod csr;
 mod error;
 pub mod generators;
 pub mod io;
+mod motion;
 mod topology;
 mod trimesh;
 mod uv;
 
 pub use csr::Csr;
 pub use error::{GeneratorError, MeshError};
+pub use motion::Motion;
 pub use generators::{Cylinder, Diagonal, Grid, MAX_SPHERE_SUBDIVISIONS, Plane, Sphere};
 pub use topology::{Boundary, Edges, Hinge, Hinges, NO_FACE, OneRing};
 pub use trimesh::{AREA_TOLERANCE, BuiltTopology, TriMesh, uv_triangle_degeneracy};
