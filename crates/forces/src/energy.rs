@@ -7,6 +7,7 @@ use nalgebra::Vector3;
 use crate::error::EvalError;
 use crate::pattern::HessianSink;
 use crate::projection::Projection;
+use crate::state_dependent::StateDependent;
 
 /// How a term's derivatives are computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -109,6 +110,26 @@ pub trait Energy: Send + Sync {
         hessian: HessianSink<'_>,
         projection: Projection,
     ) -> Result<TermStats, EvalError>;
+
+    /// The term's state-dependent side (crate::StateDependent), when its elements depend on the state (a
+    /// contact barrier); `None` for every term with a fixed element set (the default). For such a term,
+    /// [`Energy::num_elements`] and [`Energy::element_vertices`] are its *coupling stencils*, the blocks it
+    /// may write, from which the Hessian pattern is built once.
+    fn state_dependent(&self) -> Option<&dyn StateDependent> {
+        None
+    }
+
+    /// [`Energy::state_dependent`], mutably.
+    fn state_dependent_mut(&mut self) -> Option<&mut dyn StateDependent> {
+        None
+    }
+
+    /// Whether the term is a dissipation potential rather than stored energy (lagged friction, whose
+    /// value is a work rate times the step): it is minimised with the rest but not counted in an energy
+    /// balance. Default `false`.
+    fn is_dissipative(&self) -> bool {
+        false
+    }
 
     /// One element's energy, gradient and Hessian in its local DOF order (local DOF `3a + i` is coordinate
     /// `i` of local vertex `a`): `gradient` has `3N` entries, `hessian` `(3N)^2`, row-major. For checks and

@@ -64,6 +64,17 @@ pub enum EvalError {
         found: usize,
     },
 
+    /// A state the term does not admit: a vertex at or inside an obstacle, primitives closer than the
+    /// contact thickness. A line search treats it as a rejected trial; at the start of a step it is the
+    /// caller's error.
+    #[error("{term}: {reason}")]
+    Inadmissible {
+        term: &'static str,
+        /// The nodes concerned (the cloth's side of the offending pair).
+        vertices: Vec<u32>,
+        reason: String,
+    },
+
     /// An element index beyond the term's element count.
     #[error("{term}: element {element} does not exist (the term has {count} elements)")]
     NoSuchElement {

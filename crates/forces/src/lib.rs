@@ -100,6 +100,7 @@ mod potential;
 mod projection;
 mod reduced;
 mod rng;
+mod state_dependent;
 mod stencil;
 
 pub use ad::Ad;
@@ -120,4 +121,5 @@ pub use projection::{
 };
 pub use reduced::{ReducedAd, SparseReducedAd};
 pub use rng::SplitMix64;
+pub use state_dependent::{ActiveSetStats, StateDependent, StepStart};
 pub use stencil::{CERTIFY_SHIFT, Stencil, SupportedStencil};

@@ -8,6 +8,7 @@ use crate::energy::{Energy, Method};
 use crate::error::{BuildError, EvalError};
 use crate::pattern::{ElementBlocks, HessianPattern, SparseHessian};
 use crate::projection::Projection;
+use crate::state_dependent::{ActiveSetStats, StepStart};
 
 /// One term's share of an evaluation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -204,5 +205,196 @@ impl Potential {
     /// The term energies of the last [`Potential::gradient`] or [`Potential::gradient_hessian`] call.
     pub fn last_term_energies(&self) -> &[f64] {
         &self.term_energies
+    }
+
+    // --- the state-dependent terms (crate::StateDependent), asked together; the integrators call these
+    // and never a term by name.
+
+    /// Whether any term's elements depend on the state (a contact barrier).
+    pub fn has_state_dependent(&self) -> bool {
+        self.terms.iter().any(|t| t.state_dependent().is_some())
+    }
+
+    /// The names of the state-dependent terms, in term order.
+    pub fn state_dependent_names(&self) -> Vec<&'static str> {
+        self.terms
+            .iter()
+            .filter(|t| t.state_dependent().is_some())
+            .map(|t| t.name())
+            .collect()
+    }
+
+    /// [`StateDependent::begin_step`](crate::StateDependent::begin_step) of every state-dependent term, in
+    /// term order.
+    ///
+    /// # Errors
+    /// The first term's error.
+    pub fn begin_step(&mut self, start: &StepStart<'_>) -> Result<(), EvalError> {
+        self.check(start.x)?;
+        for t in &mut self.terms {
+            if let Some(s) = t.state_dependent_mut() {
+                s.begin_step(start)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the automatic stiffness of every state-dependent term at the step's first iterate `x`:
+    /// `extra` is the gradient (N, `3n` entries) of what the step minimises besides the potential
+    /// (inertia and external load), `free` the free DOFs (ascending). The rest of the gradient each term
+    /// is balanced against (`extra` plus every term that is not state-dependent, zeroed on held DOFs) is
+    /// computed only when a term asks for it.
+    ///
+    /// # Errors
+    /// An evaluation error of any term.
+    pub fn init_stiffness(
+        &mut self,
+        x: &[Vector3<f64>],
+        extra: &[f64],
+        free: &[u32],
+    ) -> Result<(), EvalError> {
+        self.check(x)?;
+        let wants = self
+            .terms
+            .iter()
+            .filter_map(|t| t.state_dependent())
+            .any(|s| s.wants_rest_gradient(x));
+        let mut rest = Vec::new();
+        if wants {
+            let mut g = extra.to_vec();
+            for t in self.terms.iter().filter(|t| t.state_dependent().is_none()) {
+                t.add_gradient(x, &mut g)?;
+            }
+            rest = vec![0.0; g.len()];
+            for &d in free {
+                rest[d as usize] = g[d as usize];
+            }
+        }
+        for t in &mut self.terms {
+            if let Some(s) = t.state_dependent_mut() {
+                s.init_stiffness(x, &rest, free)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest share of its scripted motion any state-dependent term still has to make in this step.
+    pub fn motion_remaining(&self) -> f64 {
+        self.terms
+            .iter()
+            .filter_map(|t| t.state_dependent())
+            .map(|s| s.motion_remaining())
+            .fold(0.0, f64::max)
+    }
+
+    /// Adds every state-dependent term's motion gradient (see
+    /// [`StateDependent::add_motion_gradient`](crate::StateDependent::add_motion_gradient)) into `g`.
+    ///
+    /// # Errors
+    /// The first term's error.
+    pub fn add_motion_gradient(&self, x: &[Vector3<f64>], g: &mut [f64]) -> Result<(), EvalError> {
+        self.check(x)?;
+        for s in self.terms.iter().filter_map(|t| t.state_dependent()) {
+            if s.motion_remaining() > 0.0 {
+                s.add_motion_gradient(x, g)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest fraction of the step `dx` (one entry per node) every state-dependent term admits, their
+    /// geometry `moving` along or not
+    /// ([`StateDependent::max_step`](crate::StateDependent::max_step)); 1 without such terms.
+    ///
+    /// # Errors
+    /// The first term's error.
+    pub fn max_step(
+        &self,
+        x: &[Vector3<f64>],
+        dx: &[Vector3<f64>],
+        moving: bool,
+    ) -> Result<f64, EvalError> {
+        self.check(x)?;
+        let mut t = 1.0f64;
+        for s in self.terms.iter().filter_map(|t| t.state_dependent()) {
+            t = t.min(s.max_step(x, dx, moving)?);
+        }
+        Ok(t)
+    }
+
+    /// Every state-dependent term's carried initial guess in turn
+    /// ([`StateDependent::carry`](crate::StateDependent::carry)).
+    ///
+    /// # Errors
+    /// The first term's error.
+    pub fn carry(
+        &self,
+        x_n: &[Vector3<f64>],
+        guess: &mut [Vector3<f64>],
+        free: &[bool],
+    ) -> Result<(), EvalError> {
+        for s in self.terms.iter().filter_map(|t| t.state_dependent()) {
+            if s.motion_remaining() > 0.0 {
+                s.carry(x_n, guess, free)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Places every state-dependent term's geometry at the trial fraction `alpha` of the current step.
+    pub fn set_trial(&mut self, alpha: f64) {
+        for t in &mut self.terms {
+            if let Some(s) = t.state_dependent_mut() {
+                s.set_trial(alpha);
+            }
+        }
+    }
+
+    /// Commits the accepted fraction `alpha`, the new iterate being `x`.
+    ///
+    /// # Errors
+    /// The first term's error.
+    pub fn accept(&mut self, alpha: f64, x: &[Vector3<f64>]) -> Result<(), EvalError> {
+        for t in &mut self.terms {
+            if let Some(s) = t.state_dependent_mut() {
+                s.accept(alpha, x)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Re-lags every state-dependent term at the converged `x`; whether any did (solve again).
+    ///
+    /// # Errors
+    /// The first term's error.
+    pub fn relag(&mut self, x: &[Vector3<f64>]) -> Result<bool, EvalError> {
+        let mut any = false;
+        for t in &mut self.terms {
+            if let Some(s) = t.state_dependent_mut() {
+                any |= s.relag(x)?;
+            }
+        }
+        Ok(any)
+    }
+
+    /// The state-dependent terms' statistics taken together; `None` without such terms.
+    pub fn active_stats(&self) -> Option<ActiveSetStats> {
+        self.terms
+            .iter()
+            .filter_map(|t| t.state_dependent())
+            .map(|s| s.stats())
+            .reduce(ActiveSetStats::merge)
+    }
+
+    /// Whether `x` is admissible for every state-dependent term.
+    ///
+    /// # Errors
+    /// The first term's [`EvalError::Inadmissible`].
+    pub fn check_admissible(&self, x: &[Vector3<f64>]) -> Result<(), EvalError> {
+        self.check(x)?;
+        for s in self.terms.iter().filter_map(|t| t.state_dependent()) {
+            s.check_admissible(x)?;
+        }
+        Ok(())
     }
 }

@@ -60,6 +60,16 @@ pub enum IntegrateError {
         reason: String,
     },
 
+    /// A state that a state-dependent term (contact) does not admit: a vertex at or inside an obstacle
+    /// at the start of a step, or a pin's prescribed motion that would move a vertex into one.
+    #[error("{} is not admissible: {reason}", match step { Some(s) => format!("the state at step {s}"), None => "the state".to_string() })]
+    Inadmissible {
+        /// The step being taken, if any.
+        step: Option<usize>,
+        /// What is wrong (the term, the primitives) and what to do.
+        reason: String,
+    },
+
     /// A parameter out of its allowed range.
     #[error("{parameter} = {value} is not allowed; allowed: {allowed}")]
     InvalidParameter {

@@ -79,6 +79,13 @@ fn explicit_step(
     if model.has_directors() {
         return Err(directors_unsupported());
     }
+    if model.potential().has_state_dependent() {
+        return Err(state_dependent_unsupported(if symplectic {
+            "symplectic-euler"
+        } else {
+            "forward-euler"
+        }));
+    }
     let step = model.begin_step(state, dt)?;
     let t0 = Instant::now();
     let n = model.num_vertices();
@@ -134,6 +141,21 @@ pub(crate) fn directors_unsupported() -> IntegrateError {
                (midedge-bending)",
         fix: "directors carry no mass, so an explicit step has no acceleration for them; use backward-euler, \
               bdf2 or baraff-witkin, which solve for the directors in the same Newton system as the positions",
+    }
+}
+
+/// The error an integrator without a line search (the explicit schemes, Baraff-Witkin) gives for a model
+/// with a state-dependent term (contact).
+pub(crate) fn state_dependent_unsupported(integrator: &'static str) -> IntegrateError {
+    IntegrateError::Unsupported {
+        what: match integrator {
+            "forward-euler" => "forward-euler with contact (an [[obstacle]] or another state-dependent term)",
+            "symplectic-euler" => {
+                "symplectic-euler with contact (an [[obstacle]] or another state-dependent term)"
+            }
+            _ => "baraff-witkin with contact (an [[obstacle]] or another state-dependent term)",
+        },
+        fix: "contact is a barrier energy kept finite by a line search that stops every iterate short of               the obstacles, and this integrator takes its step without one, so nothing would keep the               cloth out; use backward-euler or bdf2 (or a static solve), whose Newton iterations take contact",
     }
 }
 

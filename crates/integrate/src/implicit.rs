@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use drape_forces::Projection;
+use drape_forces::{Projection, StepStart};
 use nalgebra::Vector3;
 
 use crate::error::IntegrateError;
@@ -181,9 +181,12 @@ fn weights(
     (c, y)
 }
 
-fn report(t: f64, o: &Outcome) -> StepReport {
+fn report(t: f64, o: &Outcome, model: &Model) -> StepReport {
     StepReport {
         t,
+        bounded_steps: o.bounded,
+        smallest_bound: (o.bounded > 0).then_some(o.smallest_bound),
+        active_set: model.potential().active_stats(),
         newton_iterations: o.iterations,
         line_search_backtracks: o.backtracks,
         residual: o.residual,
@@ -216,6 +219,10 @@ struct ImplicitScheme<'a> {
     inertia: f64,
     damping: f64,
     velocity: VelocityUpdate<'a>,
+    /// The end velocity as state-dependent terms see it: `v = (x - z) / tau`, with `z` as weights on
+    /// earlier times ([`StepStart`]).
+    tau: f64,
+    z_times: &'a [(f64, f64)],
 }
 
 /// One implicit step (backward Euler or BDF2): external forces at the start of the step, pins applied at
@@ -244,23 +251,163 @@ fn implicit_step(
     let t = state.t + h;
     let mut x = scheme.x_pred;
     model.pins().apply_positions(&mut x, t);
-    let problem = Problem {
+    let state_dependent = model.potential().has_state_dependent();
+    if state_dependent {
+        let start = StepStart {
+            x: &state.x,
+            t: state.t,
+            h: Some(h),
+            z: scheme.z,
+            z_times: scheme.z_times,
+            tau: scheme.tau,
+        };
+        model
+            .potential_mut()
+            .begin_step(&start)
+            .map_err(|e| eval_error(e, Some(step)))?;
+        admissible_guess(model, &state.x, &mut x, Some(step))?;
+    }
+    let mut problem = Problem {
         c: &c,
         y: &y,
         f_ext: &f_ext,
         step_scale: step_scale(model, state, h),
         linear: false,
         final_residual: false,
+        init_stiffness: true,
     };
     let setup = t0.elapsed();
     let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;
     outcome.timings.assembly += setup;
+    if state_dependent {
+        finish_state_dependent(model, &mut x, &mut problem, params, buffers, step, &mut outcome)?;
+    }
     let mut v = (scheme.velocity)(&x, &state.x);
     model.pins().apply(&mut x, &mut v, t);
     let next = State { x, v, t };
     next.check_finite(Some(step))?;
     *state = next;
-    Ok(report(t, &outcome))
+    Ok(report(t, &outcome, model))
+}
+
+/// After a solve of a model with state-dependent terms: re-lagged solves while a term asks for them
+/// (friction's `friction_iterations`), then the check that every term's scripted motion was made.
+fn finish_state_dependent(
+    model: &mut Model,
+    x: &mut Vec<Vector3<f64>>,
+    problem: &mut Problem<'_>,
+    params: &NewtonParams,
+    buffers: &mut Buffers,
+    step: usize,
+    outcome: &mut Outcome,
+) -> Result<(), IntegrateError> {
+    problem.init_stiffness = false;
+    while outcome.converged
+        && model
+            .potential_mut()
+            .relag(x)
+            .map_err(|e| eval_error(e, Some(step)))?
+    {
+        let more = minimise(model, x, problem, params, buffers, Some(step))?;
+        outcome.absorb(more);
+    }
+    let remaining = model.potential().motion_remaining();
+    if remaining > 0.0 {
+        return Err(IntegrateError::Solver {
+            solver: "newton",
+            step: Some(step),
+            reason: format!(
+                "a scripted obstacle made only {:.3} of its motion in the step's {} Newton iterations (the                  step bound kept cutting the line search, {} times, down to {:e} of a step): the cloth is                  squeezed against something it cannot pass (a pin, another obstacle) or the obstacle moves                  too far per step; take a smaller time step or slow the obstacle down",
+                1.0 - remaining,
+                outcome.iterations,
+                outcome.bounded,
+                outcome.smallest_bound
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Makes the step's initial guess `guess` admissible for the state-dependent terms, from the
+/// admissible start `x_n`: first the pins' prescribed move alone (refused if it would drive a vertex into
+/// an obstacle), then the free DOFs from there toward the predictor, as far as the step bound allows
+/// (IPC's CCD-filtered initial guess). The terms' own geometry stays at the step's start: Newton makes its
+/// motion.
+pub(crate) fn admissible_guess(
+    model: &mut Model,
+    x_n: &[Vector3<f64>],
+    guess: &mut [Vector3<f64>],
+    step: Option<usize>,
+) -> Result<(), IntegrateError> {
+    let n = x_n.len();
+    let held: Vec<bool> = (0..3 * n).map(|d| model.pins().is_held(d)).collect();
+    let mut dx = vec![Vector3::zeros(); n];
+    let mut base = x_n.to_vec();
+    let mut moved = false;
+    for i in 0..n {
+        for k in 0..3 {
+            if held[3 * i + k] && guess[i][k] != x_n[i][k] {
+                dx[i][k] = guess[i][k] - x_n[i][k];
+                base[i][k] = guess[i][k];
+                moved = true;
+            }
+        }
+    }
+    let potential = model.potential();
+    if moved {
+        let t = potential
+            .max_step(x_n, &dx, false)
+            .map_err(|e| eval_error(e, step))?;
+        if t < 1.0 {
+            let names = potential.state_dependent_names().join(", ");
+            return Err(IntegrateError::Inadmissible {
+                step,
+                reason: format!(
+                    "a pin's prescribed motion drives a vertex into contact within the step ({names} admits                      {t:.3} of the pins' move): a pinned vertex cannot be pushed back; move the pin away from                      the obstacle, slow it down, or take a smaller time step"
+                ),
+            });
+        }
+    }
+    for i in 0..n {
+        for k in 0..3 {
+            dx[i][k] = if held[3 * i + k] {
+                0.0
+            } else {
+                guess[i][k] - x_n[i][k]
+            };
+        }
+    }
+    let t = potential
+        .max_step(&base, &dx, false)
+        .map_err(|e| eval_error(e, step))?;
+    for i in 0..n {
+        guess[i] = base[i] + dx[i] * t;
+    }
+    // A moving obstacle: carry the vertices it would sweep into, and make its whole motion at once when
+    // the path from x_n to that guess is admissible with it moving; otherwise Newton makes the motion.
+    if potential.motion_remaining() > 0.0 {
+        let free: Vec<bool> = (0..n)
+            .map(|i| (0..3).all(|k| !held[3 * i + k]))
+            .collect();
+        let mut carried = guess.to_vec();
+        potential
+            .carry(x_n, &mut carried, &free)
+            .map_err(|e| eval_error(e, step))?;
+        let path: Vec<Vector3<f64>> = (0..n).map(|i| carried[i] - x_n[i]).collect();
+        if potential
+            .max_step(x_n, &path, true)
+            .map_err(|e| eval_error(e, step))?
+            >= 1.0
+        {
+            guess.copy_from_slice(&carried);
+            let potential = model.potential_mut();
+            potential.set_trial(1.0);
+            potential
+                .accept(1.0, guess)
+                .map_err(|e| eval_error(e, step))?;
+        }
+    }
+    Ok(())
 }
 
 fn backward_euler_step(
@@ -287,6 +434,8 @@ fn backward_euler_step(
         inertia: 1.0 / (h * h),
         damping: 1.0 / h,
         velocity: &velocity,
+        tau: h,
+        z_times: &[(1.0, state.t)],
     };
     implicit_step(model, state, h, params, buffers, step, scheme)
 }
@@ -359,6 +508,8 @@ impl Integrator for Bdf2 {
                 inertia: 9.0 / (4.0 * h * h),
                 damping: 3.0 / (2.0 * h),
                 velocity: &velocity,
+                tau: 2.0 * h / 3.0,
+                z_times: &[(4.0 / 3.0, state.t), (-1.0 / 3.0, state.t - h)],
             };
             implicit_step(
                 model,
@@ -440,6 +591,11 @@ impl Integrator for BaraffWitkin {
         state: &mut State,
         dt: f64,
     ) -> Result<StepReport, IntegrateError> {
+        if model.potential().has_state_dependent() {
+            return Err(crate::explicit::state_dependent_unsupported(
+                "baraff-witkin",
+            ));
+        }
         let step = model.begin_step(state, dt)?;
         let h = dt;
         let p = self.params;

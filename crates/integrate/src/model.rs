@@ -547,6 +547,10 @@ pub(crate) fn eval_error(e: EvalError, step: Option<usize>) -> IntegrateError {
             vertex: vertices.first().copied().unwrap_or(0) as usize,
             term: format!("{term} (element {element}, vertices {vertices:?}, non-finite {what})"),
         },
+        EvalError::Inadmissible { term, reason, .. } => IntegrateError::Inadmissible {
+            step,
+            reason: format!("{term}: {reason}"),
+        },
         other => IntegrateError::Eval(other),
     }
 }

@@ -145,6 +145,9 @@ pub(crate) struct Problem<'a> {
     /// static solve, whose report is read for it. A time step skips that cost and reports the residual
     /// before its last Newton step.
     pub final_residual: bool,
+    /// Set the state-dependent terms' automatic stiffness at the first iterate (the first solve of a
+    /// step or increment; a re-lagged solve keeps the stiffness it has).
+    pub init_stiffness: bool,
 }
 
 /// What a minimisation did.
@@ -158,7 +161,35 @@ pub(crate) struct Outcome {
     pub projected: usize,
     pub linear_iterations: usize,
     pub factorizations: usize,
+    /// Line searches whose start a state-dependent term's step bound cut below the full step, and the
+    /// smallest such bound (1 when none did).
+    pub bounded: usize,
+    pub smallest_bound: f64,
     pub timings: Timings,
+}
+
+impl Outcome {
+    fn new() -> Outcome {
+        Outcome {
+            smallest_bound: 1.0,
+            ..Outcome::default()
+        }
+    }
+
+    /// Adds the work of a later solve of the same step (a re-lagged friction solve).
+    pub(crate) fn absorb(&mut self, o: Outcome) {
+        self.iterations += o.iterations;
+        self.backtracks += o.backtracks;
+        self.residual = o.residual;
+        self.converged = o.converged;
+        self.regularizations += o.regularizations;
+        self.projected += o.projected;
+        self.linear_iterations += o.linear_iterations;
+        self.factorizations += o.factorizations;
+        self.bounded += o.bounded;
+        self.smallest_bound = self.smallest_bound.min(o.smallest_bound);
+        self.timings += o.timings;
+    }
 }
 
 /// Work buffers kept by an integrator between steps.
@@ -169,6 +200,9 @@ pub(crate) struct Buffers {
     d: Vec<f64>,
     solve: SolveBuffers,
     trial: Vec<Vector3<f64>>,
+    /// State-dependent terms only: the full-length motion gradient and the step as one vector per node.
+    motion: Vec<f64>,
+    step: Vec<Vector3<f64>>,
 }
 
 /// The part of `Phi` that is not the elastic energy, over the free DOFs.
@@ -207,8 +241,10 @@ pub(crate) fn minimise(
     step: Option<usize>,
 ) -> Result<Outcome, IntegrateError> {
     params.validate()?;
-    let mut out = Outcome::default();
+    let mut out = Outcome::new();
     let x_start = x.clone();
+    // a term whose elements depend on the state (contact): step bounds, motion, stiffness
+    let state_dependent = model.potential().has_state_dependent();
     let num_free = model.pins().free_dofs().len();
     if num_free == 0 {
         out.converged = true;
@@ -225,8 +261,27 @@ pub(crate) fn minimise(
     for iteration in 0..=params.max_iterations {
         // --- assembly
         let t0 = Instant::now();
+        if state_dependent && iteration == 0 && problem.init_stiffness {
+            init_stiffness(model, x, problem).map_err(|e| eval_error(e, step))?;
+        }
         let (system, potential, pins, _) = model.system_and_potential();
         let free = pins.free_dofs();
+        // the share of a state-dependent term's scripted motion still to make: no convergence before
+        // it is made
+        let motion = if state_dependent {
+            potential.motion_remaining()
+        } else {
+            0.0
+        };
+        // While a term's geometry still moves, the direction carries its first-order effect on the
+        // gradient (a Dirichlet increment of the homotopy parameter): H dx = -(g + dg/ds (1 - s)).
+        if motion > 0.0 {
+            buffers.motion.clear();
+            buffers.motion.resize(3 * x.len(), 0.0);
+            potential
+                .add_motion_gradient(x, &mut buffers.motion)
+                .map_err(|e| eval_error(e, step))?;
+        }
         let eval = potential
             .gradient_hessian(x, params.projection)
             .map_err(|e| eval_error(e, step))?;
@@ -277,7 +332,7 @@ pub(crate) fn minimise(
         } else {
             0.0
         };
-        if g_norm <= params.gradient_tolerance * force_scale {
+        if motion == 0.0 && g_norm <= params.gradient_tolerance * force_scale {
             out.converged = true;
             out.timings.assembly += t0.elapsed();
             break;
@@ -309,6 +364,11 @@ pub(crate) fn minimise(
         } = buffers;
         rhs.clear();
         rhs.extend(g.iter().map(|v| -v));
+        if motion > 0.0 {
+            for (r, &dof) in rhs.iter_mut().zip(free) {
+                *r -= buffers.motion[dof as usize];
+            }
+        }
         let solved = crate::solve::solve(
             system,
             rhs,
@@ -368,7 +428,35 @@ pub(crate) fn minimise(
         let small_step = rms_dx <= params.step_tolerance * (problem.step_scale + rms_moved);
         let slope: f64 = buffers.g.iter().zip(dx).map(|(a, b)| a * b).sum();
 
-        // --- line search (Armijo, halving)
+        // --- the step bound of the state-dependent terms (continuous collision detection): the line
+        // search starts at the largest admissible fraction of the step, never past it
+        let free = model.pins().free_dofs().to_vec();
+        let mut alpha = 1.0;
+        if state_dependent {
+            let n = x.len();
+            buffers.step.clear();
+            buffers.step.resize(n, Vector3::zeros());
+            for (k, &d) in free.iter().enumerate() {
+                buffers.step[d as usize / 3][d as usize % 3] = dx[k];
+            }
+            let bound = model
+                .potential()
+                .max_step(x, &buffers.step, true)
+                .map_err(|e| eval_error(e, step))?;
+            if std::env::var("DRAPE_DEBUG_NEWTON").is_ok() {
+                let st = model.potential().active_stats().unwrap();
+                eprintln!("it {iteration} motion {motion:.1e} res {:.3e} bound {bound:.3e} active {} dmin {:.2e} kappa {:.3e} reg {}", out.residual, st.active, st.min_distance, st.stiffness, out.regularizations);
+            }
+            if bound < 1.0 {
+                out.bounded += 1;
+                out.smallest_bound = out.smallest_bound.min(bound);
+                alpha = bound;
+            }
+        }
+
+        // --- line search (Armijo, halving). While a term's geometry still moves, Phi itself changes
+        // along the path, so the first admissible trial with a finite value is taken (the lift of a
+        // Dirichlet increment); Armijo's test applies once the geometry has arrived.
         let quad0 = quadratic_part(model, x, problem);
         let phi0 = energy + quad0;
         let roundoff = f64::EPSILON
@@ -376,8 +464,6 @@ pub(crate) fn minimise(
                 + stiffness_energy);
         buffers.trial.clear();
         buffers.trial.extend_from_slice(x);
-        let free = model.pins().free_dofs().to_vec();
-        let mut alpha = 1.0;
         let mut accepted = false;
         let mut last_error: Option<EvalError> = None;
         for _ in 0..=params.max_backtracks {
@@ -385,22 +471,39 @@ pub(crate) fn minimise(
                 let (i, c) = (d as usize / 3, d as usize % 3);
                 buffers.trial[i][c] = x[i][c] + dx[k] * alpha;
             }
+            if state_dependent {
+                model.potential_mut().set_trial(alpha);
+            }
             match model.potential().value(&buffers.trial) {
                 Ok(e) => {
                     let phi = e + quadratic_part(model, &buffers.trial, problem);
-                    if phi.is_finite() && phi <= phi0 + params.armijo * alpha * slope + roundoff {
+                    if phi.is_finite()
+                        && (motion > 0.0 || phi <= phi0 + params.armijo * alpha * slope + roundoff)
+                    {
                         accepted = true;
                         break;
                     }
                 }
-                Err(e @ EvalError::NonFinite { .. }) => last_error = Some(e),
+                Err(e @ (EvalError::NonFinite { .. } | EvalError::Inadmissible { .. })) => {
+                    last_error = Some(e)
+                }
                 Err(e) => return Err(IntegrateError::Eval(e)),
             }
             alpha *= 0.5;
             out.backtracks += 1;
         }
+        if state_dependent {
+            if accepted {
+                model
+                    .potential_mut()
+                    .accept(alpha, &buffers.trial)
+                    .map_err(|e| eval_error(e, step))?;
+            } else {
+                model.potential_mut().set_trial(0.0);
+            }
+        }
         out.timings.assembly += t0.elapsed();
-        if !accepted && last_error.is_none() && -slope <= roundoff {
+        if !accepted && motion == 0.0 && last_error.is_none() && -slope <= roundoff {
             // the predicted decrease is below the round-off of Phi: Newton has stagnated at the answer
             out.converged = true;
             break;
@@ -422,7 +525,7 @@ pub(crate) fn minimise(
         }
         std::mem::swap(x, &mut buffers.trial);
         let at_roundoff = -slope <= roundoff && force_scale <= 64.0 * force_roundoff;
-        if (small_step && alpha == 1.0) || at_roundoff {
+        if motion == 0.0 && ((small_step && alpha == 1.0) || at_roundoff) {
             // A small full step; or, when the forces in balance are themselves round-off (a static solve
             // that starts at its load-free equilibrium), a step whose predicted decrease was below the
             // round-off of Phi. There |g| / F is round-off over round-off, and a round-off gradient moves
@@ -456,6 +559,24 @@ pub(crate) fn minimise(
         }
     }
     Ok(out)
+}
+
+/// Sets the state-dependent terms' automatic stiffness at the solve's first iterate `x`, against the
+/// gradient of the rest of `Phi`: inertia `c (x - y)` and the external load `-f_ext` here, the
+/// potential's other terms added by the potential.
+fn init_stiffness(
+    model: &mut Model,
+    x: &[Vector3<f64>],
+    problem: &Problem,
+) -> Result<(), EvalError> {
+    let mut extra = vec![0.0; 3 * x.len()];
+    for (i, (xi, yi)) in x.iter().zip(problem.y).enumerate() {
+        for k in 0..3 {
+            extra[3 * i + k] = problem.c[i] * (xi[k] - yi[k]) - problem.f_ext[3 * i + k];
+        }
+    }
+    let free = model.pins().free_dofs().to_vec();
+    model.potential_mut().init_stiffness(x, &extra, &free)
 }
 
 /// The free-DOF gradient of `Phi` into `g` (and the inertial weights `c` into `d`), and the force balance

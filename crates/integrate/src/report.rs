@@ -61,6 +61,15 @@ pub struct StepReport {
     /// Numeric Cholesky factorisations, failed ones (that triggered regularisation) included: one per
     /// Newton iteration with [`crate::SolverKind::Cholesky`], fewer when the factor is reused, 0 with CG.
     pub factorizations: usize,
+    /// Line searches whose start a state-dependent term (contact) cut below the full Newton step, so
+    /// that no iterate passes through an obstacle.
+    pub bounded_steps: usize,
+    /// The smallest such cut: the fraction of the Newton step the line search started from (`None`
+    /// when no line search was cut).
+    pub smallest_bound: Option<f64>,
+    /// The state-dependent terms' element set over the step (active collisions, the smallest distance,
+    /// the barrier stiffness); `None` for a model without such terms.
+    pub active_set: Option<drape_forces::ActiveSetStats>,
     /// Where the time went.
     pub timings: Timings,
 }

@@ -1,10 +1,10 @@
 //! Static equilibrium: Newton with load stepping.
 
-use drape_forces::Projection;
+use drape_forces::{Projection, StepStart};
 use nalgebra::Vector3;
 
 use crate::error::IntegrateError;
-use crate::model::Model;
+use crate::model::{Model, eval_error};
 use crate::newton::{Buffers, NewtonParams, Outcome, Problem, bounding_diagonal, minimise};
 use crate::report::Timings;
 use crate::state::State;
@@ -112,6 +112,12 @@ pub struct StaticReport {
     pub factorizations: usize,
     /// CG iterations over all iterations ([`crate::StepReport::linear_iterations`]).
     pub linear_iterations: usize,
+    /// Line searches a state-dependent term's step bound cut, and the smallest cut
+    /// ([`crate::StepReport::bounded_steps`]).
+    pub bounded_steps: usize,
+    pub smallest_bound: Option<f64>,
+    /// The state-dependent terms' element set at the end ([`crate::StepReport::active_set`]).
+    pub active_set: Option<drape_forces::ActiveSetStats>,
     /// Where the time went.
     pub timings: Timings,
 }
@@ -190,6 +196,13 @@ pub fn solve_static_with_load_scale(
             allowed: "0 < min_increment <= 1",
         });
     }
+    let state_dependent = model.potential().has_state_dependent();
+    if params.linear && state_dependent {
+        return Err(IntegrateError::Unsupported {
+            what: "a linear static analysis with contact (an [[obstacle]] or another state-dependent term)",
+            fix: "contact is nonlinear (its barrier's elements appear and vanish with the state), so one solve                   with the tangent at rest cannot take it; drop `linear = true` for the nonlinear static solve",
+        });
+    }
     if params.linear {
         let f: Vec<f64> = f_unit.iter().map(|u| load_scale * u).collect();
         let problem = Problem {
@@ -199,6 +212,7 @@ pub fn solve_static_with_load_scale(
             step_scale,
             linear: true,
             final_residual: false,
+            init_stiffness: false,
         };
         return linear_static(model, state, &params.newton, &problem, x, v);
     }
@@ -224,8 +238,25 @@ pub fn solve_static_with_load_scale(
             step_scale,
             linear: false,
             final_residual: true,
+            init_stiffness: true,
         };
         let mut trial = x.clone();
+        if state_dependent {
+            // each increment starts at the last accepted (admissible) state; a static solve has no time,
+            // so a term's geometry stays at its pose at the state's time
+            let start = StepStart {
+                x: &x,
+                t: state.t,
+                h: None,
+                z: &x,
+                z_times: &[(1.0, state.t)],
+                tau: 1.0,
+            };
+            model
+                .potential_mut()
+                .begin_step(&start)
+                .map_err(|e| eval_error(e, None))?;
+        }
         let mut attempt = minimise(
             model,
             &mut trial,
@@ -278,6 +309,7 @@ pub fn solve_static_with_load_scale(
             taken
         };
     }
+    report.active_set = model.potential().active_stats();
     let next = State { x, v, t: state.t };
     next.check_finite(None)?;
     *state = next;
@@ -300,6 +332,11 @@ fn increment_failed(
             report.line_search_backtracks += o.backtracks;
             report.factorizations += o.factorizations;
             report.linear_iterations += o.linear_iterations;
+            report.bounded_steps += o.bounded;
+            if o.bounded > 0 {
+                report.smallest_bound =
+                    Some(report.smallest_bound.unwrap_or(1.0).min(o.smallest_bound));
+            }
             report.timings += o.timings;
             !o.converged && (o.residual.is_nan() || o.residual > StaticParams::near_answer(newton))
         }
