@@ -10,6 +10,7 @@
 //! | [`mesh`] | drape-mesh | validated triangle meshes, topology (edges, hinges, one-ring CSR), generators, OBJ/VTU/PVD |
 //! | [`energy`] | drape-energy | energy terms written once, generic over the scalar; rest data; masses |
 //! | [`forces`] | drape-forces | AD, reduced AD, hand-derived and one-ring FD derivatives; sparse Hessian; checks |
+//! | [`contact`] | drape-contact | obstacles (plane, sphere, triangle mesh) as IPC barrier energies, continuous collision detection, lagged friction |
 //! | [`springs`] | drape-springs | the classic mass-spring cloth, an independent baseline |
 //! | [`integrate`] | drape-integrate | explicit and implicit integrators, static equilibrium, pins, fields, sparse Cholesky |
 //! | [`scene`] | drape-scene | TOML scene files, validated, built into a model that holds only what they declare |
@@ -49,6 +50,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub use drape_contact as contact;
 pub use drape_energy as energy;
 pub use drape_forces as forces;
 pub use drape_integrate as integrate;
@@ -76,6 +78,7 @@ pub use num_dual;
 /// [`re`]: crate::energy::scalar::re
 /// [`PerElement`]: crate::energy::PerElement
 pub mod prelude {
+    pub use drape_contact::{ContactParams, Obstacle, Stiffness, contact_terms};
     pub use drape_energy::scalar::{constant, re};
     pub use drape_energy::{
         BaraffWitkinMembrane, DsMembrane, ElementEnergy, ElementKernel, EnergyError, Gravity,
