@@ -212,6 +212,7 @@ fn read_obj(
         return Err(doc.error_at(
             Some(offset),
             SceneErrorKind::MeshFile {
+                key: "mesh.obj".into(),
                 path: path.to_path_buf(),
                 message: e.to_string(),
             },

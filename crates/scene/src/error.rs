@@ -160,8 +160,13 @@ pub enum SceneErrorKind {
     },
 
     /// The OBJ file named by the scene does not exist or cannot be opened.
-    #[error("cannot open the mesh file {} named by `mesh.obj`: {message} (a relative path is taken from the scene file's folder, or from the base folder a scene given as text was read with)", path.display())]
-    MeshFile { path: PathBuf, message: String },
+    #[error("cannot open the mesh file {} named by `{key}`: {message} (a relative path is taken from the scene file's folder, or from the base folder a scene given as text was read with)", path.display())]
+    MeshFile {
+        /// The key that names it (`mesh.obj`, `obstacle[0].obj`).
+        key: String,
+        path: PathBuf,
+        message: String,
+    },
 
     /// The OBJ file is malformed or describes an invalid mesh (drape-mesh's error, with its file and line).
     #[error("{0}")]
@@ -178,6 +183,11 @@ pub enum SceneErrorKind {
     /// A combination the chosen pipeline cannot represent.
     #[error("`{key}` is not supported here: {why}")]
     Unsupported { key: String, why: String },
+
+    /// The initial state already touches or passes through an obstacle (drape-contact's refusal, naming
+    /// the obstacle, the cloth's primitive and its distance).
+    #[error("`{key}`: {message}")]
+    Contact { key: String, message: String },
 
     /// The model (pins, fields, drag, potential) could not be assembled.
     #[error("cannot build the model: {message}")]

@@ -42,6 +42,7 @@
 mod build;
 mod doc;
 mod error;
+mod obstacle;
 pub mod predicate;
 pub mod spec;
 
@@ -56,6 +57,7 @@ use drape_mesh::{Grid, TriMesh};
 use nalgebra::Vector3;
 
 pub use error::{SceneError, SceneErrorKind};
+pub use obstacle::{ContactSpec, ObstacleKind, ObstacleSpec, StiffnessSpec};
 pub use predicate::{Predicate, PredicateError};
 pub use spec::{
     EnergySpec, ForcesMethod, InitialPositions, LinearSolverSpec, MassSpec, MeshSource, NewtonSpec,
@@ -107,6 +109,7 @@ pub struct Scene {
     mesh: TriMesh,
     model: Model,
     terms: Vec<Term>,
+    obstacles: Vec<drape_contact::Obstacle>,
     initial: State,
 }
 
@@ -184,6 +187,30 @@ impl Scene {
             .map(|t| t.energy(spec.forces, mesh.positions()))
             .collect::<Result<_, _>>()
             .map_err(|e| model_error(e.to_string()))?;
+        // contact: the barrier (and lagged friction) against the scene's obstacles
+        let obstacles = obstacle::build_obstacles(&doc, &spec)?;
+        let mut energies = energies;
+        if let Some(params) = spec.contact.filter(|_| !obstacles.is_empty()) {
+            let (barrier, friction) = drape_contact::contact_terms(
+                &mesh,
+                &masses,
+                obstacles.clone(),
+                obstacle::contact_params(&params),
+            )
+            .map_err(|e| {
+                doc.error_at(
+                    doc.offset_of(&["contact"]),
+                    SceneErrorKind::Term {
+                        key: "contact".into(),
+                        message: e.to_string(),
+                    },
+                )
+            })?;
+            energies.push(Box::new(barrier));
+            if let Some(f) = friction {
+                energies.push(Box::new(f));
+            }
+        }
         let potential =
             Potential::new(num_nodes, energies).map_err(|e| model_error(e.to_string()))?;
         let mut model = Model::new(masses, potential).map_err(|e| model_error(e.to_string()))?;
@@ -278,6 +305,9 @@ impl Scene {
                 },
             ));
         }
+        if let Some(params) = spec.contact.filter(|_| !obstacles.is_empty()) {
+            obstacle::check_start(&doc, &mesh, &initial.x[..num_vertices], &obstacles, &params)?;
+        }
         model = model
             .with_pins(pins)
             .map_err(|e| model_error(e.to_string()))?;
@@ -288,8 +318,15 @@ impl Scene {
             mesh,
             model,
             terms,
+            obstacles,
             initial,
         })
+    }
+
+    /// The obstacles of `[[obstacle]]`, as built (their shapes at `t = 0`, friction and motion); empty
+    /// for a scene without contact.
+    pub fn obstacles(&self) -> &[drape_contact::Obstacle] {
+        &self.obstacles
     }
 
     /// The validated specification the scene was built from.
@@ -340,24 +377,33 @@ impl Scene {
     }
 
     /// Every elastic term of the model, wrapped for the derivative check (plain AD vs one-ring FD, and
-    /// reduced AD and hand-derived forms where the term has them).
+    /// reduced AD and hand-derived forms where the term has them), and the contact barrier of a scene
+    /// with obstacles (AD against finite differences with steps scaled to each pair's gap).
     ///
     /// # Errors
     /// [`SceneErrorKind::Model`] if a check adapter cannot be built (cannot happen for a built scene).
     pub fn checkable_terms(&self) -> Result<Vec<Box<dyn CheckableTerm>>, SceneError> {
-        self.terms
+        let model_error = |message: String| {
+            SceneError::new(self.name.clone(), None, SceneErrorKind::Model { message })
+        };
+        let mut terms: Vec<Box<dyn CheckableTerm>> = self
+            .terms
             .iter()
             .map(|t| t.checkable(self.mesh.positions()))
             .collect::<Result<_, _>>()
-            .map_err(|e| {
-                SceneError::new(
-                    self.name.clone(),
-                    None,
-                    SceneErrorKind::Model {
-                        message: e.to_string(),
-                    },
-                )
-            })
+            .map_err(|e| model_error(e.to_string()))?;
+        // the contact barrier, checked with steps scaled to each pair's gap (drape-contact's check)
+        if let Some(params) = self.spec.contact.filter(|_| !self.obstacles.is_empty()) {
+            let check = drape_contact::ContactCheck::new(
+                &self.mesh,
+                self.model.masses(),
+                self.obstacles.clone(),
+                obstacle::contact_params(&params),
+            )
+            .map_err(|e| model_error(e.to_string()))?;
+            terms.push(Box::new(check));
+        }
+        Ok(terms)
     }
 
     /// Sizes, terms and masses of the built scene.

@@ -15,6 +15,7 @@ use toml::de::DeTable;
 
 use crate::doc::{Doc, Table, Value};
 use crate::error::{SceneError, SceneErrorKind};
+use crate::obstacle::{self, ContactSpec, ObstacleSpec};
 use crate::predicate::Predicate;
 
 /// Where the mesh comes from.
@@ -158,7 +159,7 @@ pub struct SelectionSpec {
     pub span: Range<usize>,
 }
 
-/// A pin's prescribed motion.
+/// A pin's or an obstacle's prescribed rigid motion (drape-mesh's [`Motion`](drape_mesh::Motion)).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum MotionSpec {
     #[default]
@@ -412,6 +413,10 @@ pub struct SceneSpec {
     pub initial_positions: InitialPositions,
     pub solve: SolveSpec,
     pub output: OutputSpec,
+    /// `[[obstacle]]`: planes, spheres and fixed surfaces the cloth cannot pass.
+    pub obstacles: Vec<ObstacleSpec>,
+    /// `[contact]`: the barrier's parameters; `Some` exactly when the scene has an obstacle.
+    pub contact: Option<ContactSpec>,
 }
 
 /// The largest number of cells a generated mesh may have (a typo must not allocate gigabytes).
@@ -431,6 +436,8 @@ const TOP: &[&str] = &[
     "initial",
     "solve",
     "output",
+    "obstacle",
+    "contact",
     "reference",
     "variant",
 ];
@@ -582,6 +589,9 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
             },
         ));
     }
+    let obstacles = obstacle::parse_obstacles(&top, base_dir)?;
+    let contact = obstacle::parse_contact(&top, &obstacles)?;
+    obstacle::check_with_solve(&top, &obstacles, &solve, forces)?;
     let output = match top.get("output") {
         None => OutputSpec::default(),
         Some(v) => parse_output(&v.table()?)?,
@@ -603,6 +613,8 @@ pub(crate) fn parse(doc: &Doc<'_>, base_dir: &std::path::Path) -> Result<SceneSp
         initial_positions,
         solve,
         output,
+        obstacles,
+        contact,
     })
 }
 
@@ -643,7 +655,7 @@ fn check_study_keys(top: &Table<'_, '_>) -> Result<(), SceneError> {
 }
 
 /// `[[name]]` entries (an array of tables).
-fn array_of_tables<'d, 'a>(v: &Value<'d, 'a>) -> Result<Vec<Table<'d, 'a>>, SceneError> {
+pub(crate) fn array_of_tables<'d, 'a>(v: &Value<'d, 'a>) -> Result<Vec<Table<'d, 'a>>, SceneError> {
     let items = v
         .array()
         .map_err(|_| v.wrong_type("an array of tables (write each entry as [[...]])"))?;
@@ -654,7 +666,11 @@ fn array_of_tables<'d, 'a>(v: &Value<'d, 'a>) -> Result<Vec<Table<'d, 'a>>, Scen
 // Ranges
 // ---------------------------------------------------------------------------------------------------
 
-fn positive(t: &Table<'_, '_>, key: &str, unit: &str) -> Result<Option<f64>, SceneError> {
+pub(crate) fn positive(
+    t: &Table<'_, '_>,
+    key: &str,
+    unit: &str,
+) -> Result<Option<f64>, SceneError> {
     check(
         t,
         key,
@@ -663,7 +679,11 @@ fn positive(t: &Table<'_, '_>, key: &str, unit: &str) -> Result<Option<f64>, Sce
     )
 }
 
-fn non_negative(t: &Table<'_, '_>, key: &str, unit: &str) -> Result<Option<f64>, SceneError> {
+pub(crate) fn non_negative(
+    t: &Table<'_, '_>,
+    key: &str,
+    unit: &str,
+) -> Result<Option<f64>, SceneError> {
     check(
         t,
         key,
@@ -672,7 +692,7 @@ fn non_negative(t: &Table<'_, '_>, key: &str, unit: &str) -> Result<Option<f64>,
     )
 }
 
-fn check(
+pub(crate) fn check(
     t: &Table<'_, '_>,
     key: &str,
     ok: impl Fn(f64) -> bool,
@@ -687,11 +707,16 @@ fn check(
     }
 }
 
-fn req_positive(t: &Table<'_, '_>, key: &str, unit: &str, hint: &str) -> Result<f64, SceneError> {
+pub(crate) fn req_positive(
+    t: &Table<'_, '_>,
+    key: &str,
+    unit: &str,
+    hint: &str,
+) -> Result<f64, SceneError> {
     positive(t, key, unit)?.ok_or_else(|| t.missing(key, hint))
 }
 
-fn count(
+pub(crate) fn count(
     t: &Table<'_, '_>,
     key: &str,
     min: usize,
@@ -1350,6 +1375,43 @@ fn parse_components(t: &Table<'_, '_>) -> Result<Components, SceneError> {
     Ok(Components::new(held[0], held[1], held[2]).expect("non-empty"))
 }
 
+/// The prescribed motion of a `[[pin]]` or an `[[obstacle]]`: `velocity = [..]` (m/s) or `rotate = { axis,
+/// centre, angular_velocity }`, at most one; `what` names the entry in the conflict's hint (`"a pin"`).
+pub(crate) fn parse_motion(t: &Table<'_, '_>, what: &str) -> Result<MotionSpec, SceneError> {
+    Ok(
+        match t.one_of(
+            &["velocity", "rotate"],
+            &format!("{what} moves one way: translate or rotate"),
+        )? {
+            None => MotionSpec::Fixed,
+            Some("velocity") => MotionSpec::Translate(t.get("velocity").expect("present").vec3()?),
+            Some(_) => {
+                let r = t.get("rotate").expect("present").table()?;
+                r.check_keys(&["axis", "centre", "angular_velocity"])?;
+                let axis_v = r.req("axis", "the rotation axis direction, e.g. [0, 0, 1]")?;
+                let axis = axis_v.vec3()?;
+                if axis.norm() == 0.0 {
+                    return Err(axis_v
+                        .out_of_range(format!("{:?}", axis.as_slice()), "a non-zero direction"));
+                }
+                let centre = r
+                    .get("centre")
+                    .map(|c| c.vec3())
+                    .transpose()?
+                    .unwrap_or_else(Vector3::zeros);
+                let angular_velocity = r
+                    .req("angular_velocity", "rad/s, right-handed about the axis")?
+                    .f64()?;
+                MotionSpec::Rotate {
+                    axis,
+                    centre,
+                    angular_velocity,
+                }
+            }
+        },
+    )
+}
+
 fn parse_pin(t: &Table<'_, '_>) -> Result<PinSpec, SceneError> {
     t.check_keys(&[
         "where",
@@ -1364,37 +1426,7 @@ fn parse_pin(t: &Table<'_, '_>) -> Result<PinSpec, SceneError> {
     let release_at = non_negative(t, "release_at", "s")?;
     let selection = parse_selection(t)?;
     let components = parse_components(t)?;
-    let motion = match t.one_of(
-        &["velocity", "rotate"],
-        "a pin moves one way: translate or rotate",
-    )? {
-        None => MotionSpec::Fixed,
-        Some("velocity") => MotionSpec::Translate(t.get("velocity").expect("present").vec3()?),
-        Some(_) => {
-            let r = t.get("rotate").expect("present").table()?;
-            r.check_keys(&["axis", "centre", "angular_velocity"])?;
-            let axis_v = r.req("axis", "the rotation axis direction, e.g. [0, 0, 1]")?;
-            let axis = axis_v.vec3()?;
-            if axis.norm() == 0.0 {
-                return Err(
-                    axis_v.out_of_range(format!("{:?}", axis.as_slice()), "a non-zero direction")
-                );
-            }
-            let centre = r
-                .get("centre")
-                .map(|c| c.vec3())
-                .transpose()?
-                .unwrap_or_else(Vector3::zeros);
-            let angular_velocity = r
-                .req("angular_velocity", "rad/s, right-handed about the axis")?
-                .f64()?;
-            MotionSpec::Rotate {
-                axis,
-                centre,
-                angular_velocity,
-            }
-        }
-    };
+    let motion = parse_motion(t, "a pin")?;
     Ok(PinSpec {
         selection,
         components,

@@ -7,7 +7,7 @@
 //! names that file; an accepted scene has finite positive masses and a finite initial state.
 //!
 //! Inputs: (a) arbitrary bytes (as text, lossily), (b) structured mutations (drape-mesh's
-//! `tests/fuzz/mutate.rs`, included by path) of the valid scenes in `docs/scenes/`, of four scenes that use nearly every key ([`RICH`]), and of scenes that
+//! `tests/fuzz/mutate.rs`, included by path) of the valid scenes in `docs/scenes/`, of five scenes that use nearly every key ([`RICH`]), and of scenes that
 //! read an OBJ file, whose OBJ is mutated too. Cases (1000, 2000, 2000) are counted so that the file
 //! runs in about a second in the test profile; `PROPTEST_CASES=N` runs longer (docs/robustness.md).
 
@@ -67,7 +67,9 @@ steps = 2
 
 /// Scenes that use, between them, nearly every key of docs/scene-format.md (the docs/scenes examples
 /// use few of them): explicit constants, `rest = "uv"`, moving and released pins, clamps, every wind,
-/// random and file initial positions, Newton options, output, `[reference]` and `[[variant]]`.
+/// random and file initial positions, Newton options, output, `[reference]` and `[[variant]]`, every
+/// obstacle kind with friction and motion, and `[contact]` (its mesh obstacle reads `m.obj`, placed
+/// clear of the cloth).
 const RICH: &[&str] = &[
     r#"description = "rich grid"
 forces = "ad"
@@ -184,6 +186,50 @@ positions = "m.obj"
 kind = "baraff-witkin"
 dt = 0.01
 steps = 1
+"#,
+    r#"description = "obstacles"
+[mesh]
+grid = { size = [1.0, 1.0], cells = [4, 4], diagonal = "ij", plane = "xy" }
+[mass]
+density = 0.1
+[[energy]]
+kind = "stvk"
+young = 500.0
+poisson = 0.3
+thickness = 0.001
+[[pin]]
+corners = ["x0y1", "x1y1"]
+[load]
+gravity = [0.0, 0.0, -9.81]
+[[obstacle]]
+kind = "plane"
+point = [0.0, 0.0, -0.5]
+normal = [0.0, 0.0, 1.0]
+friction = 0.3
+[[obstacle]]
+kind = "sphere"
+centre = [0.5, 0.5, -1.0]
+radius = 0.25
+velocity = [0.0, 0.0, 0.1]
+[[obstacle]]
+kind = "mesh"
+obj = "m.obj"
+translate = [-0.5, -0.5, -0.2]
+scale = 2.0
+rotate = { axis = [0.0, 0.0, 1.0], centre = [0.5, 0.5, 0.0], angular_velocity = 1.0 }
+[contact]
+distance = 1e-3
+thickness = 1e-4
+stiffness = "auto"
+friction_velocity = 1e-3
+friction_iterations = 2
+[solve]
+kind = "backward-euler"
+dt = 0.01
+steps = 2
+[[variant]]
+name = "stiff contact"
+contact = { distance = 1e-3, stiffness = 1e6 }
 "#,
 ];
 
@@ -345,8 +391,12 @@ proptest! {
     ) {
         let s = seeds();
         let obj = mutated(&s.obj[which % s.obj.len()], &obj_ms);
-        // The OBJ as the mesh, or as both the mesh and the initial positions.
-        let scene = if which % 3 == 0 { RICH[3] } else { OBJ_SCENE };
+        // The OBJ as the mesh, as both the mesh and the initial positions, or as an obstacle.
+        let scene = match which % 6 {
+            0 | 3 => RICH[3],
+            5 => RICH[4],
+            _ => OBJ_SCENE,
+        };
         let text = match toml_ms {
             None => scene.to_string(),
             Some(ms) => String::from_utf8_lossy(&mutated(scene.as_bytes(), &ms)).into_owned(),
