@@ -173,6 +173,23 @@ pub fn point_plane(
     min_distance: f64,
     t_max: f64,
 ) -> Option<f64> {
+    point_plane_closing(p0, p1, q0, q1, n0, n1, min_distance, t_max, CONSERVATIVE_RESCALING)
+}
+
+/// [`point_plane`] with the share `eta` of the gap a step may close in place of
+/// [`CONSERVATIVE_RESCALING`] (`eta` close to 1: whether the path stays admissible at all).
+#[allow(clippy::too_many_arguments)]
+pub fn point_plane_closing(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    q0: &Vector3<f64>,
+    q1: &Vector3<f64>,
+    n0: &Vector3<f64>,
+    n1: &Vector3<f64>,
+    min_distance: f64,
+    t_max: f64,
+    eta: f64,
+) -> Option<f64> {
     let xi = min_distance.max(0.0);
     let (l0, l1) = (n0.norm(), n1.norm());
     if !(l0 > 0.0 && l0.is_finite() && l1 > 0.0 && l1.is_finite()) {
@@ -188,7 +205,6 @@ pub fn point_plane(
     if !(t_max > 0.0) {
         return None;
     }
-    let eta = CONSERVATIVE_RESCALING;
     let dn = n1 - n0;
     if dn == Vector3::zeros() {
         let slope = n0.dot(&dr);
@@ -240,6 +256,22 @@ pub fn point_sphere(
     min_distance: f64,
     t_max: f64,
 ) -> Option<f64> {
+    point_sphere_closing(p0, p1, c0, c1, radius, min_distance, t_max, CONSERVATIVE_RESCALING)
+}
+
+/// [`point_sphere`] with the share `eta` of the gap a step may close in place of
+/// [`CONSERVATIVE_RESCALING`].
+#[allow(clippy::too_many_arguments)]
+pub fn point_sphere_closing(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    c0: &Vector3<f64>,
+    c1: &Vector3<f64>,
+    radius: f64,
+    min_distance: f64,
+    t_max: f64,
+    eta: f64,
+) -> Option<f64> {
     let xi = min_distance.max(0.0);
     let r0 = p0 - c0;
     let dr = (p1 - c1) - r0;
@@ -248,7 +280,6 @@ pub fn point_sphere(
     if !(g0 > 0.0) {
         return Some(0.0);
     }
-    let eta = CONSERVATIVE_RESCALING;
     let s = radius + xi + (1.0 - eta) * g0;
     let (a, b, c) = (dr.norm_squared(), r0.dot(&dr), eta * g0 * (len0 + s));
     if !(b < 0.0) {

@@ -241,6 +241,7 @@ pub struct FrictionTerm {
     cloth: Arc<Cloth>,
     lag: Arc<RwLock<Lag>>,
     eps_v: f64,
+    projection: Projection,
 }
 
 impl std::fmt::Debug for FrictionTerm {
@@ -263,8 +264,18 @@ struct Local {
 }
 
 impl FrictionTerm {
-    pub(crate) fn new(cloth: Arc<Cloth>, lag: Arc<RwLock<Lag>>, eps_v: f64) -> FrictionTerm {
-        FrictionTerm { cloth, lag, eps_v }
+    pub(crate) fn new(
+        cloth: Arc<Cloth>,
+        lag: Arc<RwLock<Lag>>,
+        eps_v: f64,
+        projection: Projection,
+    ) -> FrictionTerm {
+        FrictionTerm {
+            cloth,
+            lag,
+            eps_v,
+            projection,
+        }
     }
 
     /// The lagged contacts of the current step.
@@ -436,9 +447,11 @@ impl Energy for FrictionTerm {
         projection: Projection,
     ) -> Result<TermStats, EvalError> {
         self.check(x)?;
-        let projection = match projection {
-            Projection::Abs | Projection::OutOfPlane => Projection::Abs,
-            _ => Projection::Clamp,
+        // the contact model's own projection, whatever Newton asks of the elastic terms
+        let _ = projection;
+        let projection = match self.projection {
+            Projection::OutOfPlane => Projection::Abs,
+            p => p,
         };
         let lag = self.lag.read().expect("friction lag");
         let locals: Vec<Local> = lag

@@ -225,7 +225,7 @@ impl Obstacle {
 }
 
 /// An obstacle's geometry at one time.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Placed {
     Plane {
         point: Vector3<f64>,

@@ -48,6 +48,12 @@ pub struct ContactParams {
     pub friction_velocity: f64,
     /// Lagged friction solves per step (>= 1; IPC and C-IPC use 1).
     pub friction_iterations: usize,
+    /// How each collision's (and lagged contact's) Hessian is made positive semi-definite: a property
+    /// of the contact model, whatever Newton does with the elastic terms. [`Projection::Clamp`] by
+    /// default, as IPC projects every barrier Hessian (measured on a cloth dropped on a sphere, 32^2
+    /// cells: 19.1 Newton iterations a step clamped, 25.6 raw, with 3 and 11 unconverged steps of 60);
+    /// [`Projection::None`] gives the exact Hessian, for comparisons.
+    pub projection: Projection,
 }
 
 impl ContactParams {
@@ -62,6 +68,7 @@ impl ContactParams {
             stiffness: Stiffness::Auto,
             friction_velocity: 1e-3,
             friction_iterations: 1,
+            projection: Projection::Clamp,
         }
     }
 
@@ -155,8 +162,9 @@ impl Candidates {
 ///
 /// Derivatives are automatic differentiation of one generic per-collision energy
 /// ([`crate::collision::unit_energy`]); each collision's Hessian is projected to positive
-/// semi-definite (clamped, or mirrored when Newton asks for `abs`), as IPC projects every barrier
-/// Hessian: its indefinite part is the barrier's slope times the distance's curvature.
+/// semi-definite as [`ContactParams::projection`] says (clamped by default, as IPC projects every
+/// barrier Hessian: its indefinite part is the barrier's slope times the distance's curvature),
+/// whatever projection the caller asks of the elastic terms; `element_derivatives` is always exact.
 pub struct ContactBarrier {
     cloth: Arc<Cloth>,
     obstacles: Arc<[Obstacle]>,
@@ -226,7 +234,14 @@ pub fn contact_terms(
     let friction = obstacles
         .iter()
         .any(|o| o.friction > 0.0)
-        .then(|| FrictionTerm::new(cloth.clone(), lag.clone(), params.friction_velocity));
+        .then(|| {
+            FrictionTerm::new(
+                cloth.clone(),
+                lag.clone(),
+                params.friction_velocity,
+                params.projection,
+            )
+        });
     let mut barrier = ContactBarrier {
         cloth,
         obstacles,
@@ -389,6 +404,93 @@ impl ContactBarrier {
             .fold(0.0, f64::max))
     }
 
+    /// The CCD step bound of the mesh obstacles' pairs along `x + t dx` (the geometry `moving` or not);
+    /// the candidates found for the path are kept for the evaluations on it.
+    fn mesh_step_bound(&self, x: &[Vector3<f64>], dx: &[Vector3<f64>], moving: bool) -> f64 {
+        let cloth = &self.cloth;
+        let n = cloth.num_vertices;
+        let xi = self.params.barrier.thickness;
+        let (s0, s1) = (self.s, if moving { 1.0 } else { self.s });
+        let end: Vec<Vector3<f64>> = (0..n).map(|v| x[v] + dx[v]).collect();
+        // candidates over the path: each vertex's swept box, plus a margin
+        let margin = self.params.barrier.dhat;
+        let coverage: Vec<Aabb> = (0..n)
+            .map(|v| Aabb::point(&x[v]).union(&Aabb::point(&end[v])).inflated(margin))
+            .collect();
+        let cand = self.build_candidates(coverage);
+        let at = |k: u32, v: u32, s: f64| -> Vector3<f64> {
+            match (&self.place[k as usize].start, &self.place[k as usize].end) {
+                (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
+                    let (a, b) = (a[v as usize], b[v as usize]);
+                    a + (b - a) * s
+                }
+                _ => unreachable!("mesh candidates name mesh obstacles"),
+            }
+        };
+        let mesh_of = |k: u32| match &self.obstacles[k as usize].shape {
+            Shape::Mesh(m) => m,
+            _ => unreachable!("mesh candidates name mesh obstacles"),
+        };
+        let t_vf = cand
+            .vf
+            .par_iter()
+            .with_min_len(256)
+            .map(|&[v, k, f]| {
+                let tri = mesh_of(k).triangles()[f as usize];
+                let a: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s0));
+                let b: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s1));
+                ccd::point_triangle(
+                    &x[v as usize],
+                    [&a[0], &a[1], &a[2]],
+                    &end[v as usize],
+                    [&b[0], &b[1], &b[2]],
+                    xi,
+                    1.0,
+                )
+                .unwrap_or(1.0)
+            })
+            .reduce(|| 1.0, f64::min);
+        let t_ee = cand
+            .ee
+            .par_iter()
+            .with_min_len(256)
+            .map(|&[e, k, oe]| {
+                let ce = cloth.edges[e as usize];
+                let oev = mesh_of(k).edges()[oe as usize];
+                let (b0a, b0b) = (at(k, oev[0], s0), at(k, oev[1], s0));
+                let (b1a, b1b) = (at(k, oev[0], s1), at(k, oev[1], s1));
+                ccd::edge_edge(
+                    [&x[ce[0] as usize], &x[ce[1] as usize]],
+                    [&b0a, &b0b],
+                    [&end[ce[0] as usize], &end[ce[1] as usize]],
+                    [&b1a, &b1b],
+                    xi,
+                    1.0,
+                )
+                .unwrap_or(1.0)
+            })
+            .reduce(|| 1.0, f64::min);
+        let t_fv = cand
+            .fv
+            .par_iter()
+            .with_min_len(256)
+            .map(|&[f, k, ov]| {
+                let tri = cloth.faces[f as usize];
+                ccd::point_triangle(
+                    &at(k, ov, s0),
+                    [&x[tri[0] as usize], &x[tri[1] as usize], &x[tri[2] as usize]],
+                    &at(k, ov, s1),
+                    [&end[tri[0] as usize], &end[tri[1] as usize], &end[tri[2] as usize]],
+                    xi,
+                    1.0,
+                )
+                .unwrap_or(1.0)
+            })
+            .reduce(|| 1.0, f64::min);
+        *self.cache.lock().expect("contact cache") = cand;
+        t_vf.min(t_ee).min(t_fv)
+    }
+
     /// Places every obstacle for a step from `t0` to `t1` (`s = 1` at once when nothing moves), with a
     /// mesh obstacle's BVHs over its motion in the step. A fixed obstacle keeps its placement, BVHs and
     /// candidates from step to step.
@@ -438,7 +540,9 @@ impl ContactBarrier {
         }
         self.t_start = t0;
         self.t_end = t1;
-        let moving = t1 != t0 && self.obstacles.iter().any(|o| o.moves());
+        // the geometry moves when a placement changes over the step (a sphere turning about its own
+        // centre does not: its motion matters to friction only)
+        let moving = t1 != t0 && self.place.iter().any(|p| p.start != p.end);
         self.s = if moving { 0.0 } else { 1.0 };
         self.s_trial = self.s;
     }
@@ -1153,10 +1257,11 @@ impl Energy for ContactBarrier {
     ) -> Result<TermStats, EvalError> {
         let cols = self.collisions(x, self.s_trial)?;
         let locals = self.locals(&cols, x, 2);
-        // IPC projects every collision's Hessian; `abs` when Newton mirrors, else clamped
-        let projection = match projection {
-            Projection::Abs | Projection::OutOfPlane => Projection::Abs,
-            _ => Projection::Clamp,
+        // the contact model's own projection, whatever Newton asks of the elastic terms
+        let _ = projection;
+        let projection = match self.params.projection {
+            Projection::OutOfPlane => Projection::Abs,
+            p => p,
         };
         let mut stats = TermStats::default();
         for (c, l) in cols.iter().zip(&locals) {
@@ -1367,13 +1472,15 @@ impl StateDependent for ContactBarrier {
         x_n: &[Vector3<f64>],
         guess: &mut [Vector3<f64>],
         free: &[bool],
-    ) -> Result<(), EvalError> {
+    ) -> Result<bool, EvalError> {
         // Each free vertex on its way from x_n to its guess, against each moving plane or sphere: met
-        // where the pair has closed 80% of its gap (8/9 of the conservative bound's time, which stops at
-        // 90%), then carried by the obstacle to the step's end. A mesh obstacle's vertices are left to
-        // Newton's homotopy.
+        // where the pair's gap first falls to half the activation distance, then carried by the obstacle
+        // to the step's end (a vertex already within reach rides from the start), so that it ends in
+        // contact. The path is then checked whole; a mesh obstacle's pairs are left to that check.
         let n = self.cloth.num_vertices;
         let xi = self.params.barrier.thickness;
+        let dhat = self.params.barrier.dhat;
+        let lerp = |a: &Vector3<f64>, b: &Vector3<f64>, t: f64| a + (b - a) * t;
         let carried: Vec<Option<Vector3<f64>>> = (0..n)
             .into_par_iter()
             .with_min_len(1024)
@@ -1384,50 +1491,36 @@ impl StateDependent for ContactBarrier {
                 let (p0, p1) = (x_n[v], guess[v]);
                 let mut best: Option<(f64, Vector3<f64>)> = None;
                 for (k, o) in self.obstacles.iter().enumerate() {
-                    if !o.moves() {
-                        continue;
-                    }
                     let pl = &self.place[k];
-                    // a vertex already within the barrier's reach rides from the start
-                    let reach = xi + self.params.barrier.dhat;
-                    let within = match (&o.shape, &pl.start) {
-                        (Shape::Plane { .. }, Placed::Plane { point, normal }) => {
-                            normal.dot(&(p0 - point)) < reach
-                        }
-                        (Shape::Sphere { radius, .. }, Placed::Sphere { centre }) => {
-                            (p0 - centre).norm() - radius < reach
-                        }
-                        _ => false,
-                    };
-                    let met = |t90: f64| {
-                        if within {
-                            0.0
-                        } else {
-                            t90 * (0.8 / ccd::CONSERVATIVE_RESCALING)
-                        }
-                    };
                     let hit = match (&o.shape, &pl.start, &pl.end) {
                         (Shape::Plane { .. }, Placed::Plane { point: q0, normal: n0 }, Placed::Plane { point: q1, normal: n1 }) => {
-                            let t90 = ccd::point_plane(&p0, &p1, q0, q1, n0, n1, xi, 1.0);
-                            t90.or(within.then_some(0.0)).map(|t90| {
-                                let tau = met(t90);
-                                let p = p0 + (p1 - p0) * tau;
-                                let q = q0 + (q1 - q0) * tau;
-                                let nt = (n0 + (n1 - n0) * tau).normalize();
-                                let gap = nt.dot(&(p - q));
+                            if q0 == q1 && n0 == n1 {
+                                continue;
+                            }
+                            let g0 = n0.dot(&(p0 - q0)) - xi;
+                            let tau = if g0 <= 0.5 * dhat {
+                                Some(0.0)
+                            } else {
+                                ccd::point_plane_closing(&p0, &p1, q0, q1, n0, n1, xi, 1.0, 1.0 - 0.5 * dhat / g0)
+                            };
+                            tau.map(|tau| {
+                                let p = lerp(&p0, &p1, tau);
+                                let gap = lerp(n0, n1, tau).normalize().dot(&(p - lerp(q0, q1, tau)));
                                 // the same distance from the plane where it ends, along its end normal
                                 (tau, p + n1 * (gap - n1.dot(&(p - q1))))
                             })
                         }
-                        (Shape::Sphere { .. }, Placed::Sphere { centre: c0 }, Placed::Sphere { centre: c1 }) => {
-                            let Shape::Sphere { radius, .. } = o.shape else { unreachable!() };
-                            let t90 = ccd::point_sphere(&p0, &p1, c0, c1, radius, xi, 1.0);
-                            t90.or(within.then_some(0.0)).map(|t90| {
-                                let tau = met(t90);
-                                let p = p0 + (p1 - p0) * tau;
-                                let c = c0 + (c1 - c0) * tau;
-                                (tau, c1 + (p - c))
-                            })
+                        (Shape::Sphere { radius, .. }, Placed::Sphere { centre: c0 }, Placed::Sphere { centre: c1 }) => {
+                            if c0 == c1 {
+                                continue;
+                            }
+                            let g0 = (p0 - c0).norm() - radius - xi;
+                            let tau = if g0 <= 0.5 * dhat {
+                                Some(0.0)
+                            } else {
+                                ccd::point_sphere_closing(&p0, &p1, c0, c1, *radius, xi, 1.0, 1.0 - 0.5 * dhat / g0)
+                            };
+                            tau.map(|tau| (tau, c1 + (lerp(&p0, &p1, tau) - lerp(c0, c1, tau))))
                         }
                         _ => None,
                     };
@@ -1445,7 +1538,32 @@ impl StateDependent for ContactBarrier {
                 guess[v] = q;
             }
         }
-        Ok(())
+        // the whole path, the geometry moving: every vertex against planes and spheres keeps a gap
+        // above the thickness (a 0.1% margin), and the mesh obstacles' pairs admit the full step
+        let dx: Vec<Vector3<f64>> = (0..x_n.len()).map(|v| guess[v] - x_n[v]).collect();
+        for (k, o) in self.obstacles.iter().enumerate() {
+            let pl = &self.place[k];
+            let blocked = match (&o.shape, &pl.start, &pl.end) {
+                (Shape::Plane { .. }, Placed::Plane { point: q0, normal: n0 }, Placed::Plane { point: q1, normal: n1 }) => {
+                    (0..n).into_par_iter().with_min_len(1024).any(|v| {
+                        ccd::point_plane_closing(&x_n[v], &guess[v], q0, q1, n0, n1, xi, 1.0, 0.999).is_some()
+                    })
+                }
+                (Shape::Sphere { radius, .. }, Placed::Sphere { centre: c0 }, Placed::Sphere { centre: c1 }) => {
+                    (0..n).into_par_iter().with_min_len(1024).any(|v| {
+                        ccd::point_sphere_closing(&x_n[v], &guess[v], c0, c1, *radius, xi, 1.0, 0.999).is_some()
+                    })
+                }
+                _ => false,
+            };
+            if blocked {
+                return Ok(false);
+            }
+        }
+        if self.cloth.stencil_len == 3 && self.mesh_step_bound(x_n, &dx, true) < 1.0 {
+            return Ok(false);
+        }
+        Ok(true)
     }
 
     fn max_step(
@@ -1478,107 +1596,20 @@ impl StateDependent for ContactBarrier {
                 }
                 (Shape::Sphere { radius, .. }, Placed::Sphere { centre: ca }, Placed::Sphere { centre: cb }) => {
                     let (c0, c1) = (lerp(ca, cb, s0), lerp(ca, cb, s1));
-                    let r = (0..n)
+                    (0..n)
                         .into_par_iter()
                         .with_min_len(1024)
                         .map(|v| {
                             ccd::point_sphere(&x[v], &end[v], &c0, &c1, *radius, xi, 1.0).unwrap_or(1.0)
                         })
-                        .reduce(|| 1.0, f64::min);
-                    if std::env::var("DRAPE_DEBUG_NEWTON").is_ok() && r < 1.0 {
-                        let v = (0..n).min_by(|&a, &b| {
-                            let ta = ccd::point_sphere(&x[a], &end[a], &c0, &c1, *radius, xi, 1.0).unwrap_or(1.0);
-                            let tb = ccd::point_sphere(&x[b], &end[b], &c0, &c1, *radius, xi, 1.0).unwrap_or(1.0);
-                            ta.total_cmp(&tb)
-                        }).unwrap();
-                        let rr = x[v] - c0;
-                        let nrm = rr.normalize();
-                        eprintln!("   bound {r:.2e} by vertex {v}: gap {:.2e}, dx normal {:.2e}, tangential {:.2e}", rr.norm() - radius, dx[v].dot(&nrm), (dx[v] - nrm * dx[v].dot(&nrm)).norm());
-                    }
-                    r
+                        .reduce(|| 1.0, f64::min)
                 }
                 _ => 1.0,
             };
             t = t.min(tk);
         }
         if cloth.stencil_len == 3 {
-            // candidates over the path: each vertex's swept box, plus a margin
-            let margin = self.params.barrier.dhat;
-            let coverage: Vec<Aabb> = (0..n)
-                .map(|v| Aabb::point(&x[v]).union(&Aabb::point(&end[v])).inflated(margin))
-                .collect();
-            let cand = self.build_candidates(coverage);
-            let at = |k: u32, v: u32, s: f64| -> Vector3<f64> {
-                match (&self.place[k as usize].start, &self.place[k as usize].end) {
-                    (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
-                        let (a, b) = (a[v as usize], b[v as usize]);
-                        a + (b - a) * s
-                    }
-                    _ => unreachable!("mesh candidates name mesh obstacles"),
-                }
-            };
-            let mesh_of = |k: u32| match &self.obstacles[k as usize].shape {
-                Shape::Mesh(m) => m,
-                _ => unreachable!("mesh candidates name mesh obstacles"),
-            };
-            let t_vf = cand
-                .vf
-                .par_iter()
-                .with_min_len(256)
-                .map(|&[v, k, f]| {
-                    let tri = mesh_of(k).triangles()[f as usize];
-                    let a: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s0));
-                    let b: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s1));
-                    ccd::point_triangle(
-                        &x[v as usize],
-                        [&a[0], &a[1], &a[2]],
-                        &end[v as usize],
-                        [&b[0], &b[1], &b[2]],
-                        xi,
-                        1.0,
-                    )
-                    .unwrap_or(1.0)
-                })
-                .reduce(|| 1.0, f64::min);
-            let t_ee = cand
-                .ee
-                .par_iter()
-                .with_min_len(256)
-                .map(|&[e, k, oe]| {
-                    let ce = cloth.edges[e as usize];
-                    let oev = mesh_of(k).edges()[oe as usize];
-                    let (b0a, b0b) = (at(k, oev[0], s0), at(k, oev[1], s0));
-                    let (b1a, b1b) = (at(k, oev[0], s1), at(k, oev[1], s1));
-                    ccd::edge_edge(
-                        [&x[ce[0] as usize], &x[ce[1] as usize]],
-                        [&b0a, &b0b],
-                        [&end[ce[0] as usize], &end[ce[1] as usize]],
-                        [&b1a, &b1b],
-                        xi,
-                        1.0,
-                    )
-                    .unwrap_or(1.0)
-                })
-                .reduce(|| 1.0, f64::min);
-            let t_fv = cand
-                .fv
-                .par_iter()
-                .with_min_len(256)
-                .map(|&[f, k, ov]| {
-                    let tri = cloth.faces[f as usize];
-                    ccd::point_triangle(
-                        &at(k, ov, s0),
-                        [&x[tri[0] as usize], &x[tri[1] as usize], &x[tri[2] as usize]],
-                        &at(k, ov, s1),
-                        [&end[tri[0] as usize], &end[tri[1] as usize], &end[tri[2] as usize]],
-                        xi,
-                        1.0,
-                    )
-                    .unwrap_or(1.0)
-                })
-                .reduce(|| 1.0, f64::min);
-            t = t.min(t_vf).min(t_ee).min(t_fv);
-            *self.cache.lock().expect("contact cache") = cand;
+            t = t.min(self.mesh_step_bound(x, dx, moving));
         }
         Ok(t.clamp(0.0, 1.0))
     }

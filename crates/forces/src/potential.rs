@@ -323,7 +323,8 @@ impl Potential {
     }
 
     /// Every state-dependent term's carried initial guess in turn
-    /// ([`StateDependent::carry`](crate::StateDependent::carry)).
+    /// ([`StateDependent::carry`](crate::StateDependent::carry)); whether every term with motion left
+    /// admits the path to it.
     ///
     /// # Errors
     /// The first term's error.
@@ -332,13 +333,14 @@ impl Potential {
         x_n: &[Vector3<f64>],
         guess: &mut [Vector3<f64>],
         free: &[bool],
-    ) -> Result<(), EvalError> {
+    ) -> Result<bool, EvalError> {
+        let mut admitted = true;
         for s in self.terms.iter().filter_map(|t| t.state_dependent()) {
             if s.motion_remaining() > 0.0 {
-                s.carry(x_n, guess, free)?;
+                admitted &= s.carry(x_n, guess, free)?;
             }
         }
-        Ok(())
+        Ok(admitted)
     }
 
     /// Places every state-dependent term's geometry at the trial fraction `alpha` of the current step.

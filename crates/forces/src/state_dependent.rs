@@ -156,10 +156,11 @@ pub trait StateDependent: Send + Sync {
 
     /// Builds a step's initial guess for a term whose geometry moves: every free vertex (`free[v]`) that
     /// the geometry would sweep into on its way over the step (from `x_n`, the vertex moving toward its
-    /// entry in `guess`) is carried along by the geometry from where it would be met, in `guess`. The
-    /// caller keeps the result only when [`max_step`](Self::max_step) admits the whole path from `x_n` to
-    /// it with the geometry moving (then the motion is made at once); otherwise Newton makes the motion
-    /// by the homotopy. Default: nothing carried.
+    /// entry in `guess`) is carried along by the geometry from where it would be met, in `guess`; then
+    /// says whether the whole path from `x_n` to the carried guess is admissible with the geometry making
+    /// its motion. When it is (every term saying so), the caller takes the carried guess and makes the
+    /// motion at once; otherwise Newton makes it by the homotopy from the uncarried guess. Default:
+    /// nothing carried, `false`.
     ///
     /// # Errors
     /// [`EvalError`] if the term cannot be evaluated.
@@ -168,8 +169,8 @@ pub trait StateDependent: Send + Sync {
         _x_n: &[Vector3<f64>],
         _guess: &mut [Vector3<f64>],
         _free: &[bool],
-    ) -> Result<(), EvalError> {
-        Ok(())
+    ) -> Result<bool, EvalError> {
+        Ok(false)
     }
 
     /// The largest `t` in `(0, 1]` such that every state on the path `x + s dx`, `0 <= s <= t`, is

@@ -390,14 +390,9 @@ pub(crate) fn admissible_guess(
             .map(|i| (0..3).all(|k| !held[3 * i + k]))
             .collect();
         let mut carried = guess.to_vec();
-        potential
-            .carry(x_n, &mut carried, &free)
-            .map_err(|e| eval_error(e, step))?;
-        let path: Vec<Vector3<f64>> = (0..n).map(|i| carried[i] - x_n[i]).collect();
         if potential
-            .max_step(x_n, &path, true)
+            .carry(x_n, &mut carried, &free)
             .map_err(|e| eval_error(e, step))?
-            >= 1.0
         {
             guess.copy_from_slice(&carried);
             let potential = model.potential_mut();

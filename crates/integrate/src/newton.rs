@@ -443,10 +443,6 @@ pub(crate) fn minimise(
                 .potential()
                 .max_step(x, &buffers.step, true)
                 .map_err(|e| eval_error(e, step))?;
-            if std::env::var("DRAPE_DEBUG_NEWTON").is_ok() {
-                let st = model.potential().active_stats().unwrap();
-                eprintln!("it {iteration} motion {motion:.1e} res {:.3e} bound {bound:.3e} active {} dmin {:.2e} kappa {:.3e} reg {}", out.residual, st.active, st.min_distance, st.stiffness, out.regularizations);
-            }
             if bound < 1.0 {
                 out.bounded += 1;
                 out.smallest_bound = out.smallest_bound.min(bound);

@@ -108,6 +108,10 @@ pub struct ContactSpec {
     /// `friction_iterations`: lagged friction solves per time step (1..=100; default 1, as IPC and
     /// C-IPC).
     pub friction_iterations: usize,
+    /// `projection`: how each collision's (and lagged contact's) Hessian is made positive
+    /// semi-definite, whatever Newton does with the elastic terms' (`"clamp"`, the default, as IPC; `"abs"`;
+    /// `"none"`: the exact Hessian, for comparisons).
+    pub projection: crate::spec::ProjectionSpec,
 }
 
 /// The keys of an obstacle of `kind`: its shape's, then those of every kind.
@@ -127,12 +131,13 @@ fn obstacle_keys(kind: &str) -> &'static [&'static str] {
     }
 }
 
-const CONTACT_KEYS: [&str; 5] = [
+const CONTACT_KEYS: [&str; 6] = [
     "distance",
     "thickness",
     "stiffness",
     "friction_velocity",
     "friction_iterations",
+    "projection",
 ];
 
 /// What `[contact] distance` is, for the errors that ask for it.
@@ -324,12 +329,21 @@ pub(crate) fn parse_contact(
     )?
     .unwrap_or(1e-3);
     let friction_iterations = count(&t, "friction_iterations", 1, 100)?.unwrap_or(1);
+    let projection = match t.get("projection") {
+        None => crate::spec::ProjectionSpec::Clamp,
+        Some(v) => match v.name("contact projection", &["clamp", "abs", "none"])? {
+            "none" => crate::spec::ProjectionSpec::None,
+            "abs" => crate::spec::ProjectionSpec::Abs,
+            _ => crate::spec::ProjectionSpec::Clamp,
+        },
+    };
     Ok(Some(ContactSpec {
         distance,
         thickness,
         stiffness,
         friction_velocity,
         friction_iterations,
+        projection,
     }))
 }
 
@@ -738,6 +752,11 @@ pub(crate) fn contact_params(c: &ContactSpec) -> drape_contact::ContactParams {
         },
         friction_velocity: c.friction_velocity,
         friction_iterations: c.friction_iterations,
+        projection: match c.projection {
+            crate::spec::ProjectionSpec::None => drape_forces::Projection::None,
+            crate::spec::ProjectionSpec::Abs => drape_forces::Projection::Abs,
+            _ => drape_forces::Projection::Clamp,
+        },
     }
 }
 
