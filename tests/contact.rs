@@ -87,7 +87,9 @@ duration = 0.2
 
 /// The smallest distance of any vertex to the sphere of [`SPHERE`].
 fn sphere_gap(x: &[Vector3<f64>]) -> f64 {
-    x.iter().map(|p| p.norm() - 0.3).fold(f64::INFINITY, f64::min)
+    x.iter()
+        .map(|p| p.norm() - 0.3)
+        .fold(f64::INFINITY, f64::min)
 }
 
 fn run(scene: &mut Scene, steps: usize, solver: Option<SolverKind>) -> Vec<Vector3<f64>> {
@@ -103,7 +105,10 @@ fn run(scene: &mut Scene, steps: usize, solver: Option<SolverKind>) -> Vec<Vecto
     for step in 0..steps {
         let r = integrator.step(scene.model_mut(), &mut state, dt).unwrap();
         assert!(r.converged, "step {step}: {r:?}");
-        assert!(sphere_gap(&state.x) > 0.0, "step {step}: a vertex inside the sphere");
+        assert!(
+            sphere_gap(&state.x) > 0.0,
+            "step {step}: a vertex inside the sphere"
+        );
     }
     state.x
 }
@@ -117,13 +122,25 @@ fn obstacle_contact_leaves_the_hessian_pattern_of_the_cloth_unchanged() {
         "{SPHERE}\n[[obstacle]]\nkind = \"mesh\"\nobj = \"table.obj\"\n[[obstacle]]\nkind = \"plane\"\npoint = [0, 0, -1]\nnormal = [0, 0, 1]\nfriction = 0.3\n"
     );
     let with = Scene::from_str(&scene_text(6, 0.6, &obstacles, DYNAMIC), "with", &dir).unwrap();
-    let (a, b) = (plain.model().potential().pattern(), with.model().potential().pattern());
+    let (a, b) = (
+        plain.model().potential().pattern(),
+        with.model().potential().pattern(),
+    );
     assert_eq!(a.nnz(), b.nnz());
     assert_eq!(a.col_ptr(), b.col_ptr());
     assert_eq!(a.row_idx(), b.row_idx());
-    let names: Vec<_> = with.model().potential().terms().iter().map(|t| t.name()).collect();
+    let names: Vec<_> = with
+        .model()
+        .potential()
+        .terms()
+        .iter()
+        .map(|t| t.name())
+        .collect();
     assert_eq!(names, ["stvk", "hinge", "contact", "friction"]);
-    assert_eq!(with.model().potential().state_dependent_names(), ["contact"]);
+    assert_eq!(
+        with.model().potential().state_dependent_names(),
+        ["contact"]
+    );
     assert!(!plain.model().potential().has_state_dependent());
 }
 
@@ -139,7 +156,11 @@ fn every_linear_solver_takes_contact_and_they_agree() {
             memory_budget: None,
         },
     ] {
-        let x = run(&mut Scene::from_str(&text, "s", &dir).unwrap(), 12, Some(solver));
+        let x = run(
+            &mut Scene::from_str(&text, "s", &dir).unwrap(),
+            12,
+            Some(solver),
+        );
         let diff = x
             .iter()
             .zip(&reference)
@@ -165,7 +186,9 @@ fn results_do_not_depend_on_the_thread_count() {
                 let mut integrator = scene.integrator().unwrap();
                 let mut state = scene.initial_state();
                 for _ in 0..10 {
-                    integrator.step(scene.model_mut(), &mut state, 0.01).unwrap();
+                    integrator
+                        .step(scene.model_mut(), &mut state, 0.01)
+                        .unwrap();
                 }
                 state.x
             })
@@ -173,14 +196,18 @@ fn results_do_not_depend_on_the_thread_count() {
     let one = on(1);
     for threads in [2, 3] {
         let other = on(threads);
-        let same = one
-            .iter()
-            .zip(&other)
-            .all(|(a, b)| a.iter().zip(b.iter()).all(|(p, q)| p.to_bits() == q.to_bits()));
+        let same = one.iter().zip(&other).all(|(a, b)| {
+            a.iter()
+                .zip(b.iter())
+                .all(|(p, q)| p.to_bits() == q.to_bits())
+        });
         assert!(same, "{threads} threads changed the answer");
     }
     // and the cloth lies on the table top (z = -0.05), above it
-    assert!(one.iter().all(|p| p.z > -0.05 || p.x.abs() > 0.25 || p.y.abs() > 0.25));
+    assert!(
+        one.iter()
+            .all(|p| p.z > -0.05 || p.x.abs() > 0.25 || p.y.abs() > 0.25)
+    );
 }
 
 #[test]
@@ -192,12 +219,20 @@ fn bdf2_takes_contact_and_friction() {
     let mut integrator = scene.integrator().unwrap();
     let mut state = scene.initial_state();
     for step in 0..40 {
-        let r = integrator.step(scene.model_mut(), &mut state, 0.005).unwrap();
+        let r = integrator
+            .step(scene.model_mut(), &mut state, 0.005)
+            .unwrap();
         assert!(r.converged, "step {step}: {r:?}");
-        assert!(state.x.iter().all(|p| p.z > 0.0), "step {step}: below the plane");
+        assert!(
+            state.x.iter().all(|p| p.z > 0.0),
+            "step {step}: below the plane"
+        );
     }
     let stats = scene.model().potential().active_stats().unwrap();
-    assert!(stats.active > 0, "the cloth never reached the plane: {stats:?}");
+    assert!(
+        stats.active > 0,
+        "the cloth never reached the plane: {stats:?}"
+    );
 }
 
 #[test]
@@ -215,7 +250,9 @@ fn a_static_solve_drapes_a_pinned_cloth_over_a_sphere_in_contact_with_it() {
     let r = solve_static(scene.model_mut(), &mut state, &StaticParams { ..params }).unwrap();
     assert!(r.converged, "{r:?}");
     assert!(sphere_gap(&state.x) > 0.0);
-    let stats = r.active_set.expect("a contact model reports its collisions");
+    let stats = r
+        .active_set
+        .expect("a contact model reports its collisions");
     assert!(stats.active > 0, "{stats:?}");
 }
 

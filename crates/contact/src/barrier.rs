@@ -113,8 +113,8 @@ pub fn initial_stiffness(
     if d0 - xi * xi >= 2.0 * xi * params.dhat + dhat2 {
         d0 = xi * params.dhat + 0.5 * dhat2;
     }
-    let kappa_min = 1e11 * average_mass
-        / (4.0 * d0 * barrier_second_derivative(d0 - xi * xi, params.x_hat()));
+    let kappa_min =
+        1e11 * average_mass / (4.0 * d0 * barrier_second_derivative(d0 - xi * xi, params.x_hat()));
     let kappa_max = 100.0 * kappa_min;
     let kappa = if grad_barrier_norm2 > 0.0 {
         -grad_energy_dot_grad_barrier / grad_barrier_norm2
@@ -155,11 +155,17 @@ mod tests {
             let h = 1e-7 * x;
             let fd1 = (barrier(x + h, xh) - barrier(x - h, xh)) / (2.0 * h);
             let d1 = barrier_first_derivative(x, xh);
-            assert!((fd1 - d1).abs() <= 1e-6 * d1.abs(), "b'({x}): {fd1} vs {d1}");
+            assert!(
+                (fd1 - d1).abs() <= 1e-6 * d1.abs(),
+                "b'({x}): {fd1} vs {d1}"
+            );
             let fd2 = (barrier_first_derivative(x + h, xh) - barrier_first_derivative(x - h, xh))
                 / (2.0 * h);
             let d2 = barrier_second_derivative(x, xh);
-            assert!((fd2 - d2).abs() <= 1e-6 * d2.abs(), "b''({x}): {fd2} vs {d2}");
+            assert!(
+                (fd2 - d2).abs() <= 1e-6 * d2.abs(),
+                "b''({x}): {fd2} vs {d2}"
+            );
         }
         // C2 at x_hat, infinite at 0
         assert_eq!(barrier(xh, xh), 0.0);
@@ -173,10 +179,19 @@ mod tests {
     fn stiffness_update_doubles_only_while_a_tiny_distance_falls() {
         let (l, kmax) = (1.0, 1e6);
         let tiny = (0.5e-9f64).powi(2);
-        assert_eq!(updated_stiffness(tiny, 0.5 * tiny, kmax, 10.0, l, 0.0), 20.0);
-        assert_eq!(updated_stiffness(tiny, 2.0 * tiny, kmax, 10.0, l, 0.0), 10.0);
+        assert_eq!(
+            updated_stiffness(tiny, 0.5 * tiny, kmax, 10.0, l, 0.0),
+            20.0
+        );
+        assert_eq!(
+            updated_stiffness(tiny, 2.0 * tiny, kmax, 10.0, l, 0.0),
+            10.0
+        );
         assert_eq!(updated_stiffness(1e-6, 1e-7, kmax, 10.0, l, 0.0), 10.0);
-        assert_eq!(updated_stiffness(tiny, 0.5 * tiny, kmax, 0.9e6, l, 0.0), kmax);
+        assert_eq!(
+            updated_stiffness(tiny, 0.5 * tiny, kmax, 0.9e6, l, 0.0),
+            kmax
+        );
     }
 
     #[test]

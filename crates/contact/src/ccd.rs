@@ -173,7 +173,17 @@ pub fn point_plane(
     min_distance: f64,
     t_max: f64,
 ) -> Option<f64> {
-    point_plane_closing(p0, p1, q0, q1, n0, n1, min_distance, t_max, CONSERVATIVE_RESCALING)
+    point_plane_closing(
+        p0,
+        p1,
+        q0,
+        q1,
+        n0,
+        n1,
+        min_distance,
+        t_max,
+        CONSERVATIVE_RESCALING,
+    )
 }
 
 /// [`point_plane`] with the share `eta` of the gap a step may close in place of
@@ -256,7 +266,16 @@ pub fn point_sphere(
     min_distance: f64,
     t_max: f64,
 ) -> Option<f64> {
-    point_sphere_closing(p0, p1, c0, c1, radius, min_distance, t_max, CONSERVATIVE_RESCALING)
+    point_sphere_closing(
+        p0,
+        p1,
+        c0,
+        c1,
+        radius,
+        min_distance,
+        t_max,
+        CONSERVATIVE_RESCALING,
+    )
 }
 
 /// [`point_sphere`] with the share `eta` of the gap a step may close in place of

@@ -34,7 +34,9 @@ pub struct ContactCheck {
 
 impl std::fmt::Debug for ContactCheck {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ContactCheck").field("term", &self.term).finish()
+        f.debug_struct("ContactCheck")
+            .field("term", &self.term)
+            .finish()
     }
 }
 
@@ -97,7 +99,11 @@ impl CheckableTerm for ContactCheck {
         }
         // the vertices checked, evenly spread over those in a collision
         let all: Vec<(u32, f64)> = gaps.into_iter().collect();
-        let keep = options.max_vertices.unwrap_or(all.len()).min(all.len()).max(1);
+        let keep = options
+            .max_vertices
+            .unwrap_or(all.len())
+            .min(all.len())
+            .max(1);
         let checked: Vec<(u32, f64)> = (0..keep).map(|i| all[i * all.len() / keep]).collect();
         report.vertices_checked = checked.len();
         let n = x.len();
@@ -142,7 +148,8 @@ impl CheckableTerm for ContactCheck {
                     };
                     err_g += ((ep - em) / (2.0 * h) - g_ad[3 * i + k]).powi(2);
                     for &((u, c), ad) in &columns[&(v, k)] {
-                        let fd = (gp[3 * u as usize + c as usize] - gm[3 * u as usize + c as usize])
+                        let fd = (gp[3 * u as usize + c as usize]
+                            - gm[3 * u as usize + c as usize])
                             / (2.0 * h);
                         err_h += (fd - ad).powi(2);
                     }
@@ -248,7 +255,12 @@ fn closest(o: &Obstacle, p: &Vector3<f64>) -> Option<(f64, Vector3<f64>)> {
             let pos = m.positions();
             let mut best: Option<(f64, Vector3<f64>)> = None;
             for t in m.triangles() {
-                let q = closest_on_triangle(p, &pos[t[0] as usize], &pos[t[1] as usize], &pos[t[2] as usize]);
+                let q = closest_on_triangle(
+                    p,
+                    &pos[t[0] as usize],
+                    &pos[t[1] as usize],
+                    &pos[t[2] as usize],
+                );
                 let d = (q - p).norm();
                 if d > 0.0 && best.is_none_or(|(b, _)| d < b) {
                     best = Some((d, (q - p) / d));

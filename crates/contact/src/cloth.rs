@@ -61,7 +61,8 @@ impl Cloth {
                         fs[1]
                     };
                     let tri = faces[f as usize];
-                    let slot = |v: u32| tri.iter().position(|&u| u == v).expect("edge in face") as u8;
+                    let slot =
+                        |v: u32| tri.iter().position(|&u| u == v).expect("edge in face") as u8;
                     (f, [slot(e[0]), slot(e[1])])
                 })
                 .collect();

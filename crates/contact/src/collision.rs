@@ -26,8 +26,8 @@ use num_dual::Dual2SVec64;
 use crate::barrier::BarrierParams;
 use crate::distance::{
     EdgeEdgeType, PointEdgeType, PointTriangleType, edge_edge_cross_sq, edge_edge_mollifier,
-    edge_edge_sq, edge_edge_type, point_edge_type, point_line_sq, point_plane_sq,
-    point_point_sq, point_triangle_type,
+    edge_edge_sq, edge_edge_type, point_edge_type, point_line_sq, point_plane_sq, point_point_sq,
+    point_triangle_type,
 };
 
 /// What a collision is between. "Cloth" primitives are nodes of the potential; "obstacle" primitives
@@ -198,7 +198,10 @@ pub fn distance_sq<T: Scalar>(
         Kind::VertexFace => (point_plane_sq(&cloth[0], &obs[0], &obs[1], &obs[2]), true),
         Kind::VertexEdge => (point_line_sq(&cloth[0], &obs[0], &obs[1]), true),
         Kind::VertexVertex => (point_point_sq(&cloth[0], &obs[0]), true),
-        Kind::FaceVertex => (point_plane_sq(&obs[0], &cloth[0], &cloth[1], &cloth[2]), true),
+        Kind::FaceVertex => (
+            point_plane_sq(&obs[0], &cloth[0], &cloth[1], &cloth[2]),
+            true,
+        ),
         Kind::EdgeVertex => (point_line_sq(&obs[0], &cloth[0], &cloth[1]), true),
         Kind::EdgeEdge(t) => (
             edge_edge_sq([&cloth[0], &cloth[1]], [&obs[0], &obs[1]], t.get()),
@@ -225,7 +228,10 @@ pub fn unit_energy<T: Scalar>(
     let b = barrier.value(d2);
     match kind {
         Kind::EdgeEdge(_) => {
-            edge_edge_mollifier(edge_edge_cross_sq(&cloth[0], &cloth[1], &obs[0], &obs[1]), eps_x) * b
+            edge_edge_mollifier(
+                edge_edge_cross_sq(&cloth[0], &cloth[1], &obs[0], &obs[1]),
+                eps_x,
+            ) * b
         }
         _ => b,
     }

@@ -296,9 +296,7 @@ pub fn point_triangle_sq<T: Scalar>(
 ) -> T {
     match ty {
         PointTriangleType::Vertex(k) => point_point_sq(p, t[k as usize]),
-        PointTriangleType::Edge(k) => {
-            point_line_sq(p, t[k as usize], t[(k as usize + 1) % 3])
-        }
+        PointTriangleType::Edge(k) => point_line_sq(p, t[k as usize], t[(k as usize + 1) % 3]),
         PointTriangleType::Interior => point_plane_sq(p, t[0], t[1], t[2]),
     }
 }
@@ -389,12 +387,21 @@ mod tests {
             let n = 400;
             for i in 0..=n {
                 for j in 0..=(n - i) {
-                    let q = t0 + (t1 - t0) * (i as f64 / n as f64) + (t2 - t0) * (j as f64 / n as f64);
+                    let q =
+                        t0 + (t1 - t0) * (i as f64 / n as f64) + (t2 - t0) * (j as f64 / n as f64);
                     best = best.min((p - q).norm_squared());
                 }
             }
-            assert!((d - best).abs() <= 1e-4 * best.max(1e-12), "{p:?}: {d} vs {best}");
-            assert!(all.iter().all(|&o| point_triangle_sq(&p, [&t0, &t1, &t2], o) >= d - 1e-14 || o == ty || matches!(o, PointTriangleType::Edge(_) | PointTriangleType::Interior)));
+            assert!(
+                (d - best).abs() <= 1e-4 * best.max(1e-12),
+                "{p:?}: {d} vs {best}"
+            );
+            assert!(
+                all.iter()
+                    .all(|&o| point_triangle_sq(&p, [&t0, &t1, &t2], o) >= d - 1e-14
+                        || o == ty
+                        || matches!(o, PointTriangleType::Edge(_) | PointTriangleType::Interior))
+            );
         }
     }
 
@@ -421,8 +428,14 @@ mod tests {
                     best = best.min((a - b).norm_squared());
                 }
             }
-            assert!(d <= best + 1e-12, "{ty:?}: {d} above the sampled minimum {best}");
-            assert!(d >= best - 3e-4 * (1.0 + best.sqrt()), "{ty:?}: {d} far below {best}");
+            assert!(
+                d <= best + 1e-12,
+                "{ty:?}: {d} above the sampled minimum {best}"
+            );
+            assert!(
+                d >= best - 3e-4 * (1.0 + best.sqrt()),
+                "{ty:?}: {d} far below {best}"
+            );
         }
     }
 

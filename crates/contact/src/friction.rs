@@ -21,9 +21,7 @@
 use std::sync::{Arc, RwLock};
 
 use drape_energy::Scalar;
-use drape_forces::{
-    Energy, EvalError, HessianSink, Method, Projection, Quantity, TermStats,
-};
+use drape_forces::{Energy, EvalError, HessianSink, Method, Projection, Quantity, TermStats};
 use nalgebra::{Matrix3, SVector, Vector3};
 use num_dual::Dual2SVec64;
 use rayon::prelude::*;
@@ -180,7 +178,13 @@ fn contact_geometry(
     // the barycentric coordinates of the projection of `p` on the plane of `t`
     let bary = |p: &Vector3<f64>, t: [&Vector3<f64>; 3]| -> [f64; 3] {
         let (e1, e2, q) = (t[1] - t[0], t[2] - t[0], p - t[0]);
-        let (a, b, c, d, e) = (e1.dot(&e1), e1.dot(&e2), e2.dot(&e2), e1.dot(&q), e2.dot(&q));
+        let (a, b, c, d, e) = (
+            e1.dot(&e1),
+            e1.dot(&e2),
+            e2.dot(&e2),
+            e1.dot(&q),
+            e2.dot(&q),
+        );
         let det = a * c - b * b;
         let (u, v) = ((c * d - b * e) / det, (a * e - b * d) / det);
         [1.0 - u - v, u, v]
@@ -387,7 +391,11 @@ impl Energy for FrictionTerm {
     }
 
     fn element_vertices(&self, e: usize, out: &mut [u32]) {
-        assert_eq!(out.len(), self.cloth.stencil_len, "element_vertices: stencil length");
+        assert_eq!(
+            out.len(),
+            self.cloth.stencil_len,
+            "element_vertices: stencil length"
+        );
         let s = self.cloth.stencil(e);
         out.copy_from_slice(&s[..self.cloth.stencil_len]);
     }
@@ -481,7 +489,11 @@ impl Energy for FrictionTerm {
                     }
                 })
             });
-            if blocks.iter().flatten().any(|b| b.iter().any(|v| !v.is_finite())) {
+            if blocks
+                .iter()
+                .flatten()
+                .any(|b| b.iter().any(|v| !v.is_finite()))
+            {
                 return Err(FrictionTerm::non_finite(t, Quantity::Hessian));
             }
             if crate::term::project_blocks(&mut blocks, k, projection) {
@@ -535,7 +547,8 @@ impl Energy for FrictionTerm {
                     for b in 0..t.k {
                         let sb = t.slots[b] as usize;
                         for j in 0..3 {
-                            hessian[(3 * sa + i) * 3 * n + 3 * sb + j] += l.hessian[3 * a + i][3 * b + j];
+                            hessian[(3 * sa + i) * 3 * n + 3 * sb + j] +=
+                                l.hessian[3 * a + i][3 * b + j];
                         }
                     }
                 }

@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex, RwLock};
 
 use drape_forces::{
     ActiveSetStats, Energy, EvalError, HessianSink, Method, Projection, Quantity, StateDependent,
-    StepStart, Stencil, SupportedStencil, TermStats,
+    Stencil, StepStart, SupportedStencil, TermStats,
 };
 use drape_mesh::TriMesh;
 use nalgebra::{Matrix3, Vector3};
@@ -20,7 +20,9 @@ use crate::collision::{
     Collision, EdgeEdgeTypeKey, Kind, Local, ObstaclePoints, classify_edge_edge,
     classify_point_triangle, derivatives, distance_sq,
 };
-use crate::distance::{EdgeEdgeType, PointTriangleType, edge_edge_cross_sq, edge_edge_mollifier_threshold};
+use crate::distance::{
+    EdgeEdgeType, PointTriangleType, edge_edge_cross_sq, edge_edge_mollifier_threshold,
+};
 use crate::error::ContactError;
 use crate::friction::{FrictionTerm, Lag, lag_friction};
 use crate::obstacle::{Obstacle, Placed, Shape};
@@ -81,7 +83,10 @@ impl ContactParams {
         };
         let b = self.barrier;
         if !(b.dhat.is_finite() && b.dhat > 0.0) {
-            return bad("contact distance", format!("{}: give a distance > 0 (m)", b.dhat));
+            return bad(
+                "contact distance",
+                format!("{}: give a distance > 0 (m)", b.dhat),
+            );
         }
         if !(b.thickness.is_finite() && b.thickness >= 0.0) {
             return bad(
@@ -92,7 +97,10 @@ impl ContactParams {
         if let Stiffness::Fixed(k) = self.stiffness
             && !(k.is_finite() && k > 0.0)
         {
-            return bad("contact stiffness", format!("{k}: give a stiffness > 0 or \"auto\""));
+            return bad(
+                "contact stiffness",
+                format!("{k}: give a stiffness > 0 or \"auto\""),
+            );
         }
         if !(self.friction_velocity.is_finite() && self.friction_velocity > 0.0) {
             return bad(
@@ -201,7 +209,10 @@ struct StepRecord {
 impl std::fmt::Debug for ContactBarrier {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ContactBarrier")
-            .field("obstacles", &self.obstacles.iter().map(|o| &o.name).collect::<Vec<_>>())
+            .field(
+                "obstacles",
+                &self.obstacles.iter().map(|o| &o.name).collect::<Vec<_>>(),
+            )
             .field("params", &self.params)
             .field("kappa", &self.kappa)
             .field("s", &self.s)
@@ -231,17 +242,14 @@ pub fn contact_terms(
     let cloth = Arc::new(Cloth::new(mesh, masses, faces_as_stencils));
     let obstacles: Arc<[Obstacle]> = obstacles.into();
     let lag = Arc::new(RwLock::new(Lag::default()));
-    let friction = obstacles
-        .iter()
-        .any(|o| o.friction > 0.0)
-        .then(|| {
-            FrictionTerm::new(
-                cloth.clone(),
-                lag.clone(),
-                params.friction_velocity,
-                params.projection,
-            )
-        });
+    let friction = obstacles.iter().any(|o| o.friction > 0.0).then(|| {
+        FrictionTerm::new(
+            cloth.clone(),
+            lag.clone(),
+            params.friction_velocity,
+            params.projection,
+        )
+    });
     let mut barrier = ContactBarrier {
         cloth,
         obstacles,
@@ -324,7 +332,12 @@ impl ContactBarrier {
             .iter()
             .map(|c| {
                 let cloth = c.cloth[..c.kind.cloth_len()].to_vec();
-                (c.kind.name(), c.obstacle, cloth, self.distance2(c, x, self.s_trial))
+                (
+                    c.kind.name(),
+                    c.obstacle,
+                    cloth,
+                    self.distance2(c, x, self.s_trial),
+                )
             })
             .collect())
     }
@@ -399,7 +412,11 @@ impl ContactBarrier {
                         norm += l.hessian[i][j].powi(2);
                     }
                 }
-                if norm > 0.0 { (diff / norm).sqrt() } else { 0.0 }
+                if norm > 0.0 {
+                    (diff / norm).sqrt()
+                } else {
+                    0.0
+                }
             })
             .fold(0.0, f64::max))
     }
@@ -415,7 +432,11 @@ impl ContactBarrier {
         // candidates over the path: each vertex's swept box, plus a margin
         let margin = self.params.barrier.dhat;
         let coverage: Vec<Aabb> = (0..n)
-            .map(|v| Aabb::point(&x[v]).union(&Aabb::point(&end[v])).inflated(margin))
+            .map(|v| {
+                Aabb::point(&x[v])
+                    .union(&Aabb::point(&end[v]))
+                    .inflated(margin)
+            })
             .collect();
         let cand = self.build_candidates(coverage);
         let at = |k: u32, v: u32, s: f64| -> Vector3<f64> {
@@ -478,9 +499,17 @@ impl ContactBarrier {
                 let tri = cloth.faces[f as usize];
                 ccd::point_triangle(
                     &at(k, ov, s0),
-                    [&x[tri[0] as usize], &x[tri[1] as usize], &x[tri[2] as usize]],
+                    [
+                        &x[tri[0] as usize],
+                        &x[tri[1] as usize],
+                        &x[tri[2] as usize],
+                    ],
                     &at(k, ov, s1),
-                    [&end[tri[0] as usize], &end[tri[1] as usize], &end[tri[2] as usize]],
+                    [
+                        &end[tri[0] as usize],
+                        &end[tri[1] as usize],
+                        &end[tri[2] as usize],
+                    ],
                     xi,
                     1.0,
                 )
@@ -511,15 +540,21 @@ impl ContactBarrier {
                     let faces: Vec<Aabb> = m
                         .triangles()
                         .iter()
-                        .map(|t| vbox(t[0]).union(&vbox(t[1])).union(&vbox(t[2])).inflated(reach))
+                        .map(|t| {
+                            vbox(t[0])
+                                .union(&vbox(t[1]))
+                                .union(&vbox(t[2]))
+                                .inflated(reach)
+                        })
                         .collect();
                     let edges: Vec<Aabb> = m
                         .edges()
                         .iter()
                         .map(|e| vbox(e[0]).union(&vbox(e[1])).inflated(reach))
                         .collect();
-                    let vertices: Vec<Aabb> =
-                        (0..a.len() as u32).map(|v| vbox(v).inflated(reach)).collect();
+                    let vertices: Vec<Aabb> = (0..a.len() as u32)
+                        .map(|v| vbox(v).inflated(reach))
+                        .collect();
                     Some(MeshBvh {
                         faces: Bvh::new(&faces),
                         edges: Bvh::new(&edges),
@@ -573,7 +608,16 @@ impl ContactBarrier {
             radius: 0.0,
         };
         match (&p.start, &p.end) {
-            (Placed::Plane { point: a, normal: na }, Placed::Plane { point: b, normal: nb }) => {
+            (
+                Placed::Plane {
+                    point: a,
+                    normal: na,
+                },
+                Placed::Plane {
+                    point: b,
+                    normal: nb,
+                },
+            ) => {
                 out.start[0] = *a;
                 out.start[1] = *na;
                 out.end[0] = *b;
@@ -609,7 +653,13 @@ impl ContactBarrier {
 
     fn distance2(&self, c: &Collision, x: &[Vector3<f64>], s: f64) -> f64 {
         let o = self.obstacle_points(c).at(s, c.kind.obstacle_len());
-        distance_sq(c.kind, &self.cloth_points(c, x), &o, self.obstacle_points(c).radius).0
+        distance_sq(
+            c.kind,
+            &self.cloth_points(c, x),
+            &o,
+            self.obstacle_points(c).radius,
+        )
+        .0
     }
 
     /// The candidates of the mesh obstacles for the cloth vertices' coverage boxes `coverage`.
@@ -639,9 +689,24 @@ impl ContactBarrier {
         for (k, p) in self.place.iter().enumerate() {
             let Some(bvh) = &p.bvh else { continue };
             let k = k as u32;
-            c.vf.extend(bvh.faces.query_all(&c.coverage).into_iter().map(|(v, f)| [v, k, f]));
-            c.ee.extend(bvh.edges.query_all(&edge_boxes).into_iter().map(|(e, oe)| [e, k, oe]));
-            c.fv.extend(bvh.vertices.query_all(&face_boxes).into_iter().map(|(f, ov)| [f, k, ov]));
+            c.vf.extend(
+                bvh.faces
+                    .query_all(&c.coverage)
+                    .into_iter()
+                    .map(|(v, f)| [v, k, f]),
+            );
+            c.ee.extend(
+                bvh.edges
+                    .query_all(&edge_boxes)
+                    .into_iter()
+                    .map(|(e, oe)| [e, k, oe]),
+            );
+            c.fv.extend(
+                bvh.vertices
+                    .query_all(&face_boxes)
+                    .into_iter()
+                    .map(|(f, ov)| [f, k, ov]),
+            );
         }
         c
     }
@@ -753,7 +818,11 @@ impl ContactBarrier {
         let reason = if v.distance < 0.0 {
             format!(
                 "{what} of the cloth is {} {}: the cloth must stay on the side the obstacle keeps it on",
-                if matches!(o.shape, Shape::Plane { .. }) { "behind" } else { "inside" },
+                if matches!(o.shape, Shape::Plane { .. }) {
+                    "behind"
+                } else {
+                    "inside"
+                },
                 o.name
             )
         } else {
@@ -974,12 +1043,7 @@ impl ContactBarrier {
     }
 
     /// The derivatives of every collision at `x` (geometry at `s_trial`), in collision order.
-    fn locals(
-        &self,
-        cols: &[Collision],
-        x: &[Vector3<f64>],
-        order: u8,
-    ) -> Vec<Local> {
+    fn locals(&self, cols: &[Collision], x: &[Vector3<f64>], order: u8) -> Vec<Local> {
         let s = self.s_trial;
         let barrier = self.params.barrier;
         cols.par_iter()
@@ -1158,7 +1222,11 @@ fn scatter_into(
 }
 
 /// Projects the first `k x k` blocks of a collision's Hessian to positive semi-definite.
-pub(crate) fn project_blocks(blocks: &mut [[Matrix3<f64>; 3]; 3], k: usize, projection: Projection) -> bool {
+pub(crate) fn project_blocks(
+    blocks: &mut [[Matrix3<f64>; 3]; 3],
+    k: usize,
+    projection: Projection,
+) -> bool {
     macro_rules! project {
         ($n:literal) => {{
             let mut b: [[Matrix3<f64>; $n]; $n] =
@@ -1213,7 +1281,11 @@ impl Energy for ContactBarrier {
     }
 
     fn element_vertices(&self, e: usize, out: &mut [u32]) {
-        assert_eq!(out.len(), self.cloth.stencil_len, "element_vertices: stencil length");
+        assert_eq!(
+            out.len(),
+            self.cloth.stencil_len,
+            "element_vertices: stencil length"
+        );
         let s = self.cloth.stencil(e);
         out.copy_from_slice(&s[..self.cloth.stencil_len]);
     }
@@ -1273,7 +1345,11 @@ impl Energy for ContactBarrier {
                 return Err(self.non_finite(c, Quantity::Gradient));
             }
             let mut blocks = blocks_of(l, k);
-            if blocks.iter().flatten().any(|b| b.iter().any(|v| !v.is_finite())) {
+            if blocks
+                .iter()
+                .flatten()
+                .any(|b| b.iter().any(|v| !v.is_finite()))
+            {
                 return Err(self.non_finite(c, Quantity::Hessian));
             }
             stats.energy += l.energy;
@@ -1332,7 +1408,8 @@ impl Energy for ContactBarrier {
                     for b in 0..k {
                         let sb = c.slots[b] as usize;
                         for j in 0..3 {
-                            hessian[(3 * sa + i) * 3 * n + 3 * sb + j] += l.hessian[3 * a + i][3 * b + j];
+                            hessian[(3 * sa + i) * 3 * n + 3 * sb + j] +=
+                                l.hessian[3 * a + i][3 * b + j];
                         }
                     }
                 }
@@ -1382,7 +1459,9 @@ impl StateDependent for ContactBarrier {
 
     fn wants_rest_gradient(&self, x: &[Vector3<f64>]) -> bool {
         self.params.stiffness == Stiffness::Auto
-            && self.collisions(x, self.s_trial).is_ok_and(|c| !c.is_empty())
+            && self
+                .collisions(x, self.s_trial)
+                .is_ok_and(|c| !c.is_empty())
     }
 
     fn init_stiffness(
@@ -1493,7 +1572,17 @@ impl StateDependent for ContactBarrier {
                 for (k, o) in self.obstacles.iter().enumerate() {
                     let pl = &self.place[k];
                     let hit = match (&o.shape, &pl.start, &pl.end) {
-                        (Shape::Plane { .. }, Placed::Plane { point: q0, normal: n0 }, Placed::Plane { point: q1, normal: n1 }) => {
+                        (
+                            Shape::Plane { .. },
+                            Placed::Plane {
+                                point: q0,
+                                normal: n0,
+                            },
+                            Placed::Plane {
+                                point: q1,
+                                normal: n1,
+                            },
+                        ) => {
                             if q0 == q1 && n0 == n1 {
                                 continue;
                             }
@@ -1501,16 +1590,31 @@ impl StateDependent for ContactBarrier {
                             let tau = if g0 <= 0.5 * dhat {
                                 Some(0.0)
                             } else {
-                                ccd::point_plane_closing(&p0, &p1, q0, q1, n0, n1, xi, 1.0, 1.0 - 0.5 * dhat / g0)
+                                ccd::point_plane_closing(
+                                    &p0,
+                                    &p1,
+                                    q0,
+                                    q1,
+                                    n0,
+                                    n1,
+                                    xi,
+                                    1.0,
+                                    1.0 - 0.5 * dhat / g0,
+                                )
                             };
                             tau.map(|tau| {
                                 let p = lerp(&p0, &p1, tau);
-                                let gap = lerp(n0, n1, tau).normalize().dot(&(p - lerp(q0, q1, tau)));
+                                let gap =
+                                    lerp(n0, n1, tau).normalize().dot(&(p - lerp(q0, q1, tau)));
                                 // the same distance from the plane where it ends, along its end normal
                                 (tau, p + n1 * (gap - n1.dot(&(p - q1))))
                             })
                         }
-                        (Shape::Sphere { radius, .. }, Placed::Sphere { centre: c0 }, Placed::Sphere { centre: c1 }) => {
+                        (
+                            Shape::Sphere { radius, .. },
+                            Placed::Sphere { centre: c0 },
+                            Placed::Sphere { centre: c1 },
+                        ) => {
                             if c0 == c1 {
                                 continue;
                             }
@@ -1518,7 +1622,16 @@ impl StateDependent for ContactBarrier {
                             let tau = if g0 <= 0.5 * dhat {
                                 Some(0.0)
                             } else {
-                                ccd::point_sphere_closing(&p0, &p1, c0, c1, *radius, xi, 1.0, 1.0 - 0.5 * dhat / g0)
+                                ccd::point_sphere_closing(
+                                    &p0,
+                                    &p1,
+                                    c0,
+                                    c1,
+                                    *radius,
+                                    xi,
+                                    1.0,
+                                    1.0 - 0.5 * dhat / g0,
+                                )
                             };
                             tau.map(|tau| (tau, c1 + (lerp(&p0, &p1, tau) - lerp(c0, c1, tau))))
                         }
@@ -1544,16 +1657,28 @@ impl StateDependent for ContactBarrier {
         for (k, o) in self.obstacles.iter().enumerate() {
             let pl = &self.place[k];
             let blocked = match (&o.shape, &pl.start, &pl.end) {
-                (Shape::Plane { .. }, Placed::Plane { point: q0, normal: n0 }, Placed::Plane { point: q1, normal: n1 }) => {
-                    (0..n).into_par_iter().with_min_len(1024).any(|v| {
-                        ccd::point_plane_closing(&x_n[v], &guess[v], q0, q1, n0, n1, xi, 1.0, 0.999).is_some()
-                    })
-                }
-                (Shape::Sphere { radius, .. }, Placed::Sphere { centre: c0 }, Placed::Sphere { centre: c1 }) => {
-                    (0..n).into_par_iter().with_min_len(1024).any(|v| {
-                        ccd::point_sphere_closing(&x_n[v], &guess[v], c0, c1, *radius, xi, 1.0, 0.999).is_some()
-                    })
-                }
+                (
+                    Shape::Plane { .. },
+                    Placed::Plane {
+                        point: q0,
+                        normal: n0,
+                    },
+                    Placed::Plane {
+                        point: q1,
+                        normal: n1,
+                    },
+                ) => (0..n).into_par_iter().with_min_len(1024).any(|v| {
+                    ccd::point_plane_closing(&x_n[v], &guess[v], q0, q1, n0, n1, xi, 1.0, 0.999)
+                        .is_some()
+                }),
+                (
+                    Shape::Sphere { radius, .. },
+                    Placed::Sphere { centre: c0 },
+                    Placed::Sphere { centre: c1 },
+                ) => (0..n).into_par_iter().with_min_len(1024).any(|v| {
+                    ccd::point_sphere_closing(&x_n[v], &guess[v], c0, c1, *radius, xi, 1.0, 0.999)
+                        .is_some()
+                }),
                 _ => false,
             };
             if blocked {
@@ -1583,24 +1708,40 @@ impl StateDependent for ContactBarrier {
             let p = &self.place[k];
             let lerp = |a: &Vector3<f64>, b: &Vector3<f64>, s: f64| a + (b - a) * s;
             let tk = match (&o.shape, &p.start, &p.end) {
-                (Shape::Plane { .. }, Placed::Plane { point: qa, normal: na }, Placed::Plane { point: qb, normal: nb }) => {
+                (
+                    Shape::Plane { .. },
+                    Placed::Plane {
+                        point: qa,
+                        normal: na,
+                    },
+                    Placed::Plane {
+                        point: qb,
+                        normal: nb,
+                    },
+                ) => {
                     let (q0, q1) = (lerp(qa, qb, s0), lerp(qa, qb, s1));
                     let (n0, n1) = (lerp(na, nb, s0).normalize(), lerp(na, nb, s1).normalize());
                     (0..n)
                         .into_par_iter()
                         .with_min_len(1024)
                         .map(|v| {
-                            ccd::point_plane(&x[v], &end[v], &q0, &q1, &n0, &n1, xi, 1.0).unwrap_or(1.0)
+                            ccd::point_plane(&x[v], &end[v], &q0, &q1, &n0, &n1, xi, 1.0)
+                                .unwrap_or(1.0)
                         })
                         .reduce(|| 1.0, f64::min)
                 }
-                (Shape::Sphere { radius, .. }, Placed::Sphere { centre: ca }, Placed::Sphere { centre: cb }) => {
+                (
+                    Shape::Sphere { radius, .. },
+                    Placed::Sphere { centre: ca },
+                    Placed::Sphere { centre: cb },
+                ) => {
                     let (c0, c1) = (lerp(ca, cb, s0), lerp(ca, cb, s1));
                     (0..n)
                         .into_par_iter()
                         .with_min_len(1024)
                         .map(|v| {
-                            ccd::point_sphere(&x[v], &end[v], &c0, &c1, *radius, xi, 1.0).unwrap_or(1.0)
+                            ccd::point_sphere(&x[v], &end[v], &c0, &c1, *radius, xi, 1.0)
+                                .unwrap_or(1.0)
                         })
                         .reduce(|| 1.0, f64::min)
                 }
@@ -1762,7 +1903,10 @@ fn segment_meets_triangle(p: &Vector3<f64>, q: &Vector3<f64>, t: &[Vector3<f64>;
     let orient = |a: &Vector3<f64>, b: &Vector3<f64>, c: &Vector3<f64>, d: &Vector3<f64>| {
         (b - a).cross(&(c - a)).dot(&(d - a))
     };
-    let (sp, sq) = (orient(&t[0], &t[1], &t[2], p), orient(&t[0], &t[1], &t[2], q));
+    let (sp, sq) = (
+        orient(&t[0], &t[1], &t[2], p),
+        orient(&t[0], &t[1], &t[2], q),
+    );
     if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
         return false;
     }

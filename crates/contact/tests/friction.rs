@@ -89,6 +89,12 @@ fn on_a_gentle_incline_the_cloth_creeps_no_faster_than_the_smoothed_friction_all
     let creep = eps_v * (1.0 - (1.0 - theta.tan() / mu).sqrt());
     let v = mean_velocity(&state);
     assert!(v > 0.0, "the cloth should creep down the slope: {v}");
-    assert!(v <= creep * 1.01, "creeps at {v} m/s, faster than {creep} m/s");
-    assert!(v >= 0.9 * creep, "creeps at {v} m/s, far below the steady {creep} m/s");
+    assert!(
+        v <= creep * 1.01,
+        "creeps at {v} m/s, faster than {creep} m/s"
+    );
+    assert!(
+        v >= 0.9 * creep,
+        "creeps at {v} m/s, far below the steady {creep} m/s"
+    );
 }

@@ -43,7 +43,12 @@ fn fd_gradient(f: &dyn Fn(&[Vector3<f64>]) -> f64, x: &[Vector3<f64>], h: f64) -
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let d: f64 = a.iter().zip(b).map(|(p, q)| (p - q).powi(2)).sum::<f64>().sqrt();
+    let d: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let n: f64 = b.iter().map(|q| q * q).sum::<f64>().sqrt();
     d / n.max(1e-300)
 }
@@ -70,12 +75,9 @@ fn mesh_pairs_of_every_kind_have_the_derivatives_of_their_energy() {
             stiffness: Stiffness::Fixed(1.0),
             ..ContactParams::new(0.4)
         };
-        let Ok((term, _)) = contact_terms(
-            &cloth,
-            &[1.0; 3],
-            vec![Obstacle::mesh(obstacle)],
-            params,
-        ) else {
+        let Ok((term, _)) =
+            contact_terms(&cloth, &[1.0; 3], vec![Obstacle::mesh(obstacle)], params)
+        else {
             continue;
         };
         let x = cloth.positions().to_vec();
@@ -96,7 +98,10 @@ fn mesh_pairs_of_every_kind_have_the_derivatives_of_their_energy() {
         let mut g = vec![0.0; 9];
         term.add_gradient(&x, &mut g).unwrap();
         let fd = fd_gradient(&f, &x, 1e-6);
-        assert!(rel(&fd, &g) < 1e-6, "gradient {g:?} vs FD {fd:?} ({cols:?})");
+        assert!(
+            rel(&fd, &g) < 1e-6,
+            "gradient {g:?} vs FD {fd:?} ({cols:?})"
+        );
         // the (unprojected) Hessian against central differences of the gradient
         let mut h = vec![0.0; 81];
         let mut ge = vec![0.0; 9];
@@ -117,12 +122,22 @@ fn mesh_pairs_of_every_kind_have_the_derivatives_of_their_energy() {
             if ad_col.iter().chain(&fd_col).all(|v| v.abs() < 1e-8) {
                 continue;
             }
-            assert!(rel(&fd_col, &ad_col) < 1e-5, "Hessian column {col}: {ad_col:?} vs {fd_col:?}");
+            assert!(
+                rel(&fd_col, &ad_col) < 1e-5,
+                "Hessian column {col}: {ad_col:?} vs {fd_col:?}"
+            );
         }
         checked += 1;
     }
     assert!(checked > 50, "only {checked} configurations checked");
-    for kind in ["point-triangle", "point-edge", "point-point", "triangle-point", "edge-point", "edge-edge"] {
+    for kind in [
+        "point-triangle",
+        "point-edge",
+        "point-point",
+        "triangle-point",
+        "edge-point",
+        "edge-edge",
+    ] {
         assert!(kinds.contains(kind), "no {kind} collision among {kinds:?}");
     }
 }
@@ -145,8 +160,7 @@ fn cloth_model(
     let masses = lumped_masses(&mesh, 0.1).unwrap();
     let material = PlaneStress::new("cloth", 1e5, 0.3, 1e-3).unwrap();
     let stvk = Arc::new(StvkMembrane::new(&mesh, material, RestFrame::Flattened).unwrap());
-    let (barrier, friction) =
-        contact_terms(&mesh, &masses, obstacles, params).unwrap();
+    let (barrier, friction) = contact_terms(&mesh, &masses, obstacles, params).unwrap();
     let mut terms: Vec<Box<dyn Energy>> = vec![Box::new(ReducedAd::new(stvk)), Box::new(barrier)];
     if let Some(f) = friction {
         terms.push(Box::new(f));
@@ -174,12 +188,20 @@ fn a_cloth_dropped_on_a_plane_comes_to_rest_on_it_carried_by_its_contact_forces(
     // at rest: the contact forces carry the weight
     let weight: f64 = model.masses().iter().sum::<f64>() * 9.81;
     let mut g = vec![0.0; 3 * state.x.len()];
-    model.potential().terms()[1].add_gradient(&state.x, &mut g).unwrap();
+    model.potential().terms()[1]
+        .add_gradient(&state.x, &mut g)
+        .unwrap();
     let lift: f64 = -(0..state.x.len()).map(|i| g[3 * i + 2]).sum::<f64>();
     let speed = state.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
     assert!(speed < 1e-3, "still moving at {speed} m/s");
-    assert!((lift - weight).abs() < 1e-3 * weight, "lift {lift} N vs weight {weight} N");
-    assert!(lowest < 1e-3, "the cloth did not reach the barrier: {lowest}");
+    assert!(
+        (lift - weight).abs() < 1e-3 * weight,
+        "lift {lift} N vs weight {weight} N"
+    );
+    assert!(
+        lowest < 1e-3,
+        "the cloth did not reach the barrier: {lowest}"
+    );
 }
 
 #[test]
@@ -187,11 +209,12 @@ fn a_sphere_rising_through_the_cloth_at_ten_metres_a_second_carries_it_and_never
     let centre = Vector3::new(0.0, 0.0, -0.3);
     let radius = 0.2;
     let speed = 10.0;
-    let sphere = Obstacle::sphere(centre, radius)
-        .unwrap()
-        .with_motion(drape_mesh::Motion::Translate {
-            velocity: Vector3::new(0.0, 0.0, speed),
-        });
+    let sphere =
+        Obstacle::sphere(centre, radius)
+            .unwrap()
+            .with_motion(drape_mesh::Motion::Translate {
+                velocity: Vector3::new(0.0, 0.0, speed),
+            });
     let (mesh, mut model) = cloth_model(10, 0.0, vec![sphere], ContactParams::new(1e-3));
     let mut state = State::at_rest(&mesh);
     let mut be = BackwardEuler::default();
@@ -205,11 +228,22 @@ fn a_sphere_rising_through_the_cloth_at_ten_metres_a_second_carries_it_and_never
         bounded += r.bounded_steps;
         iterations += r.newton_iterations;
         let c = centre + Vector3::new(0.0, 0.0, speed * state.t);
-        let inside = state.x.iter().map(|p| (p - c).norm() - radius).fold(f64::INFINITY, f64::min);
-        assert!(inside > 0.0, "step {step}: a vertex is {inside} m inside the sphere");
+        let inside = state
+            .x
+            .iter()
+            .map(|p| (p - c).norm() - radius)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            inside > 0.0,
+            "step {step}: a vertex is {inside} m inside the sphere"
+        );
     }
     // the sphere moved 2 m, 0.167 m a step (167 activation distances): the cloth rides on it
-    let top = state.x.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+    let top = state
+        .x
+        .iter()
+        .map(|p| p.z)
+        .fold(f64::NEG_INFINITY, f64::max);
     assert!(top > 1.5, "the cloth was left behind: top at {top} m");
     eprintln!("{iterations} Newton iterations over 200 steps, {bounded} bounded");
 }

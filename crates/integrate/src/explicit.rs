@@ -149,13 +149,15 @@ pub(crate) fn directors_unsupported() -> IntegrateError {
 pub(crate) fn state_dependent_unsupported(integrator: &'static str) -> IntegrateError {
     IntegrateError::Unsupported {
         what: match integrator {
-            "forward-euler" => "forward-euler with contact (an [[obstacle]] or another state-dependent term)",
+            "forward-euler" => {
+                "forward-euler with contact (an [[obstacle]] or another state-dependent term)"
+            }
             "symplectic-euler" => {
                 "symplectic-euler with contact (an [[obstacle]] or another state-dependent term)"
             }
             _ => "baraff-witkin with contact (an [[obstacle]] or another state-dependent term)",
         },
-        fix: "contact is a barrier energy kept finite by a line search that stops every iterate short of               the obstacles, and this integrator takes its step without one, so nothing would keep the               cloth out; use backward-euler or bdf2 (or a static solve), whose Newton iterations take contact",
+        fix: "contact is a barrier energy kept finite by a line search that stops every iterate short of the obstacles, and this integrator takes its step without one, so nothing would keep the cloth out; use backward-euler or bdf2 (or a static solve), whose Newton iterations take contact",
     }
 }
 

@@ -280,7 +280,15 @@ fn implicit_step(
     let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;
     outcome.timings.assembly += setup;
     if state_dependent {
-        finish_state_dependent(model, &mut x, &mut problem, params, buffers, step, &mut outcome)?;
+        finish_state_dependent(
+            model,
+            &mut x,
+            &mut problem,
+            params,
+            buffers,
+            step,
+            &mut outcome,
+        )?;
     }
     let mut v = (scheme.velocity)(&x, &state.x);
     model.pins().apply(&mut x, &mut v, t);
@@ -317,7 +325,7 @@ fn finish_state_dependent(
             solver: "newton",
             step: Some(step),
             reason: format!(
-                "a scripted obstacle made only {:.3} of its motion in the step's {} Newton iterations (the                  step bound kept cutting the line search, {} times, down to {:e} of a step): the cloth is                  squeezed against something it cannot pass (a pin, another obstacle) or the obstacle moves                  too far per step; take a smaller time step or slow the obstacle down",
+                "a scripted obstacle made only {:.3} of its motion in the step's {} Newton iterations (the step bound kept cutting the line search, {} times, down to {:e} of a step): the cloth is squeezed against something it cannot pass (a pin, another obstacle) or the obstacle moves too far per step; take a smaller time step or slow the obstacle down",
                 1.0 - remaining,
                 outcome.iterations,
                 outcome.bounded,
@@ -363,7 +371,7 @@ pub(crate) fn admissible_guess(
             return Err(IntegrateError::Inadmissible {
                 step,
                 reason: format!(
-                    "a pin's prescribed motion drives a vertex into contact within the step ({names} admits                      {t:.3} of the pins' move): a pinned vertex cannot be pushed back; move the pin away from                      the obstacle, slow it down, or take a smaller time step"
+                    "a pin's prescribed motion drives a vertex into contact within the step ({names} admits {t:.3} of the pins' move): a pinned vertex cannot be pushed back; move the pin away from the obstacle, slow it down, or take a smaller time step"
                 ),
             });
         }
@@ -386,9 +394,7 @@ pub(crate) fn admissible_guess(
     // A moving obstacle: carry the vertices it would sweep into, and make its whole motion at once when
     // the path from x_n to that guess is admissible with it moving; otherwise Newton makes the motion.
     if potential.motion_remaining() > 0.0 {
-        let free: Vec<bool> = (0..n)
-            .map(|i| (0..3).all(|k| !held[3 * i + k]))
-            .collect();
+        let free: Vec<bool> = (0..n).map(|i| (0..3).all(|k| !held[3 * i + k])).collect();
         let mut carried = guess.to_vec();
         if potential
             .carry(x_n, &mut carried, &free)

@@ -200,7 +200,7 @@ pub fn solve_static_with_load_scale(
     if params.linear && state_dependent {
         return Err(IntegrateError::Unsupported {
             what: "a linear static analysis with contact (an [[obstacle]] or another state-dependent term)",
-            fix: "contact is nonlinear (its barrier's elements appear and vanish with the state), so one solve                   with the tangent at rest cannot take it; drop `linear = true` for the nonlinear static solve",
+            fix: "contact is nonlinear (its barrier's elements appear and vanish with the state), so one solve with the tangent at rest cannot take it; drop `linear = true` for the nonlinear static solve",
         });
     }
     if params.linear {

@@ -47,8 +47,8 @@ mod uv;
 
 pub use csr::Csr;
 pub use error::{GeneratorError, MeshError};
-pub use motion::Motion;
 pub use generators::{Cylinder, Diagonal, Grid, MAX_SPHERE_SUBDIVISIONS, Plane, Sphere};
+pub use motion::Motion;
 pub use topology::{Boundary, Edges, Hinge, Hinges, NO_FACE, OneRing};
 pub use trimesh::{AREA_TOLERANCE, BuiltTopology, TriMesh, uv_triangle_degeneracy};
 pub use uv::UvMap;
