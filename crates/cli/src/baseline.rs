@@ -61,6 +61,11 @@ impl Stepper for SpringsStepper {
     fn forces(&mut self) -> Result<Vec<Vector3<f64>>, String> {
         self.system.forces(&self.state).map_err(|e| e.to_string())
     }
+
+    /// The mass-spring baseline has no contact (a scene with obstacles is refused with `--baseline`).
+    fn contact_forces(&mut self) -> Result<Vec<Vector3<f64>>, String> {
+        Ok(vec![Vector3::zeros(); self.state.x.len()])
+    }
 }
 
 #[cfg(test)]

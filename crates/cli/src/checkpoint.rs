@@ -29,7 +29,10 @@
 //!
 //! `record.bin` is a sequence of records, one per frame, little-endian, no header:
 //! `u64 step, f64 time, f64 kinetic, f64 total, T x f64 potential` with the `T` term names (in this order)
-//! in the checkpoint's `record.terms`.
+//! in the checkpoint's `record.terms`, followed, in a run with contact (`record.contact`), by the
+//! [`ContactTally::WORDS`] words of the frame's contact tally ([`ContactTally::to_words`]): the run's
+//! contact figures up to the checkpoint are the fold of its records' tallies, so the checkpoint does not
+//! repeat them.
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -38,6 +41,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use crate::contact::ContactTally;
 use crate::error::CliError;
 use crate::summary::{EnergyRecord, FrameRecord, NewtonStats, Timing};
 
@@ -120,6 +124,21 @@ pub struct Record {
     pub newton: RecordNewton,
     /// Wall-clock seconds so far (not exact: timings are not part of the result).
     pub timing: Timing,
+    /// Whether every record ends with a contact tally (a run with obstacles).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub contact: bool,
+}
+
+impl Record {
+    /// The bytes of one record of `record.bin`.
+    fn size(&self) -> usize {
+        record_size(self.terms.len(), self.contact)
+    }
+}
+
+/// The bytes of a record with `terms` potential terms, and a contact tally if `contact`.
+fn record_size(terms: usize, contact: bool) -> usize {
+    8 * (4 + terms + if contact { ContactTally::WORDS } else { 0 })
 }
 
 /// [`NewtonStats`] without the mean (recomputed over the whole run).
@@ -178,13 +197,16 @@ pub struct RecordLog {
     count: u64,
     hash: u64,
     terms: Option<Vec<String>>,
+    /// Whether the records carry contact tallies.
+    contact: bool,
 }
 
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 
 impl RecordLog {
-    /// A new, empty log at `path` (an existing file is truncated).
-    pub fn fresh(path: PathBuf) -> Result<RecordLog, String> {
+    /// A new, empty log at `path` (an existing file is truncated), its records with a contact tally
+    /// each if `contact`.
+    pub fn fresh(path: PathBuf, contact: bool) -> Result<RecordLog, String> {
         let file =
             File::create(&path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
         Ok(RecordLog {
@@ -193,6 +215,7 @@ impl RecordLog {
             count: 0,
             hash: FNV_OFFSET,
             terms: None,
+            contact,
         })
     }
 
@@ -208,13 +231,18 @@ impl RecordLog {
                 ));
             }
         }
-        let mut bytes = Vec::with_capacity(8 * (4 + e.potential.len()));
+        let mut bytes = Vec::with_capacity(record_size(e.potential.len(), self.contact));
         bytes.extend_from_slice(&e.step.to_le_bytes());
         for v in [e.time, e.kinetic, e.total]
             .into_iter()
             .chain(e.potential.values().copied())
         {
             bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        if self.contact {
+            for w in e.contact.unwrap_or_default().to_words() {
+                bytes.extend_from_slice(&w);
+            }
         }
         let io = |err: std::io::Error| format!("{}: {err}", self.path.display());
         self.file.write_all(&bytes).map_err(io)?;
@@ -233,6 +261,7 @@ impl RecordLog {
             log_hash: format!("fnv1a64:{:016x}", self.hash),
             newton: RecordNewton::new(newton),
             timing: timing.clone(),
+            contact: self.contact,
         }
     }
 
@@ -247,7 +276,7 @@ impl RecordLog {
     ) -> Result<(Vec<FrameRecord>, Vec<EnergyRecord>), String> {
         let bytes =
             std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        let size = 8 * (4 + record.terms.len());
+        let size = record.size();
         let n = record.frames as usize;
         let Some(covered) = n.checked_mul(size).filter(|&c| c <= bytes.len()) else {
             return Err(format!(
@@ -270,12 +299,18 @@ impl RecordLog {
             let f = |k: usize| f64::from_le_bytes(word(k));
             let step = u64::from_le_bytes(word(0));
             let (time, kinetic, total) = (f(1), f(2), f(3));
+            let terms = record.terms.len();
             let potential = record
                 .terms
                 .iter()
                 .enumerate()
                 .map(|(k, name)| (name.clone(), f(4 + k)))
                 .collect();
+            let contact = record.contact.then(|| {
+                let words: [[u8; 8]; ContactTally::WORDS] =
+                    std::array::from_fn(|k| word(4 + terms + k));
+                ContactTally::from_words(&words)
+            });
             frames.push(FrameRecord {
                 step,
                 time,
@@ -287,6 +322,7 @@ impl RecordLog {
                 kinetic,
                 potential,
                 total,
+                contact,
             });
         }
         Ok((frames, energies))
@@ -296,7 +332,7 @@ impl RecordLog {
     /// written after them (a crash between a record and its checkpoint). Call after [`RecordLog::read`].
     pub fn reopen(path: PathBuf, record: &Record) -> Result<RecordLog, String> {
         let io = |e: std::io::Error| format!("{}: {e}", path.display());
-        let size = 8 * (4 + record.terms.len()) as u64;
+        let size = record.size() as u64;
         let file = OpenOptions::new().write(true).open(&path).map_err(io)?;
         file.set_len(record.frames * size).map_err(io)?;
         let mut file = OpenOptions::new().append(true).open(&path).map_err(io)?;
@@ -309,6 +345,7 @@ impl RecordLog {
             count: record.frames,
             hash,
             terms: (record.frames > 0).then(|| record.terms.clone()),
+            contact: record.contact,
         })
     }
 }
@@ -514,6 +551,7 @@ mod tests {
                     log_hash: "fnv1a64:0123456789abcdef".into(),
                     newton: RecordNewton::new(&newton),
                     timing: Timing::default(),
+                    contact: false,
                 },
                 auto_picked: Some("pcg".into()),
             },
@@ -565,7 +603,7 @@ mod tests {
     #[test]
     fn the_record_log_reads_back_exactly_what_its_checkpoint_covers() {
         let path = temp("log");
-        let mut log = RecordLog::fresh(path.clone()).unwrap();
+        let mut log = RecordLog::fresh(path.clone(), false).unwrap();
         log.append(&energy(0, 0.0)).unwrap();
         log.append(&energy(4, 1.0 / 7.0)).unwrap();
         let covered = log.record(&NewtonStats::default(), &Timing::default());
@@ -598,6 +636,56 @@ mod tests {
         bytes[60] ^= 1;
         std::fs::write(&path, &bytes).unwrap();
         assert!(RecordLog::read(&path, &now).is_err());
+        std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
+    }
+
+    #[test]
+    fn contact_tallies_ride_in_the_record_log_and_read_back_exactly() {
+        use crate::contact::StepContact;
+        let path = temp("contact");
+        let mut log = RecordLog::fresh(path.clone(), true).unwrap();
+        // the initial frame has no steps to tally
+        log.append(&energy(0, 0.0)).unwrap();
+        let mut tally = ContactTally::default();
+        tally.add(&StepContact {
+            bounded_steps: 2,
+            smallest_bound: Some(1.0 / 3.0),
+            active_set: Some(drape_forces::ActiveSetStats {
+                active: 5,
+                max_active: 7,
+                min_distance: 1e-7 / 3.0,
+                stiffness: 1.0 / 7.0,
+                stiffness_updates: 1,
+            }),
+        });
+        let mut second = energy(4, 1.0 / 7.0);
+        second.contact = Some(tally);
+        log.append(&second).unwrap();
+        let covered = log.record(&NewtonStats::default(), &Timing::default());
+        assert!(covered.contact);
+        assert_eq!(
+            std::fs::metadata(&path).unwrap().len(),
+            2 * 8 * (4 + 2 + ContactTally::WORDS) as u64
+        );
+        let (_, e) = RecordLog::read(&path, &covered).unwrap();
+        assert_eq!(e[0].contact.unwrap().steps, 0);
+        assert_eq!(e[1].contact.unwrap().to_words(), tally.to_words());
+        assert_eq!(e[1].contact.unwrap().smallest_bound, Some(1.0 / 3.0));
+        // reopened after the covered records, it goes on with tallies
+        let mut again = RecordLog::reopen(path.clone(), &covered).unwrap();
+        again.append(&second).unwrap();
+        let now = again.record(&NewtonStats::default(), &Timing::default());
+        let (_, e) = RecordLog::read(&path, &now).unwrap();
+        assert_eq!(e.len(), 3);
+        assert_eq!(e[2].contact.unwrap().active_max, 7);
+        // the flag survives the header's JSON; a run without contact writes no such key
+        let back: Record = serde_json::from_str(&serde_json::to_string(&now).unwrap()).unwrap();
+        assert!(back.contact);
+        assert!(
+            !serde_json::to_string(&Record::default())
+                .unwrap()
+                .contains("contact")
+        );
         std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
     }
 

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use drape_mesh::io::VtuFormat;
-use drape_scene::{Scene, SolveKind};
+use drape_scene::{Scene, SceneError, SceneErrorKind, SolveKind};
 use drape_springs::MassSpring;
 
 use crate::args::RunArgs;
@@ -112,6 +112,15 @@ impl RunConfig {
                     scene.name()
                 )));
             }
+            (true, false, Some(_)) if !scene.obstacles().is_empty() => {
+                return Err(CliError::Input(format!(
+                    "--baseline runs drape-springs' mass-spring model, which has no contact, and {} has \
+                     {} [[obstacle]] entries: run it without --baseline (the energy pipeline has the \
+                     contact barrier), or remove the obstacles",
+                    scene.name(),
+                    scene.obstacles().len()
+                )));
+            }
             (true, false, Some(dt)) => match scene.baseline() {
                 None => {
                     return Err(CliError::Input(format!(
@@ -145,13 +154,18 @@ impl RunConfig {
             let f = PointField::parse(name).ok_or_else(|| {
                 CliError::Input(format!(
                     "{}: `[output] fields` has {name:?}, which this drape cannot write; allowed: \
-                     displacement, velocity, force",
+                     displacement, velocity, force, contact-force",
                     scene.name()
                 ))
             })?;
             if !fields.contains(&f) {
                 fields.push(f);
             }
+        }
+        if fields.contains(&PointField::ContactForce) && scene.obstacles().is_empty() {
+            return Err(CliError::Input(
+                contact_force_without_obstacles(scene).to_string(),
+            ));
         }
         let every = (output.every as u64).max(1);
         let format = output.format;
@@ -181,4 +195,44 @@ fn term_list(scene: &Scene) -> String {
     } else {
         format!("terms {}", names.join(", "))
     }
+}
+
+/// The error for `[output] fields = [..., "contact-force"]` in a scene without obstacles, at the
+/// `contact-force` entry (drape-scene's `FILE:LINE:COL` form): the field would be zero everywhere,
+/// which reads as "no contact happened" rather than "there was nothing to touch".
+fn contact_force_without_obstacles(scene: &Scene) -> SceneError {
+    SceneError::new(
+        scene.name(),
+        field_position(scene.echo(), "contact-force"),
+        SceneErrorKind::Unsupported {
+            key: "output.fields".into(),
+            why: "\"contact-force\" is the barrier and friction force from [[obstacle]]s, and the scene \
+                  has none, so it would be zero everywhere: add an [[obstacle]] (with [contact] distance), \
+                  or remove \"contact-force\" from [output] fields"
+                .into(),
+        },
+    )
+}
+
+/// The 1-based line and column (in characters) of the entry `name` of `[output] fields` in `text`, or
+/// of the `fields` array if the entry is not found.
+fn field_position(text: &str, name: &str) -> Option<(usize, usize)> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let output = root.get_ref().get("output")?;
+    let DeValue::Table(output) = output.get_ref() else {
+        return None;
+    };
+    let fields = output.get("fields")?;
+    let span = match fields.get_ref() {
+        DeValue::Array(items) => items
+            .iter()
+            .find(|v| matches!(v.get_ref(), DeValue::String(s) if s == name))
+            .map_or_else(|| fields.span(), |v| v.span()),
+        _ => fields.span(),
+    };
+    let before = text.get(..span.start)?;
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    Some((line, column))
 }

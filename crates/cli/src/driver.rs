@@ -8,6 +8,7 @@ use drape_mesh::TriMesh;
 use drape_mesh::io::{Field, PvdIndex, VtuFormat, VtuFrame};
 use nalgebra::Vector3;
 
+use crate::contact::{ContactTally, StepContact, progress_detail};
 use crate::interrupt;
 use crate::outdir::OutputDir;
 use crate::progress::Progress;
@@ -27,6 +28,8 @@ pub struct StepStats {
     pub assembly: Duration,
     pub factorization: Duration,
     pub solve: Duration,
+    /// What the state-dependent terms (contact) reported; all zero and `None` without them.
+    pub contact: StepContact,
 }
 
 /// A simulation that can be advanced one step at a time and observed between steps.
@@ -53,6 +56,16 @@ pub trait Stepper {
     /// The total force on each vertex (N) at the current state: minus the gradient of the potential,
     /// plus non-conservative forces (drag, wind) where the model has them.
     fn forces(&mut self) -> Result<Vec<Vector3<f64>>, String>;
+    /// Whether the model has state-dependent terms (contact with obstacles), whose figures the run
+    /// tallies. `false` by default.
+    fn has_contact(&self) -> bool {
+        false
+    }
+    /// The contact force on each vertex (N) at the current state: minus the gradient of the barrier and
+    /// friction terms (the potential's state-dependent and dissipative terms). Zero at the initial state,
+    /// before a step has chosen the barrier's stiffness and lagged friction, and for a model without
+    /// contact.
+    fn contact_forces(&mut self) -> Result<Vec<Vector3<f64>>, String>;
     /// What the integrator carries between steps, for a checkpoint
     /// ([`drape_integrate::Integrator::history`]); empty for a one-step scheme.
     fn history(&self) -> Vec<f64> {
@@ -76,6 +89,8 @@ pub enum PointField {
     Velocity,
     /// The total force (N).
     Force,
+    /// The barrier and friction force (N), from contact with obstacles.
+    ContactForce,
 }
 
 impl PointField {
@@ -85,6 +100,7 @@ impl PointField {
             PointField::Displacement => "displacement",
             PointField::Velocity => "velocity",
             PointField::Force => "force",
+            PointField::ContactForce => "contact-force",
         }
     }
 
@@ -94,6 +110,7 @@ impl PointField {
             "displacement" => Some(PointField::Displacement),
             "velocity" => Some(PointField::Velocity),
             "force" => Some(PointField::Force),
+            "contact-force" => Some(PointField::ContactForce),
             _ => None,
         }
     }
@@ -142,6 +159,8 @@ pub struct Outcome {
     pub energies: Vec<EnergyRecord>,
     pub newton: NewtonStats,
     pub timing: Timing,
+    /// The contact figures of every step taken (`None` for a model without contact).
+    pub contact: Option<ContactTally>,
 }
 
 /// Writes one VTU frame of the mesh at the stepper's state with `fields` in `format`, to `path`
@@ -172,12 +191,18 @@ pub fn write_frame(
     } else {
         Vec::new()
     };
+    let contact_force = if fields.contains(&PointField::ContactForce) {
+        stepper.contact_forces()?
+    } else {
+        Vec::new()
+    };
     let mut frame = VtuFrame::from_mesh(mesh, &x).format(format);
     for &f in fields {
         let values = match f {
             PointField::Displacement => &displacement,
             PointField::Velocity => &velocity,
             PointField::Force => &force,
+            PointField::ContactForce => &contact_force,
         };
         frame = frame.point_field(Field::vector(f.name(), values));
     }
@@ -221,6 +246,7 @@ impl Start {
                 energies: Vec::new(),
                 newton: NewtonStats::default(),
                 timing: Timing::default(),
+                contact: None,
             },
             index: PvdIndex::new(out.pvd()),
         }
@@ -248,8 +274,16 @@ pub fn run(
         mut index,
     } = start;
     outcome.steps_completed = first;
+    if outcome.contact.is_none() && stepper.has_contact() {
+        outcome.contact = Some(ContactTally::default());
+    }
+    // the contact figures of the steps since the last frame (a run starts or resumes at a frame)
+    let mut window = outcome.contact.map(|_| ContactTally::default());
     let every = plan.every.max(1);
-    let mut output = |step: u64, stepper: &mut dyn Stepper, outcome: &mut Outcome| {
+    let mut output = |step: u64,
+                      stepper: &mut dyn Stepper,
+                      outcome: &mut Outcome,
+                      window: &mut Option<ContactTally>| {
         let start = Instant::now();
         let result = (|| {
             let time = stepper.time();
@@ -267,9 +301,9 @@ pub fn run(
                 },
             )?;
             outcome.frames.push(FrameRecord { step, time, file });
-            outcome
-                .energies
-                .push(EnergyRecord::new(step, time, kinetic, &terms));
+            let mut record = EnergyRecord::new(step, time, kinetic, &terms);
+            record.contact = window.as_mut().map(std::mem::take);
+            outcome.energies.push(record);
             checkpoint(stepper, step, outcome).map_err(|e| format!("checkpoint: {e}"))?;
             // a resumed run starts here without a factor: so does this one
             stepper.drop_factor();
@@ -280,7 +314,7 @@ pub fn run(
     };
 
     if first == 0
-        && let Err(e) = output(0, stepper, &mut outcome)
+        && let Err(e) = output(0, stepper, &mut outcome, &mut window)
     {
         outcome.status = Status::Failed(format!("writing the initial frame: {e}"));
         return outcome;
@@ -304,11 +338,22 @@ pub fn run(
                     s.converged,
                 );
                 outcome.newton.add_linear(s.factorizations, s.cg_iterations);
+                for tally in [outcome.contact.as_mut(), window.as_mut()]
+                    .into_iter()
+                    .flatten()
+                {
+                    tally.add(&s.contact);
+                }
                 outcome.steps_completed = step;
-                let detail = if s.newton_iterations > 0 {
-                    format!("({} Newton iterations)", s.newton_iterations)
-                } else {
+                let parts: Vec<String> = (s.newton_iterations > 0)
+                    .then(|| format!("{} Newton iterations", s.newton_iterations))
+                    .into_iter()
+                    .chain(progress_detail(&s.contact))
+                    .collect();
+                let detail = if parts.is_empty() {
                     String::new()
+                } else {
+                    format!("({})", parts.join(", "))
                 };
                 progress.step(step, stepper.time(), &detail);
             }
@@ -318,7 +363,7 @@ pub fn run(
             }
         }
         if (step % every == 0 || step == plan.steps)
-            && let Err(e) = output(step, stepper, &mut outcome)
+            && let Err(e) = output(step, stepper, &mut outcome, &mut window)
         {
             outcome.status = Status::Failed(format!("writing the frame of step {step}: {e}"));
             break;

@@ -2,14 +2,18 @@
 
 use std::fmt::Write;
 
+use drape_contact::{Obstacle, Shape};
 use drape_integrate::critical_time_step;
-use drape_scene::SolveKind;
+use drape_mesh::Motion;
+use drape_scene::{ContactSpec, ProjectionSpec, SolveKind, StiffnessSpec};
+use nalgebra::Vector3;
 
 use crate::args::InfoArgs;
 use crate::config::load_scene;
 use crate::error::CliError;
 
-/// Prints the scene's sizes, terms, mass and the explicit critical time step.
+/// Prints the scene's sizes, terms, obstacles and contact parameters, mass and the explicit critical
+/// time step.
 ///
 /// # Errors
 /// [`CliError::Input`] for a bad scene; [`CliError::Failed`] if the critical step cannot be evaluated.
@@ -74,6 +78,7 @@ pub fn info(args: InfoArgs) -> Result<(), CliError> {
         d.fields.join(", ")
     };
     let _ = writeln!(s, "  force fields: {fields}");
+    write_contact(&mut s, scene.obstacles(), scene.spec().contact.as_ref());
     let _ = writeln!(s, "  total mass: {:e} kg", d.total_mass);
     let g = d.gravity;
     let _ = writeln!(s, "  gravity: [{}, {}, {}] m/s^2", g.x, g.y, g.z);
@@ -115,4 +120,92 @@ pub fn info(args: InfoArgs) -> Result<(), CliError> {
     }
     print!("{s}");
     Ok(())
+}
+
+/// `[a, b, c]`, each number in Rust's shortest round-trip form.
+fn vector(v: &Vector3<f64>) -> String {
+    format!("[{}, {}, {}]", v.x, v.y, v.z)
+}
+
+/// One obstacle's shape at `t = 0`.
+fn shape(o: &Obstacle) -> String {
+    match &o.shape {
+        Shape::Plane { point, normal } => {
+            format!("point {} m, normal {}", vector(point), vector(normal))
+        }
+        Shape::Sphere { centre, radius } => {
+            format!("centre {} m, radius {radius} m", vector(centre))
+        }
+        Shape::Mesh(m) => {
+            let p = m.positions();
+            let (lo, hi) = p.iter().fold(
+                (
+                    Vector3::repeat(f64::INFINITY),
+                    Vector3::repeat(f64::NEG_INFINITY),
+                ),
+                |(lo, hi), q| (lo.inf(q), hi.sup(q)),
+            );
+            format!(
+                "{} triangles, {} vertices, bounding box {} .. {} m",
+                m.triangles().len(),
+                p.len(),
+                vector(&lo),
+                vector(&hi)
+            )
+        }
+    }
+}
+
+/// A scripted motion, as the scene gives it.
+fn motion(m: &Motion) -> String {
+    match m {
+        Motion::Fixed => "fixed".into(),
+        Motion::Translate { velocity } => format!("moving at {} m/s", vector(velocity)),
+        Motion::Rotate {
+            centre,
+            axis,
+            angular_velocity,
+        } => format!(
+            "rotating at {angular_velocity} rad/s about axis {} through {} m",
+            vector(axis),
+            vector(centre)
+        ),
+    }
+}
+
+/// The obstacles and `[contact]`'s parameters, or `obstacles: none`.
+fn write_contact(s: &mut String, obstacles: &[Obstacle], contact: Option<&ContactSpec>) {
+    if obstacles.is_empty() {
+        let _ = writeln!(s, "  obstacles: none");
+        return;
+    }
+    let _ = writeln!(s, "  obstacles: {}", obstacles.len());
+    for o in obstacles {
+        let _ = writeln!(
+            s,
+            "    - {}: {}; friction {}; {}",
+            o.name,
+            shape(o),
+            o.friction,
+            motion(&o.motion)
+        );
+    }
+    if let Some(c) = contact {
+        let stiffness = match c.stiffness {
+            StiffnessSpec::Auto => "auto".to_string(),
+            StiffnessSpec::Value(k) => format!("{k}"),
+        };
+        let projection = match c.projection {
+            ProjectionSpec::None => "none",
+            ProjectionSpec::Clamp => "clamp",
+            ProjectionSpec::Abs => "abs",
+            ProjectionSpec::OutOfPlane => "out-of-plane",
+        };
+        let _ = writeln!(
+            s,
+            "  contact: distance {} m, thickness {} m, stiffness {stiffness}, friction_velocity {} m/s, \
+             friction_iterations {}, projection {projection}",
+            c.distance, c.thickness, c.friction_velocity, c.friction_iterations
+        );
+    }
 }

@@ -40,6 +40,7 @@ mod baseline;
 mod check;
 mod checkpoint;
 mod config;
+mod contact;
 mod converge;
 mod driver;
 mod error;

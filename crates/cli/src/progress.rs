@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-/// A step counter with a one-line status (time, Newton iterations).
+/// A step counter with a one-line status (time, Newton iterations, contacts).
 pub struct Progress {
     bar: ProgressBar,
 }
@@ -27,7 +27,9 @@ impl Progress {
         Progress { bar }
     }
 
-    /// Records that step `step` (1-based) finished at simulated time `t`.
+    /// Records that step `step` (1-based) finished at simulated time `t`; `detail` is the step's Newton
+    /// iterations and, with obstacles, its contacts (`(12 Newton iterations, contacts 812, dmin 3.1e-8
+    /// m)`).
     pub fn step(&self, step: u64, t: f64, detail: &str) {
         self.bar.set_position(step);
         self.bar.set_message(format!("t = {t:.4} s {detail}"));

@@ -23,7 +23,9 @@
 //! non-positive pivot of each step, conjugate gradients start from zero), so nothing else carries over.
 //!
 //! The summary of the resumed run covers the whole run: the frames and energies of both parts, Newton
-//! statistics summed over every step, and `resumed_from_step`. drape-integrate's own step counter (in its
+//! statistics summed over every step, the contact figures (recomputed from the frames' contact tallies
+//! in `record.bin`, which cover every step up to the checkpoint: [`crate::contact`]), and
+//! `resumed_from_step`. drape-integrate's own step counter (in its
 //! error messages) counts from the resumed start; the summary's counts are the run's.
 
 use std::path::{Path, PathBuf};
@@ -38,6 +40,7 @@ use crate::args::RunArgs;
 use crate::baseline::SpringsStepper;
 use crate::checkpoint::{self, Checkpoint, RecordLog};
 use crate::config::{Pipeline, RunConfig};
+use crate::contact::ContactTally;
 use crate::driver::{Outcome, Plan, Start, Status};
 use crate::error::CliError;
 use crate::interrupt;
@@ -219,9 +222,10 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
     let log_error = |e: String| CliError::Failed(format!("preparing the record log: {e}"));
     let (start_at, log) = if k == 0 {
         // nothing but frame 0: the resumed run is the run itself, frame 0 written again
+        let contact = loaded.scene.model().potential().has_state_dependent();
         (
             Start::fresh(&out),
-            RecordLog::fresh(out.record_log()).map_err(log_error)?,
+            RecordLog::fresh(out.record_log(), contact).map_err(log_error)?,
         )
     } else {
         let mut index = PvdIndex::new(out.pvd());
@@ -232,6 +236,14 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
         }
         let newton = h.record.newton.unpack();
         let timing = h.record.timing.clone();
+        // the steps up to the checkpoint, as its frames tallied them
+        let contact = h.record.contact.then(|| {
+            let mut tally = ContactTally::default();
+            for e in &energies {
+                tally.merge(&e.contact.unwrap_or_default());
+            }
+            tally
+        });
         let log = RecordLog::reopen(out.record_log(), &h.record).map_err(log_error)?;
         let start = Start {
             step: k,
@@ -242,6 +254,7 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
                 energies,
                 newton,
                 timing,
+                contact,
             },
             index,
         };

@@ -14,6 +14,7 @@ use crate::args::RunArgs;
 use crate::baseline::SpringsStepper;
 use crate::checkpoint::{self, Checkpoint, Exact, FORMAT_VERSION, Header, RecordLog, SceneId};
 use crate::config::{LoadedScene, Pipeline, RunConfig};
+use crate::contact::{ContactTally, StepContact};
 use crate::driver::{self, FrameTarget, Outcome, Plan, PointField, Start, Status, Stepper};
 use crate::error::{CliError, exit};
 use crate::interrupt;
@@ -85,13 +86,15 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
             let ident = scene_id(&loaded.file, scene.echo(), scene.mesh());
             let mut stepper = EnergyStepper::new(scene.model_mut(), Some(integrator), state, dt);
             let ckpt = CheckpointPlan::new("energy", name, dt, steps, ident, start);
+            let log = RecordLog::fresh(out.record_log(), stepper.has_contact())
+                .map_err(CliError::Failed)?;
             run_dynamic(
                 &mesh,
                 &mut stepper,
                 &plan,
                 &out,
                 Start::fresh(&out),
-                RecordLog::fresh(out.record_log()).map_err(CliError::Failed)?,
+                log,
                 &ckpt,
                 &progress,
             )
@@ -106,7 +109,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode, CliError> {
                 &plan,
                 &out,
                 Start::fresh(&out),
-                RecordLog::fresh(out.record_log()).map_err(CliError::Failed)?,
+                RecordLog::fresh(out.record_log(), false).map_err(CliError::Failed)?,
                 &ckpt,
                 &progress,
             )
@@ -167,6 +170,7 @@ pub fn finish(
         newton: ran.outcome.newton,
         timing,
         static_report: ran.static_report,
+        contact: ran.outcome.contact.map(|t| t.run_record()),
         linear_system: ran.linear_system,
         final_state: ran.final_written.then(|| "final.vtu".to_string()),
         resumed_from_step,
@@ -382,6 +386,11 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
         energies: Vec::new(),
         newton: NewtonStats::default(),
         timing: Timing::default(),
+        contact: scene
+            .model()
+            .potential()
+            .has_state_dependent()
+            .then(ContactTally::default),
     };
     let start = Instant::now();
     let result = solve_static(scene.model_mut(), &mut state, &params);
@@ -404,6 +413,14 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
                 .newton
                 .add_linear(r.factorizations as u64, r.linear_iterations as u64);
             outcome.newton.finish(r.load_steps as u64);
+            // the solve counts as one step of the run's contact figures
+            if let Some(tally) = &mut outcome.contact {
+                tally.add(&StepContact {
+                    bounded_steps: r.bounded_steps as u64,
+                    smallest_bound: r.smallest_bound,
+                    active_set: r.active_set,
+                });
+            }
             static_report = Some(serde_json::json!({
                 // a linear analysis: one solve, `residual` that of the nonlinear equations at its answer
                 "linear": params.linear,
@@ -418,6 +435,7 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
                 "line_search_backtracks": r.line_search_backtracks,
                 "factorizations": r.factorizations,
                 "cg_iterations": r.linear_iterations,
+                "contact": outcome.contact.and_then(|t| t.frame_record()),
             }));
             if !r.converged {
                 outcome.status = Status::Failed(format!(
@@ -437,9 +455,9 @@ fn run_static(loaded: &mut LoadedScene, mesh: &TriMesh, plan: &Plan, out: &Outpu
         let start = Instant::now();
         let mut stepper = EnergyStepper::new(scene.model_mut(), None, state, 0.0);
         let written = stepper.energies().and_then(|(kinetic, terms)| {
-            outcome
-                .energies
-                .push(EnergyRecord::new(0, t, kinetic, &terms));
+            let mut record = EnergyRecord::new(0, t, kinetic, &terms);
+            record.contact = outcome.contact;
+            outcome.energies.push(record);
             driver::write_frame(
                 mesh,
                 &mut stepper,

@@ -6,8 +6,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer};
 
+use crate::contact::{ContactRecord, ContactTally};
 use crate::error::CliError;
 
 /// The whole file.
@@ -47,6 +48,8 @@ pub struct Summary {
     pub timing: Timing,
     /// The static solve's report (`null` for dynamic runs).
     pub static_report: Option<serde_json::Value>,
+    /// The contact figures of the whole run (`null` for a scene without obstacles).
+    pub contact: Option<ContactRecord>,
     /// The Cholesky factor of the Newton systems (`null` when nothing was factored: explicit
     /// integrators, the CG solver, the mass-spring baseline).
     pub linear_system: Option<LinearSystemRecord>,
@@ -86,6 +89,14 @@ pub struct EnergyRecord {
     pub potential: BTreeMap<String, f64>,
     /// Kinetic plus every potential term.
     pub total: f64,
+    /// Contact over the steps since the previous record, written as [`ContactTally::frame_record`]:
+    /// `null` for a scene without obstacles and at the initial frame.
+    #[serde(serialize_with = "frame_contact")]
+    pub contact: Option<ContactTally>,
+}
+
+fn frame_contact<S: Serializer>(c: &Option<ContactTally>, s: S) -> Result<S::Ok, S::Error> {
+    c.and_then(|t| t.frame_record()).serialize(s)
 }
 
 impl EnergyRecord {
@@ -108,6 +119,7 @@ impl EnergyRecord {
             kinetic,
             potential,
             total,
+            contact: None,
         }
     }
 }

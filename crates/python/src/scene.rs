@@ -192,6 +192,23 @@ impl PyScene {
         d.set_item("gravity", [i.gravity.x, i.gravity.y, i.gravity.z])?;
         d.set_item("drag", i.drag)?;
         d.set_item("solve", SolveKind::NAMES[i.solve as usize])?;
+        d.set_item("obstacles", obstacle_list(py, self.scene.obstacles())?)?;
+        let contact = match &self.scene.spec().contact {
+            None => None,
+            Some(c) => {
+                let cd = PyDict::new(py);
+                cd.set_item("distance", c.distance)?;
+                cd.set_item("thickness", c.thickness)?;
+                match c.stiffness {
+                    drape_scene::StiffnessSpec::Auto => cd.set_item("stiffness", "auto")?,
+                    drape_scene::StiffnessSpec::Value(k) => cd.set_item("stiffness", k)?,
+                }
+                cd.set_item("friction_velocity", c.friction_velocity)?;
+                cd.set_item("friction_iterations", c.friction_iterations)?;
+                Some(cd)
+            }
+        };
+        d.set_item("contact", contact)?;
         Ok(d)
     }
 
@@ -340,10 +357,25 @@ pub struct PyStepReport {
     solve_seconds: f64,
     /// Wall time of the whole step (s).
     wall_seconds: f64,
+    /// Collisions active at the end of the step (`None` for a scene without obstacles).
+    contact_active: Option<usize>,
+    /// The most collisions active at any accepted iterate of the step.
+    contact_active_max: Option<usize>,
+    /// The smallest cloth-obstacle distance over the step (m; `inf` with no pair within reach).
+    contact_min_distance: Option<f64>,
+    /// The barrier stiffness kappa at the end of the step.
+    contact_kappa: Option<f64>,
+    /// Times kappa was raised within the step.
+    contact_kappa_raises: Option<usize>,
+    /// Line searches the CCD step bound cut (0 without obstacles).
+    contact_bounded_line_searches: usize,
+    /// The smallest fraction a cut line search started from (`None` when none was cut).
+    contact_smallest_bound: Option<f64>,
 }
 
 impl PyStepReport {
     fn new(step: u64, r: &StepReport, wall: f64) -> PyStepReport {
+        let a = r.active_set;
         PyStepReport {
             step,
             time: r.t,
@@ -359,9 +391,27 @@ impl PyStepReport {
             factorization_seconds: r.timings.factorization.as_secs_f64(),
             solve_seconds: r.timings.solve.as_secs_f64(),
             wall_seconds: wall,
+            contact_active: a.map(|a| a.active),
+            contact_active_max: a.map(|a| a.max_active),
+            contact_min_distance: a.map(|a| a.min_distance),
+            contact_kappa: a.map(|a| a.stiffness),
+            contact_kappa_raises: a.map(|a| a.stiffness_updates),
+            contact_bounded_line_searches: r.bounded_steps,
+            contact_smallest_bound: r.smallest_bound,
         }
     }
 }
+
+/// The contact columns of a step table, in order (present when the scene has obstacles).
+const CONTACT_COLUMNS: [&str; 7] = [
+    "contact_active",
+    "contact_active_max",
+    "contact_min_distance",
+    "contact_kappa",
+    "contact_kappa_raises",
+    "contact_bounded_line_searches",
+    "contact_smallest_bound",
+];
 
 /// The columns of a step table, in order.
 const STEP_COLUMNS: [&str; 14] = [
@@ -389,6 +439,16 @@ impl PyStepReport {
         let s = Bound::new(py, self.clone())?;
         for c in STEP_COLUMNS {
             d.set_item(c, s.getattr(c)?)?;
+        }
+        if self.contact_active.is_some() {
+            for c in CONTACT_COLUMNS {
+                d.set_item(c, s.getattr(c)?)?;
+            }
+            // as the table's column: NaN where no line search was cut
+            d.set_item(
+                "contact_smallest_bound",
+                self.contact_smallest_bound.unwrap_or(f64::NAN),
+            )?;
         }
         Ok(d)
     }
@@ -456,6 +516,22 @@ impl StaticSolution {
             r.timings.factorization.as_secs_f64(),
         )?;
         d.set_item("solve_seconds", r.timings.solve.as_secs_f64())?;
+        // as summary.json's static_report.contact; `None` without obstacles
+        let contact = match r.active_set {
+            None => None,
+            Some(a) => {
+                let c = PyDict::new(py);
+                c.set_item("active", a.active)?;
+                c.set_item("active_max", a.max_active)?;
+                c.set_item("min_distance", a.min_distance)?;
+                c.set_item("kappa", a.stiffness)?;
+                c.set_item("kappa_raises", a.stiffness_updates)?;
+                c.set_item("bounded_line_searches", r.bounded_steps)?;
+                c.set_item("smallest_bound", r.smallest_bound)?;
+                Some(c)
+            }
+        };
+        d.set_item("contact", contact)?;
         Ok(d)
     }
 
@@ -522,6 +598,11 @@ impl PySimulation {
             model.drop_factor();
         }
         Ok(PyStepReport::new(k, &report, wall))
+    }
+
+    /// Whether the model has state-dependent terms (contact with obstacles).
+    fn has_contact(&self) -> bool {
+        self.scene.model().potential().has_state_dependent()
     }
 
     fn energy_row(&mut self) -> PyResult<EnergyRow> {
@@ -666,6 +747,42 @@ impl PySimulation {
             "wall_seconds",
             PyArray1::from_vec(py, column(&|r| r.wall_seconds)),
         )?;
+        if slf.borrow().has_contact() {
+            let count = |f: &dyn Fn(&PyStepReport) -> Option<usize>| -> Vec<i64> {
+                rows.iter().map(|r| f(r).unwrap_or(0) as i64).collect()
+            };
+            let real = |f: &dyn Fn(&PyStepReport) -> Option<f64>| -> Vec<f64> {
+                rows.iter().map(|r| f(r).unwrap_or(f64::NAN)).collect()
+            };
+            table.set_item(
+                "contact_active",
+                PyArray1::from_vec(py, count(&|r| r.contact_active)),
+            )?;
+            table.set_item(
+                "contact_active_max",
+                PyArray1::from_vec(py, count(&|r| r.contact_active_max)),
+            )?;
+            table.set_item(
+                "contact_min_distance",
+                PyArray1::from_vec(py, real(&|r| r.contact_min_distance)),
+            )?;
+            table.set_item(
+                "contact_kappa",
+                PyArray1::from_vec(py, real(&|r| r.contact_kappa)),
+            )?;
+            table.set_item(
+                "contact_kappa_raises",
+                PyArray1::from_vec(py, count(&|r| r.contact_kappa_raises)),
+            )?;
+            table.set_item(
+                "contact_bounded_line_searches",
+                PyArray1::from_vec(py, int_column(&|r| r.contact_bounded_line_searches as i64)),
+            )?;
+            table.set_item(
+                "contact_smallest_bound",
+                PyArray1::from_vec(py, real(&|r| r.contact_smallest_bound)),
+            )?;
+        }
         if energies {
             let pick =
                 |f: &dyn Fn(&EnergyRow) -> f64| -> Vec<f64> { energy_rows.iter().map(f).collect() };
@@ -702,6 +819,34 @@ impl PySimulation {
     fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.scene.model().num_vertices();
         arrays::vectors_out(py, &self.state.x[..n])
+    }
+
+    /// The contact force on each vertex after the last step, `(n, 3)` (N): minus the gradient of the
+    /// barrier and friction terms at the current state, as `drape run`'s `contact-force` field. Zeros
+    /// before the first step (no step has chosen the barrier's stiffness or lagged friction yet) and
+    /// for a scene without obstacles.
+    #[getter]
+    fn contact_forces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let model = self.scene.model();
+        let n = model.num_vertices();
+        let mut g = vec![0.0; 3 * model.num_nodes()];
+        if self.steps_taken > 0 && self.has_contact() {
+            let x = &self.state.x;
+            py.detach(|| -> Result<(), drape_forces::EvalError> {
+                for term in model.potential().terms() {
+                    if term.state_dependent().is_some() || term.is_dissipative() {
+                        term.add_gradient(x, &mut g)?;
+                    }
+                }
+                Ok(())
+            })
+            .or_raise(Kind::Eval)?;
+        }
+        // `0 - g`, not `-g`: where no contact acts the force is +0, not -0
+        let f: Vec<Vector3<f64>> = (0..n)
+            .map(|i| Vector3::zeros() - Vector3::new(g[3 * i], g[3 * i + 1], g[3 * i + 2]))
+            .collect();
+        arrays::vectors_out(py, &f)
     }
 
     /// The current velocities, `(n, 3)` (m/s).
@@ -767,4 +912,65 @@ impl PyScene {
             self.base_dir.clone(),
         )
     }
+}
+
+/// `scene.info()["obstacles"]`: one dict per obstacle, as `drape info` lists them.
+fn obstacle_list<'py>(
+    py: Python<'py>,
+    obstacles: &[drape_contact::Obstacle],
+) -> PyResult<Bound<'py, PyList>> {
+    use drape_contact::Shape;
+    use drape_mesh::Motion;
+    let v3 = |v: &Vector3<f64>| [v.x, v.y, v.z];
+    let list = PyList::empty(py);
+    for o in obstacles {
+        let d = PyDict::new(py);
+        d.set_item("name", &o.name)?;
+        d.set_item("kind", o.kind())?;
+        match &o.shape {
+            Shape::Plane { point, normal } => {
+                d.set_item("point", v3(point))?;
+                d.set_item("normal", v3(normal))?;
+            }
+            Shape::Sphere { centre, radius } => {
+                d.set_item("centre", v3(centre))?;
+                d.set_item("radius", *radius)?;
+            }
+            Shape::Mesh(m) => {
+                let p = m.positions();
+                let (lo, hi) = p.iter().fold(
+                    (
+                        Vector3::repeat(f64::INFINITY),
+                        Vector3::repeat(f64::NEG_INFINITY),
+                    ),
+                    |(lo, hi), q| (lo.inf(q), hi.sup(q)),
+                );
+                d.set_item("triangles", m.triangles().len())?;
+                d.set_item("vertices", p.len())?;
+                d.set_item("bounding_box", [v3(&lo), v3(&hi)])?;
+            }
+        }
+        d.set_item("friction", o.friction)?;
+        let motion = PyDict::new(py);
+        match o.motion {
+            Motion::Fixed => motion.set_item("kind", "fixed")?,
+            Motion::Translate { velocity } => {
+                motion.set_item("kind", "translate")?;
+                motion.set_item("velocity", v3(&velocity))?;
+            }
+            Motion::Rotate {
+                centre,
+                axis,
+                angular_velocity,
+            } => {
+                motion.set_item("kind", "rotate")?;
+                motion.set_item("centre", v3(&centre))?;
+                motion.set_item("axis", v3(&axis))?;
+                motion.set_item("angular_velocity", angular_velocity)?;
+            }
+        }
+        d.set_item("motion", motion)?;
+        list.append(d)?;
+    }
+    Ok(list)
 }

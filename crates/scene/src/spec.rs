@@ -365,8 +365,9 @@ impl SolveSpec {
     }
 }
 
-/// The point fields an output frame may carry.
-pub const FIELDS: [&str; 3] = ["displacement", "velocity", "force"];
+/// The point fields an output frame may carry (`contact-force`: the barrier and friction force, for a
+/// scene with obstacles; drape run refuses it in a scene without).
+pub const FIELDS: [&str; 4] = ["displacement", "velocity", "force", "contact-force"];
 
 /// `[output]`.
 #[derive(Clone, Debug, PartialEq)]

@@ -114,6 +114,15 @@ class StepReport:
     factorization_seconds: float
     solve_seconds: float
     wall_seconds: float
+    # contact (None without obstacles): collisions active at the step's end and at most, the smallest
+    # distance (m), kappa at the end and its raises, line searches cut by CCD and the smallest cut
+    contact_active: int | None
+    contact_active_max: int | None
+    contact_min_distance: float | None
+    contact_kappa: float | None
+    contact_kappa_raises: int | None
+    contact_bounded_line_searches: int
+    contact_smallest_bound: float | None
     def as_dict(self) -> dict[str, Any]: ...
 
 class StaticSolution:
@@ -139,6 +148,8 @@ class Simulation:
     def positions(self) -> npt.NDArray[np.float64]: ...
     @property
     def velocities(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def contact_forces(self) -> npt.NDArray[np.float64]: ...
     @property
     def directors(self) -> npt.NDArray[np.float64]: ...
     @property
