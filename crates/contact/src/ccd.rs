@@ -66,6 +66,20 @@ pub fn point_triangle(
     min_distance: f64,
     t_max: f64,
 ) -> Option<f64> {
+    point_triangle_closing(p0, t0, p1, t1, min_distance, t_max, CONSERVATIVE_RESCALING)
+}
+
+/// [`point_triangle`] with the share `eta` (in `(0, 1)`) of the gap a step may close in place of
+/// [`CONSERVATIVE_RESCALING`]: close to 1, whether the path stays admissible at all.
+pub fn point_triangle_closing(
+    p0: &Vector3<f64>,
+    t0: [&Vector3<f64>; 3],
+    p1: &Vector3<f64>,
+    t1: [&Vector3<f64>; 3],
+    min_distance: f64,
+    t_max: f64,
+    eta: f64,
+) -> Option<f64> {
     let xi = min_distance.max(0.0);
     let x = [*p0, *t0[0], *t0[1], *t0[2]];
     let d2 = point_triangle_distance_sq(&x);
@@ -83,7 +97,7 @@ pub fn point_triangle(
     if l_p == 0.0 {
         return None;
     }
-    additive(x, &dx, d2, point_triangle_distance_sq, l_p, xi, t_max)
+    additive(x, &dx, d2, point_triangle_distance_sq, l_p, xi, t_max, eta)
 }
 
 /// Additive CCD of edge `a = (a0, a1)` against edge `b = (b0, b1)`, `a0`/`b0` the ends at `t = 0` and
@@ -98,9 +112,10 @@ pub fn point_triangle(
 ///
 /// bounds the rate of change of the distance, and the steps are those of [`point_triangle`] (Li,
 /// Kaufman, Jiang 2021, additive CCD). As in ipctk, a line-line distance (both closest points interior)
-/// that comes out at or below `xi` during the advance is taken for the rounding of nearly parallel lines
-/// and replaced by the smallest end-to-end distance; any other distance at or below `xi` stops the
-/// advance where it is.
+/// of nearly parallel edges (`|u x v|^2 < 1e-8 |u|^2 |v|^2`) that comes out at or below `xi` during the
+/// advance is taken for rounding and replaced by the smallest end-to-end distance; unlike ipctk, which
+/// does so for any line-line distance, every other distance at or below `xi` stops the advance where it
+/// is (a real contact: an edge wrapped around another at a 2e-11 m gap went through it otherwise).
 pub fn edge_edge(
     a0: [&Vector3<f64>; 2],
     b0: [&Vector3<f64>; 2],
@@ -108,6 +123,20 @@ pub fn edge_edge(
     b1: [&Vector3<f64>; 2],
     min_distance: f64,
     t_max: f64,
+) -> Option<f64> {
+    edge_edge_closing(a0, b0, a1, b1, min_distance, t_max, CONSERVATIVE_RESCALING)
+}
+
+/// [`edge_edge`] with the share `eta` of the gap a step may close in place of
+/// [`CONSERVATIVE_RESCALING`].
+pub fn edge_edge_closing(
+    a0: [&Vector3<f64>; 2],
+    b0: [&Vector3<f64>; 2],
+    a1: [&Vector3<f64>; 2],
+    b1: [&Vector3<f64>; 2],
+    min_distance: f64,
+    t_max: f64,
+    eta: f64,
 ) -> Option<f64> {
     let xi = min_distance.max(0.0);
     let x = [*a0[0], *a0[1], *b0[0], *b0[1]];
@@ -126,7 +155,14 @@ pub fn edge_edge(
     let distance = |x: &[Vector3<f64>; 4]| {
         let ty = edge_edge_type(&x[0], &x[1], &x[2], &x[3]);
         let d2 = edge_edge_sq([&x[0], &x[1]], [&x[2], &x[3]], ty);
-        if d2 - xi2 <= 0.0 && ty == EdgeEdgeType::Interior {
+        // Only nearly parallel lines, whose line-line distance is ill-conditioned, are read as rounding:
+        // between edges at an angle a line-line distance at the thickness is a real contact (ipctk reads
+        // every such case as rounding, which let a cloth edge wrapped around an obstacle's edge at a
+        // 2e-11 m gap pass through it).
+        let (u, v) = (x[1] - x[0], x[3] - x[2]);
+        let nearly_parallel =
+            u.cross(&v).norm_squared() < 1e-8 * u.norm_squared() * v.norm_squared();
+        if d2 - xi2 <= 0.0 && ty == EdgeEdgeType::Interior && nearly_parallel {
             point_point_sq(&x[0], &x[2])
                 .min(point_point_sq(&x[0], &x[3]))
                 .min(point_point_sq(&x[1], &x[2]))
@@ -135,7 +171,7 @@ pub fn edge_edge(
             d2
         }
     };
-    additive(x, &dx, d2, distance, l_p, xi, t_max)
+    additive(x, &dx, d2, distance, l_p, xi, t_max, eta)
 }
 
 /// A point against a plane: the plane's point q and unit normal n move from (q0, n0) to (q1, n1) with q linear and n = normalize((1-t) n0 + t n1);
@@ -348,25 +384,30 @@ fn subtract_mean<const N: usize>(dx: &mut [Vector3<f64>; N]) {
 /// the time before that step; `None` once the time passes `t_max`. A distance that is not a number or
 /// not above `xi` (which only rounding of a failed bound can produce) stops the advance where it is.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn additive<const N: usize>(
-    mut x: [Vector3<f64>; N],
+    x: [Vector3<f64>; N],
     dx: &[Vector3<f64>; N],
     d2: f64,
     distance_sq: impl Fn(&[Vector3<f64>; N]) -> f64,
     l_p: f64,
     xi: f64,
     t_max: f64,
+    eta: f64,
 ) -> Option<f64> {
-    let eta = CONSERVATIVE_RESCALING;
     let xi2 = xi * xi;
     let mut d = d2.sqrt();
     let mut excess = d2 - xi2;
     let gap = (1.0 - eta) * excess / (d + xi);
     let mut toi = 0.0;
+    let start = x;
+    let mut x = x;
     for _ in 0..MAX_ITERATIONS {
         let step = eta * excess / ((d + xi) * l_p);
-        for (xk, dk) in x.iter_mut().zip(dx) {
-            *xk += step * dk;
+        // the positions at toi + step from the start, not by summing the steps: a pair a few 1e-11 m
+        // apart takes 1e5 and more steps, whose sum drifted the stencil by its own gap (ipctk sums)
+        for ((xk, x0), dk) in x.iter_mut().zip(&start).zip(dx) {
+            *xk = x0 + dk * (toi + step);
         }
         let d2 = distance_sq(&x);
         d = d2.sqrt();

@@ -181,9 +181,11 @@ pub struct ContactBarrier {
     /// The step's start and end times (s).
     t_start: f64,
     t_end: f64,
-    /// The committed motion parameter and the one evaluations use (a line search's trial).
+    /// The committed motion parameter, the one evaluations use (a line search's trial), and where the
+    /// current part of the motion goes (1, or less while the integrator makes the motion in increments).
     s: f64,
     s_trial: f64,
+    s_target: f64,
     kappa: f64,
     kappa_max: f64,
     bbox_diagonal: f64,
@@ -259,6 +261,7 @@ pub fn contact_terms(
         t_end: 0.0,
         s: 1.0,
         s_trial: 1.0,
+        s_target: 1.0,
         kappa: match params.stiffness {
             Stiffness::Fixed(k) => k,
             Stiffness::Auto => 0.0,
@@ -421,13 +424,122 @@ impl ContactBarrier {
             .fold(0.0, f64::max))
     }
 
-    /// The CCD step bound of the mesh obstacles' pairs along `x + t dx` (the geometry `moving` or not);
-    /// the candidates found for the path are kept for the evaluations on it.
-    fn mesh_step_bound(&self, x: &[Vector3<f64>], dx: &[Vector3<f64>], moving: bool) -> f64 {
+    /// [`StateDependent::carry`] against the moving mesh obstacles: each free vertex met by an obstacle
+    /// triangle on its way (at half the activation distance) rides on with the triangle's motion from
+    /// there; an earlier meeting found in `carried` (planes, spheres) stands.
+    fn carry_by_meshes(
+        &self,
+        x_n: &[Vector3<f64>],
+        guess: &[Vector3<f64>],
+        free: &[bool],
+        carried: &mut [Option<(f64, Vector3<f64>)>],
+    ) {
+        let n = self.cloth.num_vertices;
+        let (xi, dhat) = (self.params.barrier.thickness, self.params.barrier.dhat);
+        let (s0, s1) = (self.s, self.s_target);
+        let coverage: Vec<Aabb> = (0..n)
+            .map(|v| {
+                Aabb::point(&x_n[v])
+                    .union(&Aabb::point(&guess[v]))
+                    .inflated(dhat)
+            })
+            .collect();
+        let cand = self.build_candidates(coverage);
+        let at = |k: u32, v: u32, s: f64| -> Vector3<f64> {
+            match (&self.place[k as usize].start, &self.place[k as usize].end) {
+                (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
+                    let (a, b) = (a[v as usize], b[v as usize]);
+                    a + (b - a) * s
+                }
+                _ => unreachable!("mesh candidates name mesh obstacles"),
+            }
+        };
+        let meetings: Vec<Option<(u32, f64, Vector3<f64>)>> = cand
+            .vf
+            .par_iter()
+            .with_min_len(256)
+            .map(|&[v, k, f]| {
+                if !free[v as usize] || !self.obstacles[k as usize].moves() {
+                    return None;
+                }
+                let Shape::Mesh(m) = &self.obstacles[k as usize].shape else {
+                    return None;
+                };
+                let tri = m.triangles()[f as usize];
+                let t0: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s0));
+                let t1: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s1));
+                let (p0, p1) = (x_n[v as usize], guess[v as usize]);
+                let (_, d2) = classify_point_triangle(&p0, [&t0[0], &t0[1], &t0[2]]);
+                let g0 = d2.sqrt() - xi;
+                let tau = if g0 <= 0.5 * dhat {
+                    Some(0.0)
+                } else {
+                    ccd::point_triangle_closing(
+                        &p0,
+                        [&t0[0], &t0[1], &t0[2]],
+                        &p1,
+                        [&t1[0], &t1[1], &t1[2]],
+                        xi,
+                        1.0,
+                        1.0 - 0.5 * dhat / g0,
+                    )
+                }?;
+                // the triangle's motion from tau to the end, at the point it meets (barycentric weights
+                // of the meeting point's projection, clamped onto the triangle)
+                let p = p0 + (p1 - p0) * tau;
+                let tt: [Vector3<f64>; 3] =
+                    std::array::from_fn(|i| at(k, tri[i], s0 + tau * (s1 - s0)));
+                let w = clamped_barycentric(&p, &tt);
+                let shift = (0..3).map(|i| (t1[i] - tt[i]) * w[i]).sum::<Vector3<f64>>();
+                Some((v, tau, p + shift))
+            })
+            .collect();
+        for (v, tau, q) in meetings.into_iter().flatten() {
+            let slot = &mut carried[v as usize];
+            if slot.is_none_or(|(b, _)| tau < b) {
+                *slot = Some((tau, q));
+            }
+        }
+        // Every node of a pair already in contact with a moving mesh obstacle (an edge against its edge,
+        // a triangle against its vertex, not only a vertex against its face) rides with it from the start,
+        // so that the pairs in contact keep their distance and the cloth's edges that wrap the obstacle's
+        // edges are not pulled through them.
+        let Ok(cols) = self.collisions(x_n, s0) else {
+            return;
+        };
+        for c in cols {
+            if !self.obstacles[c.obstacle as usize].moves() || c.kind.obstacle_len() == 0 {
+                continue;
+            }
+            let pts = self.obstacle_points(&c);
+            let k = c.kind.obstacle_len();
+            // the obstacle's displacement from s0 to s1 at its first point (rigid translation exactly;
+            // a rotation to first order)
+            let shift = (pts.end[0] - pts.start[0]) * (s1 - s0);
+            let _ = k;
+            for &v in &c.cloth[..c.kind.cloth_len()] {
+                let v = v as usize;
+                if free[v] && carried[v].is_none_or(|(b, _)| b > 0.0) {
+                    carried[v] = Some((0.0, x_n[v] + shift));
+                }
+            }
+        }
+    }
+
+    /// The CCD step bound of the mesh obstacles' pairs along `x + t dx` (the geometry `moving` or not),
+    /// each pair closing at most the share `eta` of its gap ([`ccd::CONSERVATIVE_RESCALING`] for Newton's
+    /// steps); the candidates found for the path are kept for the evaluations on it.
+    fn mesh_step_bound(
+        &self,
+        x: &[Vector3<f64>],
+        dx: &[Vector3<f64>],
+        moving: bool,
+        eta: f64,
+    ) -> f64 {
         let cloth = &self.cloth;
         let n = cloth.num_vertices;
         let xi = self.params.barrier.thickness;
-        let (s0, s1) = (self.s, if moving { 1.0 } else { self.s });
+        let (s0, s1) = (self.s, if moving { self.s_target } else { self.s });
         let end: Vec<Vector3<f64>> = (0..n).map(|v| x[v] + dx[v]).collect();
         // candidates over the path: each vertex's swept box, plus a margin
         let margin = self.params.barrier.dhat;
@@ -460,13 +572,14 @@ impl ContactBarrier {
                 let tri = mesh_of(k).triangles()[f as usize];
                 let a: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s0));
                 let b: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s1));
-                ccd::point_triangle(
+                ccd::point_triangle_closing(
                     &x[v as usize],
                     [&a[0], &a[1], &a[2]],
                     &end[v as usize],
                     [&b[0], &b[1], &b[2]],
                     xi,
                     1.0,
+                    eta,
                 )
                 .unwrap_or(1.0)
             })
@@ -480,13 +593,14 @@ impl ContactBarrier {
                 let oev = mesh_of(k).edges()[oe as usize];
                 let (b0a, b0b) = (at(k, oev[0], s0), at(k, oev[1], s0));
                 let (b1a, b1b) = (at(k, oev[0], s1), at(k, oev[1], s1));
-                ccd::edge_edge(
+                ccd::edge_edge_closing(
                     [&x[ce[0] as usize], &x[ce[1] as usize]],
                     [&b0a, &b0b],
                     [&end[ce[0] as usize], &end[ce[1] as usize]],
                     [&b1a, &b1b],
                     xi,
                     1.0,
+                    eta,
                 )
                 .unwrap_or(1.0)
             })
@@ -497,7 +611,7 @@ impl ContactBarrier {
             .with_min_len(256)
             .map(|&[f, k, ov]| {
                 let tri = cloth.faces[f as usize];
-                ccd::point_triangle(
+                ccd::point_triangle_closing(
                     &at(k, ov, s0),
                     [
                         &x[tri[0] as usize],
@@ -512,6 +626,7 @@ impl ContactBarrier {
                     ],
                     xi,
                     1.0,
+                    eta,
                 )
                 .unwrap_or(1.0)
             })
@@ -580,6 +695,32 @@ impl ContactBarrier {
         let moving = t1 != t0 && self.place.iter().any(|p| p.start != p.end);
         self.s = if moving { 0.0 } else { 1.0 };
         self.s_trial = self.s;
+        self.s_target = 1.0;
+    }
+
+    /// A plane's `(point, unit normal)` or a sphere's `(centre, radius)` at the motion parameter `s`.
+    fn analytic_at(&self, k: usize, s: f64) -> Option<Analytic> {
+        let p = &self.place[k];
+        let lerp = |a: &Vector3<f64>, b: &Vector3<f64>| a + (b - a) * s;
+        match (&self.obstacles[k].shape, &p.start, &p.end) {
+            (
+                Shape::Plane { .. },
+                Placed::Plane {
+                    point: qa,
+                    normal: na,
+                },
+                Placed::Plane {
+                    point: qb,
+                    normal: nb,
+                },
+            ) => Some(Analytic::Plane(lerp(qa, qb), lerp(na, nb).normalize())),
+            (
+                Shape::Sphere { radius, .. },
+                Placed::Sphere { centre: ca },
+                Placed::Sphere { centre: cb },
+            ) => Some(Analytic::Sphere(lerp(ca, cb), *radius)),
+            _ => None,
+        }
     }
 
     /// The diagonal of the box of the cloth and the mesh and sphere obstacles (m): IPC's scale `L`.
@@ -1124,6 +1265,13 @@ impl ContactBarrier {
     }
 }
 
+/// A plane (point, unit normal) or a sphere (centre, radius) where it is at one motion parameter.
+#[derive(Clone, Copy, Debug)]
+enum Analytic {
+    Plane(Vector3<f64>, Vector3<f64>),
+    Sphere(Vector3<f64>, f64),
+}
+
 /// The first pair found at or inside the thickness, or a vertex on the wrong side of a plane or a
 /// sphere (negative `distance`, m).
 #[derive(Clone, Debug)]
@@ -1503,11 +1651,18 @@ impl StateDependent for ContactBarrier {
     }
 
     fn motion_remaining(&self) -> f64 {
-        1.0 - self.s
+        self.s_target - self.s
+    }
+
+    fn set_motion_target(&mut self, share: f64) {
+        self.s_target = self.s + share.clamp(0.0, 1.0) * (1.0 - self.s);
+        if share >= 1.0 {
+            self.s_target = 1.0;
+        }
     }
 
     fn add_motion_gradient(&self, x: &[Vector3<f64>], g: &mut [f64]) -> Result<(), EvalError> {
-        let remaining = 1.0 - self.s;
+        let remaining = self.s_target - self.s;
         if remaining <= 0.0 {
             return Ok(());
         }
@@ -1552,15 +1707,16 @@ impl StateDependent for ContactBarrier {
         guess: &mut [Vector3<f64>],
         free: &[bool],
     ) -> Result<bool, EvalError> {
-        // Each free vertex on its way from x_n to its guess, against each moving plane or sphere: met
-        // where the pair's gap first falls to half the activation distance, then carried by the obstacle
-        // to the step's end (a vertex already within reach rides from the start), so that it ends in
-        // contact. The path is then checked whole; a mesh obstacle's pairs are left to that check.
+        // Each free vertex on its way from x_n to its guess, against each moving obstacle: met where the
+        // pair's gap first falls to half the activation distance, then carried by the obstacle to the
+        // step's end (a vertex already within reach rides from the start), so that it ends in contact.
+        // The path is then checked whole, every kind of pair.
         let n = self.cloth.num_vertices;
         let xi = self.params.barrier.thickness;
         let dhat = self.params.barrier.dhat;
+        let (s0, s1) = (self.s, self.s_target);
         let lerp = |a: &Vector3<f64>, b: &Vector3<f64>, t: f64| a + (b - a) * t;
-        let carried: Vec<Option<Vector3<f64>>> = (0..n)
+        let carried: Vec<Option<(f64, Vector3<f64>)>> = (0..n)
             .into_par_iter()
             .with_min_len(1024)
             .map(|v| {
@@ -1569,20 +1725,9 @@ impl StateDependent for ContactBarrier {
                 }
                 let (p0, p1) = (x_n[v], guess[v]);
                 let mut best: Option<(f64, Vector3<f64>)> = None;
-                for (k, o) in self.obstacles.iter().enumerate() {
-                    let pl = &self.place[k];
-                    let hit = match (&o.shape, &pl.start, &pl.end) {
-                        (
-                            Shape::Plane { .. },
-                            Placed::Plane {
-                                point: q0,
-                                normal: n0,
-                            },
-                            Placed::Plane {
-                                point: q1,
-                                normal: n1,
-                            },
-                        ) => {
+                for k in 0..self.obstacles.len() {
+                    let hit = match (self.analytic_at(k, s0), self.analytic_at(k, s1)) {
+                        (Some(Analytic::Plane(q0, n0)), Some(Analytic::Plane(q1, n1))) => {
                             if q0 == q1 && n0 == n1 {
                                 continue;
                             }
@@ -1593,10 +1738,10 @@ impl StateDependent for ContactBarrier {
                                 ccd::point_plane_closing(
                                     &p0,
                                     &p1,
-                                    q0,
-                                    q1,
-                                    n0,
-                                    n1,
+                                    &q0,
+                                    &q1,
+                                    &n0,
+                                    &n1,
                                     xi,
                                     1.0,
                                     1.0 - 0.5 * dhat / g0,
@@ -1604,17 +1749,14 @@ impl StateDependent for ContactBarrier {
                             };
                             tau.map(|tau| {
                                 let p = lerp(&p0, &p1, tau);
-                                let gap =
-                                    lerp(n0, n1, tau).normalize().dot(&(p - lerp(q0, q1, tau)));
+                                let gap = lerp(&n0, &n1, tau)
+                                    .normalize()
+                                    .dot(&(p - lerp(&q0, &q1, tau)));
                                 // the same distance from the plane where it ends, along its end normal
                                 (tau, p + n1 * (gap - n1.dot(&(p - q1))))
                             })
                         }
-                        (
-                            Shape::Sphere { radius, .. },
-                            Placed::Sphere { centre: c0 },
-                            Placed::Sphere { centre: c1 },
-                        ) => {
+                        (Some(Analytic::Sphere(c0, radius)), Some(Analytic::Sphere(c1, _))) => {
                             if c0 == c1 {
                                 continue;
                             }
@@ -1625,15 +1767,15 @@ impl StateDependent for ContactBarrier {
                                 ccd::point_sphere_closing(
                                     &p0,
                                     &p1,
-                                    c0,
-                                    c1,
-                                    *radius,
+                                    &c0,
+                                    &c1,
+                                    radius,
                                     xi,
                                     1.0,
                                     1.0 - 0.5 * dhat / g0,
                                 )
                             };
-                            tau.map(|tau| (tau, c1 + (lerp(&p0, &p1, tau) - lerp(c0, c1, tau))))
+                            tau.map(|tau| (tau, c1 + (lerp(&p0, &p1, tau) - lerp(&c0, &c1, tau))))
                         }
                         _ => None,
                     };
@@ -1643,49 +1785,46 @@ impl StateDependent for ContactBarrier {
                         best = Some((tau, q));
                     }
                 }
-                best.map(|(_, q)| q)
+                best
             })
             .collect();
+        let mut carried = carried;
+        if self.cloth.stencil_len == 3 {
+            self.carry_by_meshes(x_n, guess, free, &mut carried);
+        }
         for (v, c) in carried.into_iter().enumerate() {
-            if let Some(q) = c {
+            if let Some((_, q)) = c {
                 guess[v] = q;
             }
         }
         // the whole path, the geometry moving: every vertex against planes and spheres keeps a gap
         // above the thickness (a 0.1% margin), and the mesh obstacles' pairs admit the full step
         let dx: Vec<Vector3<f64>> = (0..x_n.len()).map(|v| guess[v] - x_n[v]).collect();
-        for (k, o) in self.obstacles.iter().enumerate() {
-            let pl = &self.place[k];
-            let blocked = match (&o.shape, &pl.start, &pl.end) {
-                (
-                    Shape::Plane { .. },
-                    Placed::Plane {
-                        point: q0,
-                        normal: n0,
-                    },
-                    Placed::Plane {
-                        point: q1,
-                        normal: n1,
-                    },
-                ) => (0..n).into_par_iter().with_min_len(1024).any(|v| {
-                    ccd::point_plane_closing(&x_n[v], &guess[v], q0, q1, n0, n1, xi, 1.0, 0.999)
+        for k in 0..self.obstacles.len() {
+            let blocked = match (self.analytic_at(k, s0), self.analytic_at(k, s1)) {
+                (Some(Analytic::Plane(q0, n0)), Some(Analytic::Plane(q1, n1))) => {
+                    (0..n).into_par_iter().with_min_len(1024).any(|v| {
+                        ccd::point_plane_closing(
+                            &x_n[v], &guess[v], &q0, &q1, &n0, &n1, xi, 1.0, 0.999,
+                        )
                         .is_some()
-                }),
-                (
-                    Shape::Sphere { radius, .. },
-                    Placed::Sphere { centre: c0 },
-                    Placed::Sphere { centre: c1 },
-                ) => (0..n).into_par_iter().with_min_len(1024).any(|v| {
-                    ccd::point_sphere_closing(&x_n[v], &guess[v], c0, c1, *radius, xi, 1.0, 0.999)
+                    })
+                }
+                (Some(Analytic::Sphere(c0, radius)), Some(Analytic::Sphere(c1, _))) => {
+                    (0..n).into_par_iter().with_min_len(1024).any(|v| {
+                        ccd::point_sphere_closing(
+                            &x_n[v], &guess[v], &c0, &c1, radius, xi, 1.0, 0.999,
+                        )
                         .is_some()
-                }),
+                    })
+                }
                 _ => false,
             };
             if blocked {
                 return Ok(false);
             }
         }
-        if self.cloth.stencil_len == 3 && self.mesh_step_bound(x_n, &dx, true) < 1.0 {
+        if self.cloth.stencil_len == 3 && self.mesh_step_bound(x_n, &dx, true, 0.999) < 1.0 {
             return Ok(false);
         }
         Ok(true)
@@ -1700,7 +1839,7 @@ impl StateDependent for ContactBarrier {
         let cloth = &self.cloth;
         let n = cloth.num_vertices;
         let xi = self.params.barrier.thickness;
-        let (s0, s1) = (self.s, if moving { 1.0 } else { self.s });
+        let (s0, s1) = (self.s, if moving { self.s_target } else { self.s });
         let end: Vec<Vector3<f64>> = (0..n).map(|v| x[v] + dx[v]).collect();
         let mut t = 1.0f64;
         // planes and spheres: every vertex, in closed form
@@ -1750,20 +1889,17 @@ impl StateDependent for ContactBarrier {
             t = t.min(tk);
         }
         if cloth.stencil_len == 3 {
-            t = t.min(self.mesh_step_bound(x, dx, moving));
+            t = t.min(self.mesh_step_bound(x, dx, moving, ccd::CONSERVATIVE_RESCALING));
         }
         Ok(t.clamp(0.0, 1.0))
     }
 
     fn set_trial(&mut self, alpha: f64) {
         self.s_trial = if alpha >= 1.0 {
-            1.0
+            self.s_target
         } else {
-            self.s + alpha * (1.0 - self.s)
+            self.s + alpha * (self.s_target - self.s)
         };
-        if self.s >= 1.0 {
-            self.s_trial = 1.0;
-        }
     }
 
     fn accept(&mut self, alpha: f64, x: &[Vector3<f64>]) -> Result<(), EvalError> {
@@ -1896,6 +2032,27 @@ pub fn check_start(
         }
     }
     Ok(())
+}
+
+/// The barycentric weights of the projection of `p` on the plane of `t`, clamped to the triangle
+/// (negative weights set to zero, renormalised).
+fn clamped_barycentric(p: &Vector3<f64>, t: &[Vector3<f64>; 3]) -> [f64; 3] {
+    let (e1, e2, q) = (t[1] - t[0], t[2] - t[0], p - t[0]);
+    let (a, b, c, d, e) = (
+        e1.dot(&e1),
+        e1.dot(&e2),
+        e2.dot(&e2),
+        e1.dot(&q),
+        e2.dot(&q),
+    );
+    let det = a * c - b * b;
+    if !(det > 0.0) {
+        return [1.0 / 3.0; 3];
+    }
+    let (u, v) = ((c * d - b * e) / det, (a * e - b * d) / det);
+    let w = [(1.0 - u - v).max(0.0), u.max(0.0), v.max(0.0)];
+    let sum = w[0] + w[1] + w[2];
+    [w[0] / sum, w[1] / sum, w[2] / sum]
 }
 
 /// Whether the closed segment `p q` meets the closed triangle `t` (orientation tests; touching counts).

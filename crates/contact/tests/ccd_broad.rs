@@ -665,3 +665,54 @@ fn degenerate_stencils_answer_without_panicking() {
     let toi = ccd::point_sphere(&p, &q, &z, &z, 0.0, 0.0, 1.0);
     assert!(toi.is_none_or(|t| (0.0..=1.0).contains(&t)));
 }
+
+/// A cloth edge wrapped around an obstacle's edge at 8e-11 m (from a run where it happened), moved by
+/// 1e-5 m so that it passes through it, the lines' triple product changing sign near t = 0.76: additive
+/// CCD must not miss it. Summing a million steps of 1e-6 had drifted the stencil by its own gap and
+/// returned no impact; ipctk's AdditiveCCD returns none either.
+#[test]
+fn an_edge_grazing_through_another_at_a_tiny_gap_is_caught() {
+    let v = |x: f64, y: f64, z: f64| nalgebra::Vector3::new(x, y, z);
+    let a0 = [
+        v(0.695633878727224, 0.7927762590721632, 0.3230131833424995),
+        v(0.7125747843949604, 0.7044025230095992, 0.3724351417583281),
+    ];
+    let a1 = [
+        v(0.6956324288591865, 0.7927908475748825, 0.32308422423679184),
+        v(0.7125757417136854, 0.7043772978052879, 0.37243549301301276),
+    ];
+    let b = [
+        v(0.7, 0.7700000000000006, 0.3),
+        v(0.7, 0.7700000000000006, 0.4),
+    ];
+    let t = drape_contact::ccd::edge_edge(
+        [&a0[0], &a0[1]],
+        [&b[0], &b[1]],
+        [&a1[0], &a1[1]],
+        [&b[0], &b[1]],
+        0.0,
+        1.0,
+    );
+    let t = t.expect("the edges cross: a time of impact");
+    // the crossing: where (a1 - a0) x (b1 - b0) . (b0 - a0) changes sign, by bisection
+    let triple = |s: f64| {
+        let p = a0[0] + (a1[0] - a0[0]) * s;
+        let q = a0[1] + (a1[1] - a0[1]) * s;
+        (q - p).cross(&(b[1] - b[0])).dot(&(b[0] - p))
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    assert!(triple(lo) > 0.0 && triple(hi) < 0.0);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if triple(mid) > 0.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    assert!(t < lo, "time of impact {t} not before the crossing at {lo}");
+    assert!(
+        t > 0.5 * lo,
+        "time of impact {t} far before the crossing at {lo}"
+    );
+}

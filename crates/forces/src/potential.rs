@@ -287,6 +287,16 @@ impl Potential {
             .fold(0.0, f64::max)
     }
 
+    /// Aims every state-dependent term's remaining motion at `share` of what is left
+    /// ([`StateDependent::set_motion_target`](crate::StateDependent::set_motion_target)).
+    pub fn set_motion_target(&mut self, share: f64) {
+        for t in &mut self.terms {
+            if let Some(s) = t.state_dependent_mut() {
+                s.set_motion_target(share);
+            }
+        }
+    }
+
     /// Adds every state-dependent term's motion gradient (see
     /// [`StateDependent::add_motion_gradient`](crate::StateDependent::add_motion_gradient)) into `g`.
     ///

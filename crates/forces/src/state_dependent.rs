@@ -137,12 +137,20 @@ pub trait StateDependent: Send + Sync {
         Ok(())
     }
 
-    /// The share of the step's scripted motion of the term's own geometry still to be made, `1 - s` in
+    /// The share of the step's scripted motion of the term's own geometry still to be made toward its
+    /// current target (`1 - s` unless [`set_motion_target`](Self::set_motion_target) set a nearer one), in
     /// `[0, 1]`; 0 when it has none or has arrived. Newton does not declare a step converged while any
     /// term's motion remains.
     fn motion_remaining(&self) -> f64 {
         0.0
     }
+
+    /// Aims the rest of the motion at a share of what is left: the geometry's target becomes `s + share
+    /// (1 - s)` (1 with `share = 1`), and [`motion_remaining`](Self::motion_remaining), the step bound
+    /// with `moving`, [`carry`](Self::carry) and [`set_trial`](Self::set_trial) all refer to that target,
+    /// so an integrator can make the motion in increments with a converged solve after each. Default:
+    /// nothing (a term without motion).
+    fn set_motion_target(&mut self, _share: f64) {}
 
     /// Adds to `g` (`3 nodes` entries) the first-order change of the term's gradient if its geometry made
     /// the rest of its motion: `(d grad / d s) (1 - s)` at `x`. Newton solves `H dx = -(g + that)`, so the

@@ -277,7 +277,27 @@ fn implicit_step(
         init_stiffness: true,
     };
     let setup = t0.elapsed();
-    let mut outcome = minimise(model, &mut x, &problem, params, buffers, Some(step))?;
+    let mut outcome = Outcome::new();
+    if state_dependent && model.potential().motion_remaining() > 0.0 {
+        make_motion(
+            model,
+            &state.x,
+            &mut x,
+            &mut problem,
+            params,
+            buffers,
+            step,
+            &mut outcome,
+        )?;
+    }
+    outcome.absorb(minimise(
+        model,
+        &mut x,
+        &problem,
+        params,
+        buffers,
+        Some(step),
+    )?);
     outcome.timings.assembly += setup;
     if state_dependent {
         finish_state_dependent(
@@ -296,6 +316,68 @@ fn implicit_step(
     next.check_finite(Some(step))?;
     *state = next;
     Ok(report(t, &outcome, model))
+}
+
+/// Makes the scripted motion of the state-dependent terms' geometry (moving obstacles) before the
+/// step's solve, from the admissible `x_n` and initial guess `x`: in increments, each the largest share of
+/// what is left (halving from all of it, doubling again after a success) for which the vertices the
+/// geometry sweeps into can be carried along on an admissible path ([`Potential::carry`]), with a solve at
+/// a loose tolerance after each increment but the last (the cloth settles against the obstacle where it
+/// stopped, so the next increment starts from a state in contact). Increments below 1/1024 of what is
+/// left are not tried: the rest of the motion is then left to Newton's homotopy.
+#[allow(clippy::too_many_arguments)]
+fn make_motion(
+    model: &mut Model,
+    x_n: &[Vector3<f64>],
+    x: &mut Vec<Vector3<f64>>,
+    problem: &mut Problem<'_>,
+    params: &NewtonParams,
+    buffers: &mut Buffers,
+    step: usize,
+    outcome: &mut Outcome,
+) -> Result<(), IntegrateError> {
+    let n = x.len();
+    let free: Vec<bool> = (0..n)
+        .map(|i| (0..3).all(|k| !model.pins().is_held(3 * i + k)))
+        .collect();
+    let loose = NewtonParams {
+        gradient_tolerance: 1e-4,
+        step_tolerance: 1e-3,
+        ..*params
+    };
+    let mut from = x_n.to_vec();
+    let mut share = 1.0f64;
+    while share >= 1.0 / 1024.0 {
+        let potential = model.potential_mut();
+        potential.set_motion_target(share);
+        if potential.motion_remaining() <= 0.0 {
+            break; // the geometry has arrived
+        }
+        let mut carried = x.clone();
+        let admitted = potential
+            .carry(&from, &mut carried, &free)
+            .map_err(|e| eval_error(e, Some(step)))?;
+        if !admitted {
+            share *= 0.5;
+            continue;
+        }
+        *x = carried;
+        potential.set_trial(1.0);
+        potential
+            .accept(1.0, x)
+            .map_err(|e| eval_error(e, Some(step)))?;
+        if share >= 1.0 {
+            break; // the motion is made; the step's own solve follows
+        }
+        // the solve at the geometry's pose now: no motion left toward the current target
+        potential.set_motion_target(0.0);
+        outcome.absorb(minimise(model, x, problem, &loose, buffers, Some(step))?);
+        problem.init_stiffness = false;
+        from.clone_from(x);
+        share = (2.0 * share).min(1.0);
+    }
+    model.potential_mut().set_motion_target(1.0);
+    Ok(())
 }
 
 /// After a solve of a model with state-dependent terms: re-lagged solves while a term asks for them
@@ -390,23 +472,6 @@ pub(crate) fn admissible_guess(
         .map_err(|e| eval_error(e, step))?;
     for i in 0..n {
         guess[i] = base[i] + dx[i] * t;
-    }
-    // A moving obstacle: carry the vertices it would sweep into, and make its whole motion at once when
-    // the path from x_n to that guess is admissible with it moving; otherwise Newton makes the motion.
-    if potential.motion_remaining() > 0.0 {
-        let free: Vec<bool> = (0..n).map(|i| (0..3).all(|k| !held[3 * i + k])).collect();
-        let mut carried = guess.to_vec();
-        if potential
-            .carry(x_n, &mut carried, &free)
-            .map_err(|e| eval_error(e, step))?
-        {
-            guess.copy_from_slice(&carried);
-            let potential = model.potential_mut();
-            potential.set_trial(1.0);
-            potential
-                .accept(1.0, guess)
-                .map_err(|e| eval_error(e, step))?;
-        }
     }
     Ok(())
 }

@@ -169,14 +169,16 @@ pub(crate) struct Outcome {
 }
 
 impl Outcome {
-    fn new() -> Outcome {
+    pub(crate) fn new() -> Outcome {
         Outcome {
             smallest_bound: 1.0,
             ..Outcome::default()
         }
     }
 
-    /// Adds the work of a later solve of the same step (a re-lagged friction solve).
+    /// Adds the work of another solve of the same step (an increment of an obstacle's motion, a
+    /// re-lagged friction solve), whose residual and convergence become the step's: the last solve of a
+    /// step decides them.
     pub(crate) fn absorb(&mut self, o: Outcome) {
         self.iterations += o.iterations;
         self.backtracks += o.backtracks;

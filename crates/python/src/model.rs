@@ -781,6 +781,66 @@ impl PyModel {
         )
     }
 
+    /// The largest fraction `t <= 1` of the step `dx` (`(n, 3)` or `(3n,)`, m) from `x` that keeps every
+    /// state on the way admissible for the contact terms (their continuous collision detection, with the
+    /// conservative margin Newton uses: a pair may close at most 90% of its gap); 1 for a model without
+    /// contact. The obstacles stay where they are (docs/contact.md).
+    #[pyo3(signature = (x, dx))]
+    fn step_bound(
+        &self,
+        py: Python<'_>,
+        x: &Bound<'_, PyAny>,
+        dx: &Bound<'_, PyAny>,
+    ) -> PyResult<f64> {
+        let potential = self.scene.model().potential();
+        let step = arrays::positions(dx, "dx", self.vertices)?;
+        let mut d = arrays::as_vectors(step.as_slice()?).to_vec();
+        d.resize(self.nodes, Vector3::zeros());
+        self.with_nodes(x, None, |nodes| {
+            py.detach(|| potential.max_step(nodes, &d, false))
+                .or_raise(Kind::Eval)
+        })
+    }
+
+    /// Starts a backward-Euler step of `dt` (s) at positions `x` and time `t` (s) as an integrator does:
+    /// the obstacles placed for the step from `t` to `t + dt`, the barrier's stiffness set (a fixed
+    /// `[contact] stiffness` as given; `"auto"` at its lower bound, since no other forces are known here),
+    /// and friction lagged at `x` (normal forces, tangent planes, contact points). Afterwards
+    /// `energy(x1, term="friction")` is the lagged friction potential of the end positions `x1`: `dt`
+    /// times ipctk's `FrictionPotential` of the velocities `(x1 - x) / dt`. Raises `drape.EvalError` when
+    /// `x` touches an obstacle.
+    #[pyo3(signature = (x, dt, t = 0.0))]
+    fn begin_step(
+        &mut self,
+        py: Python<'_>,
+        x: &Bound<'_, PyAny>,
+        dt: f64,
+        t: f64,
+    ) -> PyResult<()> {
+        if !(dt.is_finite() && dt > 0.0 && t.is_finite()) {
+            return Err(error(
+                Kind::Input,
+                format!("dt = {dt}, t = {t}: give a finite time and a time step > 0 (s)"),
+            ));
+        }
+        let nodes = self.with_nodes(x, None, |nodes| Ok(nodes.to_vec()))?;
+        let free: Vec<u32> = self.scene.model().pins().free_dofs().to_vec();
+        let potential = self.scene.model_mut().potential_mut();
+        py.detach(|| {
+            let start = drape_forces::StepStart {
+                x: &nodes,
+                t,
+                h: Some(dt),
+                z: &nodes,
+                z_times: &[(1.0, t)],
+                tau: dt,
+            };
+            potential.begin_step(&start)?;
+            potential.init_stiffness(&nodes, &vec![0.0; 3 * nodes.len()], &free)
+        })
+        .or_raise(Kind::Eval)
+    }
+
     /// Benchmark helper (crates/python/bench/overhead.py): seconds the last `gradient`, `hessian` or
     /// `hessian_values` call spent in drape's own evaluation, the part a Rust caller also pays (for a
     /// Hessian the evaluation plus the gather to the full symmetric matrix). The call's time seen from
