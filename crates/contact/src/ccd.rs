@@ -28,8 +28,8 @@
 use nalgebra::Vector3;
 
 use crate::distance::{
-    EdgeEdgeType, edge_edge_sq, edge_edge_type, point_point_sq, point_triangle_sq,
-    point_triangle_type,
+    EdgeEdgeType, PointTriangleType, edge_edge_sq, edge_edge_type, point_point_sq,
+    point_triangle_sq, point_triangle_type,
 };
 
 /// ipctk's AdditiveCCD conservative rescaling eta: a returned step closes at most this share of a pair's gap.
@@ -69,6 +69,73 @@ pub fn point_triangle(
     point_triangle_closing(p0, t0, p1, t1, min_distance, t_max, CONSERVATIVE_RESCALING)
 }
 
+/// A point moving linearly from `p0` to `p1` against a triangle `t` that does not move: the first time
+/// in `[0, t_max]` at which the distance minus `min_distance` has fallen to `(1 - eta)` of its start,
+/// `None` if it never does. The same contract as [`point_triangle_closing`], found exactly: the distance
+/// to a closed triangle (a convex set) is a convex function of `t` along a line, so Newton's method on
+/// `d(t) - target` from `t = 0` approaches the first root from below (every tangent of a convex function
+/// lies under it) and each iterate is a safe time. A point sliding along a face at a gap of 1e-12 m, which
+/// costs additive CCD millions of steps, takes a handful.
+pub fn point_static_triangle(
+    p0: &Vector3<f64>,
+    p1: &Vector3<f64>,
+    t: [&Vector3<f64>; 3],
+    min_distance: f64,
+    t_max: f64,
+    eta: f64,
+) -> Option<f64> {
+    let xi = min_distance.max(0.0);
+    let dp = p1 - p0;
+    // distance to the closed triangle and its derivative along the path at time s
+    let eval = |s: f64| -> (f64, f64) {
+        let p = p0 + dp * s;
+        let ty = point_triangle_type(&p, t[0], t[1], t[2]);
+        let c = match ty {
+            PointTriangleType::Vertex(k) => *t[k as usize],
+            PointTriangleType::Edge(k) => {
+                let (a, b) = (t[k as usize], t[(k as usize + 1) % 3]);
+                let e = b - a;
+                a + e * ((p - a).dot(&e) / e.norm_squared())
+            }
+            PointTriangleType::Interior => {
+                let n = (t[1] - t[0]).cross(&(t[2] - t[0]));
+                p - n * ((p - t[0]).dot(&n) / n.norm_squared())
+            }
+        };
+        let r = p - c;
+        let d = r.norm();
+        (d, if d > 0.0 { r.dot(&dp) / d } else { 0.0 })
+    };
+    let (d0, _) = eval(0.0);
+    if !(d0 > xi) {
+        return Some(0.0);
+    }
+    if dp == Vector3::zeros() || !(t_max > 0.0) {
+        return None;
+    }
+    let target = xi + (1.0 - eta) * (d0 - xi);
+    let mut s = 0.0;
+    for _ in 0..100 {
+        let (d, slope) = eval(s);
+        let g = d - target;
+        if !(g > 0.0) {
+            return Some(s); // at the root to rounding (the iterates stay below it)
+        }
+        if !(slope < 0.0) {
+            return None; // convex and not decreasing: never reaches the target
+        }
+        let next = s - g / slope;
+        if next > t_max {
+            return None; // the root is beyond the next iterate, beyond t_max
+        }
+        if next - s <= 1e-15 * next.max(1e-300) {
+            return Some(s);
+        }
+        s = next;
+    }
+    Some(s)
+}
+
 /// [`point_triangle`] with the share `eta` (in `(0, 1)`) of the gap a step may close in place of
 /// [`CONSERVATIVE_RESCALING`]: close to 1, whether the path stays admissible at all.
 pub fn point_triangle_closing(
@@ -80,6 +147,13 @@ pub fn point_triangle_closing(
     t_max: f64,
     eta: f64,
 ) -> Option<f64> {
+    // a triangle that does not turn or deform (all corners moving alike): the point's motion relative
+    // to it is a straight line against a fixed convex set, solved exactly
+    let dt = t1[0] - t0[0];
+    if t1[1] - t0[1] == dt && t1[2] - t0[2] == dt {
+        let relative = p1 - dt;
+        return point_static_triangle(p0, &relative, t0, min_distance, t_max, eta);
+    }
     let xi = min_distance.max(0.0);
     let x = [*p0, *t0[0], *t0[1], *t0[2]];
     let d2 = point_triangle_distance_sq(&x);

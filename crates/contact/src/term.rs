@@ -1836,6 +1836,7 @@ impl StateDependent for ContactBarrier {
         dx: &[Vector3<f64>],
         moving: bool,
     ) -> Result<f64, EvalError> {
+        let eta = ccd::CONSERVATIVE_RESCALING;
         let cloth = &self.cloth;
         let n = cloth.num_vertices;
         let xi = self.params.barrier.thickness;
@@ -1864,8 +1865,10 @@ impl StateDependent for ContactBarrier {
                         .into_par_iter()
                         .with_min_len(1024)
                         .map(|v| {
-                            ccd::point_plane(&x[v], &end[v], &q0, &q1, &n0, &n1, xi, 1.0)
-                                .unwrap_or(1.0)
+                            ccd::point_plane_closing(
+                                &x[v], &end[v], &q0, &q1, &n0, &n1, xi, 1.0, eta,
+                            )
+                            .unwrap_or(1.0)
                         })
                         .reduce(|| 1.0, f64::min)
                 }
@@ -1879,8 +1882,10 @@ impl StateDependent for ContactBarrier {
                         .into_par_iter()
                         .with_min_len(1024)
                         .map(|v| {
-                            ccd::point_sphere(&x[v], &end[v], &c0, &c1, *radius, xi, 1.0)
-                                .unwrap_or(1.0)
+                            ccd::point_sphere_closing(
+                                &x[v], &end[v], &c0, &c1, *radius, xi, 1.0, eta,
+                            )
+                            .unwrap_or(1.0)
                         })
                         .reduce(|| 1.0, f64::min)
                 }
@@ -1889,7 +1894,7 @@ impl StateDependent for ContactBarrier {
             t = t.min(tk);
         }
         if cloth.stencil_len == 3 {
-            t = t.min(self.mesh_step_bound(x, dx, moving, ccd::CONSERVATIVE_RESCALING));
+            t = t.min(self.mesh_step_bound(x, dx, moving, eta));
         }
         Ok(t.clamp(0.0, 1.0))
     }
