@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use drape_scene::{
     ContactSpec, ObstacleKind, ObstacleSpec, Scene, SceneError, SceneErrorKind, StiffnessSpec,
-    spec::MotionSpec,
+    spec::{MotionSpec, ProjectionSpec},
 };
 use nalgebra::Vector3;
 
@@ -44,8 +44,8 @@ normal = [0.0, 0.0, 1.0]
 
 const CONTACT: &str = "\n[contact]\ndistance = 1e-3\n";
 
-/// A unit square at z = 0, what mesh obstacles read as `square.obj`.
-const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4\nf 1 4 3\n";
+/// A unit square at z = -0.5, below the cloth, what mesh obstacles read as `square.obj`.
+const SQUARE: &str = "v 0 0 -0.5\nv 1 0 -0.5\nv 0 1 -0.5\nv 1 1 -0.5\nf 1 2 4\nf 1 4 3\n";
 
 /// The scenes' folder, holding `square.obj` (one per test binary; the file never changes).
 fn folder() -> &'static Path {
@@ -171,6 +171,7 @@ obj = "square.obj"
             stiffness: StiffnessSpec::Auto,
             friction_velocity: 1e-3,
             friction_iterations: 1,
+            projection: ProjectionSpec::Clamp,
         })
     );
     let names: Vec<&str> = obstacles(&scene).iter().map(|o| o.kind.name()).collect();
@@ -202,6 +203,7 @@ thickness = 1e-4
 stiffness = 1e4
 friction_velocity = 1e-2
 friction_iterations = 3
+projection = "abs"
 "#
     );
     let scene = accept(&text);
@@ -243,6 +245,7 @@ friction_iterations = 3
             stiffness: StiffnessSpec::Value(1e4),
             friction_velocity: 1e-2,
             friction_iterations: 3,
+            projection: ProjectionSpec::Abs,
         })
     );
     // "auto" spelt out is the default
