@@ -716,3 +716,74 @@ fn an_edge_grazing_through_another_at_a_tiny_gap_is_caught() {
         "time of impact {t} far before the crossing at {lo}"
     );
 }
+
+// ---------------------------------------------------------------------------------------------------
+// a point against a triangle that does not deform (the exact path)
+
+/// A point against a triangle that only translates takes the exact path: its answer is the first time the
+/// gap falls to a tenth of its start (never later: the distance before it stays above that; not earlier
+/// than rounding: the distance there is that tenth), and `None` only when the sampled distance over the
+/// whole step stays above it.
+#[test]
+fn a_point_against_a_translating_triangle_stops_exactly_at_the_target_gap() {
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    let eta = CONSERVATIVE_RESCALING;
+    let (mut hits, mut misses) = (0, 0);
+    for _ in 0..2000 {
+        let tri0 = [
+            rand_v(&mut rng, 1.0),
+            rand_v(&mut rng, 1.0),
+            rand_v(&mut rng, 1.0),
+        ];
+        let shift = rand_v(&mut rng, 0.5);
+        let p0 = rand_v(&mut rng, 1.0);
+        let p1 = rand_v(&mut rng, 1.5);
+        let xi = if rng.random_bool(0.5) { 0.0 } else { 0.01 };
+        let x0 = [p0, tri0[0], tri0[1], tri0[2]];
+        let x1 = [p1, tri0[0] + shift, tri0[1] + shift, tri0[2] + shift];
+        let d0 = pt_distance(&x0, &x1, 0.0);
+        if d0 <= xi {
+            continue;
+        }
+        let target = xi + (1.0 - eta) * (d0 - xi);
+        let t = pt_ccd(&x0, &x1, xi, 1.0);
+        let before = min_sampled(|s| pt_distance(&x0, &x1, s), t.unwrap_or(1.0), 400);
+        assert!(
+            before >= target * (1.0 - 1e-9),
+            "below the target before {t:?}: {before} < {target}"
+        );
+        match t {
+            Some(t) => {
+                hits += 1;
+                let d = pt_distance(&x0, &x1, t);
+                assert!(
+                    (d - target).abs() <= 1e-9 * d0,
+                    "stopped at {d}, target {target}"
+                );
+            }
+            None => misses += 1,
+        }
+    }
+    assert!(hits > 200 && misses > 200, "{hits} hits, {misses} misses");
+}
+
+/// A node sliding along a face 1e-12 m above it and sinking by a third of that: the exact path answers at
+/// once with the time its gap falls to a tenth (additive CCD needs millions of steps at such gaps).
+#[test]
+fn a_point_sliding_on_a_face_at_a_tiny_gap_is_answered_exactly() {
+    let tri = [v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0)];
+    let gap = 1e-12;
+    let p0 = v(0.1, 0.1, gap);
+    let p1 = v(0.6, 0.2, gap - 2.0 * gap);
+    let t = ccd::point_triangle(
+        &p0,
+        [&tri[0], &tri[1], &tri[2]],
+        &p1,
+        [&tri[0], &tri[1], &tri[2]],
+        0.0,
+        1.0,
+    )
+    .expect("the node reaches the face");
+    // z(t) = gap (1 - 2 t) falls to gap / 10 at t = 0.45
+    assert!((t - 0.45).abs() < 1e-9, "{t}");
+}
