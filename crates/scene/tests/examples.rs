@@ -24,6 +24,8 @@ fn every_example_scene_loads() {
         .collect();
     names.sort();
     for required in [
+        "cloth_on_sphere.toml",
+        "cloth_on_table.toml",
         "cylinder_shell.toml",
         "default.toml",
         "hanging_cloth.toml",
@@ -37,7 +39,11 @@ fn every_example_scene_loads() {
         let scene = load(n);
         let info = scene.describe();
         assert!(info.vertices > 0 && !info.terms.is_empty(), "{n}: {info:?}");
-        assert!(info.pinned_dofs > 0, "{n} pins nothing");
+        // a free cloth is held by what it lands on
+        assert!(
+            info.pinned_dofs > 0 || !scene.obstacles().is_empty(),
+            "{n} pins nothing and has no obstacle"
+        );
         assert_eq!(
             scene.integrator().is_none(),
             info.solve == SolveKind::Static,
@@ -168,6 +174,8 @@ fn every_dynamic_example_takes_two_steps() {
         "wind_flag.toml",
         "cylinder_shell.toml",
         "mass_spring.toml",
+        "cloth_on_sphere.toml",
+        "cloth_on_table.toml",
     ] {
         let mut scene = load(name);
         let dt = scene.solve().dt.unwrap();
@@ -184,6 +192,32 @@ fn every_dynamic_example_takes_two_steps() {
         );
         assert!(state.t > 0.0);
     }
+}
+
+/// The tablecloth lands within ten steps (it falls 2 cm; at 1/60 s it has fallen 14 cm unhindered by then):
+/// the barrier holds every vertex over the table top above it, and some rest on it.
+#[test]
+fn the_tablecloth_lands_on_the_table_and_stays_above_its_top() {
+    let mut scene = load("cloth_on_table.toml");
+    assert_eq!(scene.obstacles().len(), 1);
+    let dt = scene.solve().dt.unwrap();
+    let mut integrator = scene.integrator().unwrap();
+    let mut state = scene.initial_state();
+    for _ in 0..10 {
+        integrator
+            .step(scene.model_mut(), &mut state, dt)
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    let over: Vec<f64> = state
+        .x
+        .iter()
+        .filter(|p| p.x.abs() < 0.29 && p.y.abs() < 0.29)
+        .map(|p| p.z)
+        .collect();
+    assert!(!over.is_empty());
+    let lowest = over.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!(lowest > 0.0, "a vertex over the table is at z = {lowest}");
+    assert!(lowest < 1e-3, "nothing rests on the table: lowest {lowest}");
 }
 
 #[test]
