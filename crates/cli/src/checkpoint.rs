@@ -20,7 +20,8 @@
 //! u64       H, the header's length in bytes
 //! H bytes   header: UTF-8 JSON (Header), every float as a string of Rust's shortest round-trip form
 //! u64       P, the number of f64 that follow
-//! P x f64   x (3n), v (3n), integrator history (Header::history_len)
+//! P x f64   x (3n), v (3n), integrator history (Header::history_len), state-dependent terms' persistent
+//!           state (Header::terms_len: `Potential::persistent_state`, the barrier's balanced stiffness)
 //! u64       FNV-1a 64 of every byte before it (a truncated or damaged file is refused)
 //! ```
 //!
@@ -92,6 +93,10 @@ pub struct Header {
     pub scene: SceneId,
     /// Number of f64 of integrator history after `x` and `v`.
     pub history_len: usize,
+    /// Number of f64 of the state-dependent terms' persistent state after the history
+    /// ([`drape_forces::Potential::persistent_state`]); 0 in a checkpoint written before terms kept any.
+    #[serde(default)]
+    pub terms_len: usize,
     /// The run so far, for the summary of the whole run.
     pub record: Record,
     /// What `solver = "auto"` picked (`"cholesky"` or `"pcg"`), once it has: a resume keeps it.
@@ -357,13 +362,15 @@ pub struct Checkpoint {
     pub x: Vec<Vector3<f64>>,
     pub v: Vec<Vector3<f64>>,
     pub history: Vec<f64>,
+    /// The state-dependent terms' persistent state ([`drape_forces::Potential::persistent_state`]).
+    pub terms: Vec<f64>,
 }
 
 impl Checkpoint {
     /// Encodes the checkpoint in the layout of the module documentation.
     pub fn encode(&self) -> Result<Vec<u8>, String> {
         let header = serde_json::to_vec(&self.header).map_err(|e| e.to_string())?;
-        let count = 3 * self.x.len() + 3 * self.v.len() + self.history.len();
+        let count = 3 * self.x.len() + 3 * self.v.len() + self.history.len() + self.terms.len();
         let mut bytes = Vec::with_capacity(36 + header.len() + 8 * count);
         bytes.extend_from_slice(MAGIC);
         bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -375,7 +382,7 @@ impl Checkpoint {
                 bytes.extend_from_slice(&c.to_le_bytes());
             }
         }
-        for h in &self.history {
+        for h in self.history.iter().chain(&self.terms) {
             bytes.extend_from_slice(&h.to_le_bytes());
         }
         let sum = fnv1a64(&bytes);
@@ -429,11 +436,13 @@ impl Checkpoint {
         let n = header.vertices;
         let expected = n
             .checked_mul(6)
-            .and_then(|k| k.checked_add(header.history_len));
+            .and_then(|k| k.checked_add(header.history_len))
+            .and_then(|k| k.checked_add(header.terms_len));
         if expected != Some(count) || body.len() - at != count.saturating_mul(8) {
             return Err(format!(
-                "its state has {count} numbers, and {n} vertices with {} history numbers need {}",
+                "its state has {count} numbers, and {n} vertices with {} history and {} term numbers need {}",
                 header.history_len,
+                header.terms_len,
                 expected.map_or("more".to_string(), |e| e.to_string())
             ));
         }
@@ -450,7 +459,8 @@ impl Checkpoint {
         Ok(Checkpoint {
             x: vectors(0),
             v: vectors(1),
-            history: values[6 * n..].to_vec(),
+            history: values[6 * n..6 * n + header.history_len].to_vec(),
+            terms: values[6 * n + header.history_len..].to_vec(),
             header,
         })
     }
@@ -545,6 +555,7 @@ mod tests {
                     mesh_hash: "m".into(),
                 },
                 history_len: 3,
+                terms_len: 4,
                 record: Record {
                     frames: 2,
                     terms: vec!["stvk".into()],
@@ -558,6 +569,7 @@ mod tests {
             x,
             v,
             history: vec![std::f64::consts::PI, -1e-17, 2.0],
+            terms: vec![1.0, 1.5e7, f64::INFINITY, 1.0 / 3.0],
         }
     }
 
@@ -576,6 +588,10 @@ mod tests {
         assert_eq!(
             d.history.iter().map(|h| h.to_bits()).collect::<Vec<_>>(),
             c.history.iter().map(|h| h.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            d.terms.iter().map(|h| h.to_bits()).collect::<Vec<_>>(),
+            c.terms.iter().map(|h| h.to_bits()).collect::<Vec<_>>()
         );
         assert_eq!(d.header.time.0.to_bits(), (0.1f64 + 0.2).to_bits());
         assert_eq!(d.header.dt.0.to_bits(), (1.0f64 / 30.0).to_bits());

@@ -71,6 +71,11 @@ pub trait Stepper {
     fn history(&self) -> Vec<f64> {
         Vec::new()
     }
+    /// What the model's state-dependent terms carry between steps, for a checkpoint
+    /// ([`drape_forces::Potential::persistent_state`]); empty without contact.
+    fn term_state(&self) -> Vec<f64> {
+        Vec::new()
+    }
     /// Forgets a held Cholesky factor ([`drape_integrate::Model::drop_factor`]): called at every
     /// checkpoint, so that a run resumed there repeats the uninterrupted one bit for bit.
     fn drop_factor(&mut self) {}

@@ -130,6 +130,10 @@ impl Stepper for EnergyStepper<'_> {
             .as_ref()
             .map_or_else(Vec::new, |i| i.history())
     }
+
+    fn term_state(&self) -> Vec<f64> {
+        self.model.potential().persistent_state()
+    }
 }
 
 /// The total force on every vertex (N): `-grad E(x) + m g - a v + fields(x, v, t)`.

@@ -298,6 +298,18 @@ pub fn resume(dir: &Path, steps: Option<u64>, quiet: bool) -> Result<ExitCode, C
                 // that step left a factor behind; the uninterrupted run dropped its own at this frame
                 scene.model_mut().drop_factor();
             }
+            // what the contact terms carried to this frame (the barrier's balanced stiffness), which the
+            // re-taken step above has just overwritten
+            scene
+                .model_mut()
+                .potential_mut()
+                .restore_persistent_state(&ckpt.terms)
+                .map_err(|e| {
+                    CliError::Input(format!(
+                        "{}: the contact terms' state does not fit the scene: {e}; start a new run with --force",
+                        out.checkpoint().display()
+                    ))
+                })?;
             let ident = h.scene.clone();
             let name = integrator.name().to_string();
             let mut stepper = EnergyStepper::new(scene.model_mut(), Some(integrator), state, dt);

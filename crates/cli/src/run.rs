@@ -284,6 +284,7 @@ impl CheckpointPlan {
         log: &RecordLog,
     ) -> Checkpoint {
         let history = stepper.history();
+        let terms = stepper.term_state();
         let mut timing = outcome.timing.clone();
         timing.total += self.start.elapsed().as_secs_f64();
         Checkpoint {
@@ -299,6 +300,7 @@ impl CheckpointPlan {
                 vertices: stepper.state_positions().len(),
                 scene: self.scene.clone(),
                 history_len: history.len(),
+                terms_len: terms.len(),
                 record: log.record(&outcome.newton, &timing),
                 auto_picked: stepper
                     .factor_info()
@@ -308,6 +310,7 @@ impl CheckpointPlan {
             x: stepper.state_positions().to_vec(),
             v: stepper.state_velocities().to_vec(),
             history,
+            terms,
         }
     }
 }

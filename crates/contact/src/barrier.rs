@@ -99,6 +99,10 @@ impl BarrierParams {
 ///   `kappa = 1` and `g_e` that of everything else the step minimises: the stiffness that balances the other
 ///   forces along the barrier's direction (1 before clamping when `g_b = 0`).
 ///
+/// `average_mass` is in the scaling of the potential the caller minimises: IPC's potential weighs the mass
+/// term 1, drape's `alpha = 1/h^2` (it is IPC's over `h^2`), so drape passes `alpha m_avg`
+/// ([`drape_forces::StepStart::inertia`]).
+///
 /// Returns `(kappa, kappa_max)`.
 pub fn initial_stiffness(
     params: &BarrierParams,

@@ -30,9 +30,12 @@ use crate::obstacle::{Obstacle, Placed, Shape};
 /// How the barrier's stiffness kappa is chosen.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stiffness {
-    /// IPC's: at the first iterate of every step, the value that balances the barrier's gradient against
-    /// the rest of the step's forces, clamped into `[kappa_min, kappa_max]`; doubled (up to `kappa_max`)
-    /// while the smallest distance is tiny and still falling ([`crate::barrier::initial_stiffness`]).
+    /// IPC's: at the first iterate of the first step with collisions, the value that balances the
+    /// barrier's gradient against the rest of the step's forces, clamped into `[kappa_min, kappa_max]`
+    /// (IPC's mass-based bounds with the masses times the step's [`StepStart::inertia`], drape's potential
+    /// being IPC's over `h^2`), then carried from step to step; doubled (up to `kappa_max`) while the
+    /// smallest distance is tiny and still falling ([`crate::barrier::initial_stiffness`],
+    /// docs/contact.md, "Stiffness").
     Auto,
     /// A fixed kappa (> 0).
     Fixed(f64),
@@ -188,6 +191,12 @@ pub struct ContactBarrier {
     s_target: f64,
     kappa: f64,
     kappa_max: f64,
+    /// The step's mass weight in IPC's scaling ([`StepStart::inertia`], 1 for a static increment): IPC's
+    /// kappa bounds, written for a potential whose mass term has weight 1, take the masses times it.
+    inertia_scale: f64,
+    /// Whether the automatic kappa has been balanced against the other forces (at the first iterate of
+    /// the first step with collisions); from then on only IPC's doubling changes it.
+    kappa_balanced: bool,
     bbox_diagonal: f64,
     stats: ActiveSetStats,
     previous_min_d2: f64,
@@ -267,6 +276,8 @@ pub fn contact_terms(
             Stiffness::Auto => 0.0,
         },
         kappa_max: f64::INFINITY,
+        inertia_scale: 1.0,
+        kappa_balanced: false,
         bbox_diagonal: 0.0,
         stats: ActiveSetStats {
             active: 0,
@@ -1583,6 +1594,11 @@ impl StateDependent for ContactBarrier {
         if let Stiffness::Fixed(k) = self.params.stiffness {
             self.kappa = k;
         }
+        self.inertia_scale = if start.inertia > 0.0 {
+            start.inertia
+        } else {
+            1.0
+        };
         self.step_start = Some(StepRecord {
             x: start.x.to_vec(),
             z: start.z.to_vec(),
@@ -1607,6 +1623,7 @@ impl StateDependent for ContactBarrier {
 
     fn wants_rest_gradient(&self, x: &[Vector3<f64>]) -> bool {
         self.params.stiffness == Stiffness::Auto
+            && !self.kappa_balanced
             && self
                 .collisions(x, self.s_trial)
                 .is_ok_and(|c| !c.is_empty())
@@ -1618,7 +1635,7 @@ impl StateDependent for ContactBarrier {
         rest: &[f64],
         free: &[u32],
     ) -> Result<(), EvalError> {
-        if self.params.stiffness == Stiffness::Auto {
+        if self.params.stiffness == Stiffness::Auto && !self.kappa_balanced {
             self.bbox_diagonal = self.scene_diagonal(x);
             let (dot, norm2) = if rest.is_empty() {
                 (0.0, 0.0)
@@ -1629,16 +1646,21 @@ impl StateDependent for ContactBarrier {
                     (d + a * b, n + a * a)
                 })
             };
+            // drape's potential is IPC's divided by h^2: IPC's mass-based bounds take alpha m_avg
             let (kappa, kappa_max) = initial_stiffness(
                 &self.params.barrier,
                 self.bbox_diagonal,
-                self.cloth.average_mass.max(f64::MIN_POSITIVE),
+                (self.inertia_scale * self.cloth.average_mass).max(f64::MIN_POSITIVE),
                 dot,
                 norm2,
             );
             self.kappa = kappa;
             self.kappa_max = kappa_max;
             self.stats.stiffness = kappa;
+            // balanced once, against real forces: re-balancing every step would let the stiffness
+            // follow the state (a cloth at rest on the barrier's tail then drifts, each step's kappa
+            // holding it wherever it is)
+            self.kappa_balanced = norm2 > 0.0 && dot != 0.0;
         }
         let (d2, _) = self.min_d2(x)?;
         self.previous_min_d2 = d2;
@@ -1944,6 +1966,44 @@ impl StateDependent for ContactBarrier {
 
     fn stats(&self) -> ActiveSetStats {
         self.stats
+    }
+
+    /// `[balanced (0 or 1), kappa, kappa_max, bbox_diagonal]` with the automatic stiffness (what IPC
+    /// carries from step to step), empty with a fixed one.
+    fn persistent(&self) -> Vec<f64> {
+        match self.params.stiffness {
+            Stiffness::Fixed(_) => Vec::new(),
+            Stiffness::Auto => vec![
+                if self.kappa_balanced { 1.0 } else { 0.0 },
+                self.kappa,
+                self.kappa_max,
+                self.bbox_diagonal,
+            ],
+        }
+    }
+
+    fn restore_persistent(&mut self, data: &[f64]) -> Result<(), EvalError> {
+        let expected = if self.params.stiffness == Stiffness::Auto {
+            4
+        } else {
+            0
+        };
+        if data.len() != expected || data.iter().any(|v| !v.is_finite() && *v != f64::INFINITY) {
+            return Err(EvalError::LengthMismatch {
+                term: CONTACT,
+                what: "persistent state (balanced, kappa, kappa_max, bbox_diagonal)",
+                found: data.len(),
+                expected,
+            });
+        }
+        if let [balanced, kappa, kappa_max, diagonal] = *data {
+            self.kappa_balanced = balanced != 0.0;
+            self.kappa = kappa;
+            self.kappa_max = kappa_max;
+            self.bbox_diagonal = diagonal;
+            self.stats.stiffness = kappa;
+        }
+        Ok(())
     }
 
     fn check_admissible(&self, x: &[Vector3<f64>]) -> Result<(), EvalError> {

@@ -193,9 +193,11 @@ fn a_cloth_dropped_on_a_plane_comes_to_rest_on_it_carried_by_its_contact_forces(
         .unwrap();
     let lift: f64 = -(0..state.x.len()).map(|i| g[3 * i + 2]).sum::<f64>();
     let speed = state.v.iter().map(|v| v.norm()).fold(0.0, f64::max);
-    assert!(speed < 1e-3, "still moving at {speed} m/s");
+    // at rest, not drifting on the barrier's tail (a stiffness re-balanced at every step held the cloth
+    // wherever it was: it rose at 2e-5 m/s with the lift 1e-4 off the weight)
+    assert!(speed < 1e-6, "still moving at {speed} m/s");
     assert!(
-        (lift - weight).abs() < 1e-3 * weight,
+        (lift - weight).abs() < 1e-6 * weight,
         "lift {lift} N vs weight {weight} N"
     );
     assert!(
@@ -246,4 +248,52 @@ fn a_sphere_rising_through_the_cloth_at_ten_metres_a_second_carries_it_and_never
         .fold(f64::NEG_INFINITY, f64::max);
     assert!(top > 1.5, "the cloth was left behind: top at {top} m");
     eprintln!("{iterations} Newton iterations over 200 steps, {bounded} bounded");
+}
+
+/// The automatic stiffness is balanced once, at first contact, and carried from step to step: what the
+/// term carries round-trips through `persistent` / `restore_persistent` (a checkpoint), a block of the
+/// wrong length is refused, and the balanced kappa takes the mass term's weight `1/h^2` (IPC's potential
+/// is drape's times `h^2`).
+#[test]
+fn the_balanced_stiffness_is_carried_and_restored_and_scales_with_one_over_h_squared() {
+    let plane = Obstacle::plane(Vector3::zeros(), Vector3::z()).unwrap();
+    let kappa_at = |dt: f64| -> (f64, Vec<f64>) {
+        let (mesh, mut model) = cloth_model(4, 2e-4, vec![plane.clone()], ContactParams::new(1e-3));
+        let mut state = State::at_rest(&mesh);
+        let mut be = BackwardEuler::default();
+        be.step(&mut model, &mut state, dt).unwrap();
+        let kept = model.potential().persistent_state();
+        let stats = model.potential().active_stats().unwrap();
+        (stats.stiffness, kept)
+    };
+    let (k1, kept) = kappa_at(1e-2);
+    // one term, four numbers: balanced, kappa, kappa_max, diagonal
+    assert_eq!(kept.len(), 5, "{kept:?}");
+    assert_eq!((kept[0], kept[1]), (4.0, 1.0), "{kept:?}");
+    assert_eq!(kept[2], k1);
+    // kappa_min, hence kappa here, grows as 1/h^2
+    let (k2, _) = kappa_at(1e-3);
+    assert!(
+        (k2 / k1 / 100.0 - 1.0).abs() < 0.5,
+        "kappa {k1} at 1e-2 s, {k2} at 1e-3 s"
+    );
+
+    let (_, mut fresh) = cloth_model(4, 2e-4, vec![plane.clone()], ContactParams::new(1e-3));
+    fresh
+        .potential_mut()
+        .restore_persistent_state(&kept)
+        .unwrap();
+    assert_eq!(fresh.potential().persistent_state(), kept);
+    assert!(
+        fresh
+            .potential_mut()
+            .restore_persistent_state(&kept[..4])
+            .is_err()
+    );
+    assert!(
+        fresh
+            .potential_mut()
+            .restore_persistent_state(&[3.0, 1.0, 2.0, 3.0])
+            .is_err()
+    );
 }

@@ -398,6 +398,60 @@ impl Potential {
             .reduce(ActiveSetStats::merge)
     }
 
+    /// [`StateDependent::persistent`](crate::StateDependent::persistent) of every state-dependent term, in
+    /// term order, each preceded by its length: `[len_0, data_0.., len_1, data_1..]`; empty for a
+    /// potential without state-dependent terms.
+    pub fn persistent_state(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        for s in self.terms.iter().filter_map(|t| t.state_dependent()) {
+            let d = s.persistent();
+            out.push(d.len() as f64);
+            out.extend(d);
+        }
+        out
+    }
+
+    /// Restores what [`Potential::persistent_state`] returned. An empty slice leaves every term as it is
+    /// (a checkpoint written before terms stored anything).
+    ///
+    /// # Errors
+    /// [`EvalError::LengthMismatch`] if `data` does not split into one block per state-dependent term.
+    pub fn restore_persistent_state(&mut self, data: &[f64]) -> Result<(), EvalError> {
+        if data.is_empty() {
+            return Ok(());
+        }
+        let mut rest = data;
+        for t in &mut self.terms {
+            let name = t.name();
+            let Some(s) = t.state_dependent_mut() else {
+                continue;
+            };
+            let bad = |found: usize, expected: usize| EvalError::LengthMismatch {
+                term: name,
+                what: "persistent state",
+                found,
+                expected,
+            };
+            let len = rest
+                .first()
+                .filter(|l| l.fract() == 0.0 && **l >= 0.0 && **l <= rest.len() as f64 - 1.0)
+                .map(|&l| l as usize)
+                .ok_or_else(|| bad(rest.len(), 1))?;
+            s.restore_persistent(&rest[1..1 + len])?;
+            rest = &rest[1 + len..];
+        }
+        if rest.is_empty() {
+            Ok(())
+        } else {
+            Err(EvalError::LengthMismatch {
+                term: "potential",
+                what: "persistent state",
+                found: data.len(),
+                expected: data.len() - rest.len(),
+            })
+        }
+    }
+
     /// Whether `x` is admissible for every state-dependent term.
     ///
     /// # Errors

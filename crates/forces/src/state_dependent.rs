@@ -49,6 +49,11 @@ pub struct StepStart<'a> {
     pub z_times: &'a [(f64, f64)],
     /// `tau` (s): `h` for backward Euler, `2h/3` for BDF2; 1 for a static increment.
     pub tau: f64,
+    /// `alpha` (1/s^2), the weight of the mass term `alpha/2 |x - x_pred|_M^2` in the potential Newton
+    /// minimises: `1/h^2` for backward Euler, `9/(4 h^2)` for BDF2, 0 for a static increment. drape's
+    /// potential is IPC's divided by `h^2` (IPC weighs the mass term 1 and the elastic energy `h^2`), so a
+    /// stiffness rule written for IPC's scaling multiplies its masses by `alpha`.
+    pub inertia: f64,
 }
 
 impl fmt::Debug for StepStart<'_> {
@@ -59,6 +64,7 @@ impl fmt::Debug for StepStart<'_> {
             .field("h", &self.h)
             .field("z_times", &self.z_times)
             .field("tau", &self.tau)
+            .field("inertia", &self.inertia)
             .finish()
     }
 }
@@ -221,6 +227,31 @@ pub trait StateDependent: Send + Sync {
 
     /// The statistics of the current step.
     fn stats(&self) -> ActiveSetStats;
+
+    /// What the term carries from one step to the next that the state `(x, v)` does not determine (the
+    /// barrier's stiffness once balanced, and its doublings), as numbers a checkpoint stores; empty by
+    /// default. A run resumed from a checkpoint restores it with [`StateDependent::restore_persistent`], so
+    /// that it repeats the uninterrupted run bit for bit.
+    fn persistent(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Restores what [`StateDependent::persistent`] returned.
+    ///
+    /// # Errors
+    /// [`EvalError::LengthMismatch`] if `data` is not what this term stores.
+    fn restore_persistent(&mut self, data: &[f64]) -> Result<(), EvalError> {
+        if data.is_empty() {
+            Ok(())
+        } else {
+            Err(EvalError::LengthMismatch {
+                term: "state-dependent term",
+                what: "persistent state",
+                found: data.len(),
+                expected: 0,
+            })
+        }
+    }
 
     /// Whether `x` is admissible at the term's current pose.
     ///

@@ -260,6 +260,7 @@ fn implicit_step(
             z: scheme.z,
             z_times: scheme.z_times,
             tau: scheme.tau,
+            inertia: scheme.inertia,
         };
         model
             .potential_mut()

@@ -251,6 +251,7 @@ pub fn solve_static_with_load_scale(
                 z: &x,
                 z_times: &[(1.0, state.t)],
                 tau: 1.0,
+                inertia: 0.0,
             };
             model
                 .potential_mut()

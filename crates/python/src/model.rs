@@ -834,6 +834,7 @@ impl PyModel {
                 z: &nodes,
                 z_times: &[(1.0, t)],
                 tau: dt,
+                inertia: 1.0 / (dt * dt),
             };
             potential.begin_step(&start)?;
             potential.init_stiffness(&nodes, &vec![0.0; 3 * nodes.len()], &free)
