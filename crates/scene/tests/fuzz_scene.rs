@@ -356,7 +356,29 @@ fn check_error(e: &SceneError, text: &str) -> Result<(), TestCaseError> {
 /// Writes `obj` as `m.obj` in `dir` and checks `text` against it.
 fn check_with_obj(text: &str, obj: &[u8], dir: &Path) -> Result<bool, TestCaseError> {
     std::fs::write(dir.join("m.obj"), obj).unwrap();
+    // the OBJ files docs/scenes' examples read beside them (cloth_on_table.toml's table.obj)
+    for (name, bytes) in scene_objs() {
+        std::fs::write(dir.join(name), bytes).unwrap();
+    }
     check(text, dir)
+}
+
+/// The OBJ files in docs/scenes, by name.
+fn scene_objs() -> &'static [(String, Vec<u8>)] {
+    static OBJS: std::sync::OnceLock<Vec<(String, Vec<u8>)>> = std::sync::OnceLock::new();
+    OBJS.get_or_init(|| {
+        let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(workspace().join("docs/scenes"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "obj"))
+            .map(|p| {
+                let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                (name, std::fs::read(&p).unwrap())
+            })
+            .collect();
+        out.sort();
+        out
+    })
 }
 
 proptest! {
