@@ -281,8 +281,8 @@ def rotating_sphere(cells: int = 16, dt: float = 0.04, spin: float = math.pi, t_
         near = np.hypot(rest[:, 0], rest[:, 1]) < 0.15
         a0 = np.arctan2(rest[near, 1], rest[near, 0])
         a1 = np.arctan2(x[near, 1], x[near, 0])
-        d = np.angle(np.exp(1j * (a1 - a0)))
-        angles.append(float(np.mean(d)))
+        # the circular mean (a plain mean of wrapped angles jumps as vertices wrap past pi one by one)
+        angles.append(float(np.angle(np.mean(np.exp(1j * (a1 - a0))))))
         times.append(frame["time"])
     return {"times": np.array(times), "cloth_angle": np.unwrap(angles), "sphere_angle": spin * np.array(times),
             "min_distance": contact_record(r)["min_distance"], "summary": r.summary}
@@ -607,17 +607,34 @@ def barrier_vs_ipctk(configurations: int = 60, seed: int = 11, thickness: float 
     return {"worst": worst, "kinds": kinds, "checked": checked, "thickness": thickness}
 
 
-def step_bound_vs_ipctk(trajectories: int = 40, seed: int = 12, thickness: float = 0.0) -> dict:
+def _min_distance(ipctk, mesh, V, reach: float = 0.5) -> float:
+    """The smallest Euclidean distance (m) between the cloth and the obstacle at positions `V` (every pair
+    within `reach`, which covers both small meshes whole)."""
+    C = ipctk.NormalCollisions()
+    C.build(mesh, V, reach)
+    return math.sqrt(C.compute_minimum_distance(mesh, V)) if len(C) else math.inf
+
+
+def step_bound_vs_ipctk(trajectories: int = 40, seed: int = 12, thickness: float = 0.0,
+                        samples: int = 100) -> dict:
     """drape's CCD step bound (`Model.step_bound`) against ipctk's collision-free step size with Tight
     Inclusion CCD (`compute_collision_free_stepsize`) and with additive CCD, on random cloth motions into
-    the obstacle: drape's bound must never exceed Tight Inclusion's (a time of impact, no margin), and
-    equals additive CCD's (the same conservative rescaling) to rounding."""
+    the obstacle, and against the Euclidean distance itself, sampled along the motion up to drape's bound
+    with ipctk's distance functions.
+
+    Without thickness drape's bound never exceeds Tight Inclusion's (a time of impact, no margin). With a
+    thickness it may: Tight Inclusion's minimum separation is a box of half-width `thickness` in each
+    coordinate (an infinity-norm distance), which a pair enters while its Euclidean distance is still up to
+    sqrt(3) `thickness`, so its time is early; the returned `ti_early_gap` is the Euclidean gap (distance
+    minus thickness) at Tight Inclusion's time in those cases. The guarantee drape gives is checked
+    directly: the sampled distance before its bound stays above the thickness, by at least about
+    `1 - eta` (a tenth) of the starting gap."""
     import drape
     import ipctk
 
     ipctk.set_logger_level(ipctk.LoggerLevel.error)
     rng = np.random.default_rng(seed)
-    rows = []
+    rows, margins, early = [], [], []
     lift = 10.0
     for _ in range(trajectories):
         vo, fo = _obstacle_surface(rng)
@@ -627,8 +644,9 @@ def step_bound_vs_ipctk(trajectories: int = 40, seed: int = 12, thickness: float
         write_obj(folder / "obstacle.obj", vo, fo)
         model = drape.Scene.from_str(_contact_scene(thickness), base_dir=str(folder)).model()
         mesh, V0 = _ipctk_mesh(ipctk, xc, fc, vo, fo, lift)
-        if ipctk.has_intersections(mesh, V0):
-            continue
+        d0 = _min_distance(ipctk, mesh, V0)
+        if ipctk.has_intersections(mesh, V0) or not d0 > thickness:
+            continue  # a start the scene would refuse
         # a motion down through the obstacle with a random twist and shear
         dx = np.array([0.0, 0.0, -0.3]) + 0.1 * rng.uniform(-1, 1, xc.shape)
         V1 = np.vstack([xc + dx, vo])
@@ -636,13 +654,20 @@ def step_bound_vs_ipctk(trajectories: int = 40, seed: int = 12, thickness: float
         t_ti = ipctk.compute_collision_free_stepsize(mesh, V0, V1, thickness, None, ipctk.TightInclusionCCD())
         t_add = ipctk.compute_collision_free_stepsize(mesh, V0, V1, thickness, None, ipctk.AdditiveCCD())
         rows.append((t_drape, t_ti, t_add))
+        at = lambda t: np.vstack([xc + t * dx, vo])  # noqa: E731
+        sampled = min(_min_distance(ipctk, mesh, at(t)) for t in np.linspace(0.0, t_drape, samples + 1))
+        margins.append((sampled - thickness) / (d0 - thickness))
+        if t_drape > t_ti:
+            early.append(_min_distance(ipctk, mesh, at(t_ti)) - thickness)
     t = np.array(rows)
     return {
         "trajectories": len(t),
         "bounds": t,
-        "never_above_tight_inclusion": bool(np.all(t[:, 0] <= t[:, 1])),
+        "above_tight_inclusion": int(np.sum(t[:, 0] > t[:, 1])),
+        "ti_early_gap": np.array(early),
         "largest_ratio_to_tight_inclusion": float(np.max(t[:, 0] / t[:, 1])),
-        "worst_vs_additive": float(np.max(np.abs(t[:, 0] - t[:, 2]) / t[:, 2])),
+        "ratio_to_additive": (float(np.min(t[:, 0] / t[:, 2])), float(np.max(t[:, 0] / t[:, 2]))),
+        "smallest_margin": float(min(margins)),
     }
 
 
