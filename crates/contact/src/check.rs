@@ -15,6 +15,9 @@
 //! closest vertex is at `xi + d_hat / 2`, then every vertex moved by a seeded offset of up to a quarter
 //! of `d_hat`, so that many pairs of many kinds are active.
 
+// `!(e <= tol)` on purpose: a NaN error fails the check
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use std::collections::BTreeMap;
 
 use drape_forces::{

@@ -262,6 +262,7 @@ impl Local {
 /// The derivatives of `scale * unit_energy` for collision `c` with cloth positions `cloth` (the first
 /// `c.kind.cloth_len()`), obstacle points `obs` at `s`; with `motion`, the derivative in `s` too.
 /// `order` 0: the value only, 1: and the gradient, 2: and the Hessian.
+#[allow(clippy::too_many_arguments)] // the collision, both sides' points and the motion, as the callers hold them
 pub fn derivatives(
     c: &Collision,
     cloth: &[Vector3<f64>; 3],

@@ -7,6 +7,8 @@ use nalgebra::{Rotation3, Unit, Vector3};
 use crate::error::ContactError;
 
 /// The shape of an obstacle, placed where it is at `t = 0`.
+// a scene has a handful of obstacles: the mesh variant's size costs nothing worth a box
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Shape {
     /// The half-space `n . (p - point) > 0` the cloth stays in (`normal` is normalised on
@@ -92,7 +94,7 @@ impl Obstacle {
     /// [`ContactError::Invalid`] for a zero or non-finite normal or a non-finite point.
     pub fn plane(point: Vector3<f64>, normal: Vector3<f64>) -> Result<Obstacle, ContactError> {
         let n = normal.norm();
-        if !(n.is_finite() && n > 0.0) || !point.iter().all(|c| c.is_finite()) {
+        if !n.is_finite() || n <= 0.0 || !point.iter().all(|c| c.is_finite()) {
             return Err(ContactError::Invalid {
                 what: "plane".into(),
                 reason: format!(
@@ -116,7 +118,7 @@ impl Obstacle {
     /// # Errors
     /// [`ContactError::Invalid`] for a radius that is not finite and positive, or a non-finite centre.
     pub fn sphere(centre: Vector3<f64>, radius: f64) -> Result<Obstacle, ContactError> {
-        if !(radius.is_finite() && radius > 0.0) || !centre.iter().all(|c| c.is_finite()) {
+        if !radius.is_finite() || radius <= 0.0 || !centre.iter().all(|c| c.is_finite()) {
             return Err(ContactError::Invalid {
                 what: "sphere".into(),
                 reason: format!(

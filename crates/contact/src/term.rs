@@ -337,6 +337,7 @@ impl ContactBarrier {
     ///
     /// # Errors
     /// [`EvalError::Inadmissible`] when a pair is at or inside the thickness.
+    #[allow(clippy::type_complexity)] // (kind, first cloth primitive, stencil, distance), documented above
     pub fn collisions_at(
         &self,
         x: &[Vector3<f64>],
@@ -1176,7 +1177,7 @@ impl ContactBarrier {
         all.extend(fv?);
         // one collision per key, weights summed (ipctk merges point-edge and point-point collisions
         // found from several candidates); a stable sort keeps the order fixed
-        all.sort_by(|a, b| a.key().cmp(&b.key()));
+        all.sort_by_key(|c| c.key());
         let mut merged: Vec<Collision> = Vec::with_capacity(all.len());
         for c in all {
             match merged.last_mut() {
@@ -2111,7 +2112,7 @@ fn clamped_barycentric(p: &Vector3<f64>, t: &[Vector3<f64>; 3]) -> [f64; 3] {
         e2.dot(&q),
     );
     let det = a * c - b * b;
-    if !(det > 0.0) {
+    if det.is_nan() || det <= 0.0 {
         return [1.0 / 3.0; 3];
     }
     let (u, v) = ((c * d - b * e) / det, (a * e - b * d) / det);

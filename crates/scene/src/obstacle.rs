@@ -550,9 +550,63 @@ fn read_mesh(
     })
 }
 
+/// drape-contact's parameters of a `[contact]` table.
+pub(crate) fn contact_params(c: &ContactSpec) -> drape_contact::ContactParams {
+    drape_contact::ContactParams {
+        barrier: drape_contact::barrier::BarrierParams {
+            dhat: c.distance,
+            thickness: c.thickness,
+        },
+        stiffness: match c.stiffness {
+            StiffnessSpec::Auto => drape_contact::Stiffness::Auto,
+            StiffnessSpec::Value(k) => drape_contact::Stiffness::Fixed(k),
+        },
+        friction_velocity: c.friction_velocity,
+        friction_iterations: c.friction_iterations,
+        projection: match c.projection {
+            crate::spec::ProjectionSpec::None => drape_forces::Projection::None,
+            crate::spec::ProjectionSpec::Abs => drape_forces::Projection::Abs,
+            _ => drape_forces::Projection::Clamp,
+        },
+    }
+}
+
+/// Refuses an initial state that touches or passes through an obstacle (drape-contact's
+/// [`check_start`](drape_contact::check_start)), pointing at the obstacle's entry in the scene.
+pub(crate) fn check_start(
+    doc: &Doc<'_>,
+    mesh: &TriMesh,
+    x: &[Vector3<f64>],
+    obstacles: &[Obstacle],
+    params: &ContactSpec,
+) -> Result<(), SceneError> {
+    drape_contact::check_start(mesh, x, obstacles, params.thickness).map_err(|e| {
+        let index = match &e {
+            ContactError::Touching { obstacle, .. } => {
+                obstacles.iter().position(|o| &o.name == obstacle)
+            }
+            _ => None,
+        };
+        let (offset, key) = match index {
+            Some(i) => (
+                doc.offset_of(&["obstacle", &i.to_string()]),
+                format!("obstacle[{i}]"),
+            ),
+            None => (doc.offset_of(&["contact"]), "contact".to_string()),
+        };
+        doc.error_at(
+            offset,
+            SceneErrorKind::Contact {
+                key,
+                message: e.to_string(),
+            },
+        )
+    })
+}
+
 #[cfg(test)]
 mod tests {
-    //! [`build_obstacles`] on scenes with every kind (it is not yet called by `Scene::from_str`).
+    //! [`build_obstacles`] on scenes with every kind.
 
     use super::*;
     use crate::spec::parse;
@@ -737,58 +791,4 @@ rotate = { axis = [0.0, 0.0, 1.0], centre = [0.5, 0.5, 0.0], angular_velocity = 
         let spec = parse(&doc, Path::new("/nonexistent-dir")).unwrap();
         assert!(build_obstacles(&doc, &spec).unwrap().is_empty());
     }
-}
-
-/// drape-contact's parameters of a `[contact]` table.
-pub(crate) fn contact_params(c: &ContactSpec) -> drape_contact::ContactParams {
-    drape_contact::ContactParams {
-        barrier: drape_contact::barrier::BarrierParams {
-            dhat: c.distance,
-            thickness: c.thickness,
-        },
-        stiffness: match c.stiffness {
-            StiffnessSpec::Auto => drape_contact::Stiffness::Auto,
-            StiffnessSpec::Value(k) => drape_contact::Stiffness::Fixed(k),
-        },
-        friction_velocity: c.friction_velocity,
-        friction_iterations: c.friction_iterations,
-        projection: match c.projection {
-            crate::spec::ProjectionSpec::None => drape_forces::Projection::None,
-            crate::spec::ProjectionSpec::Abs => drape_forces::Projection::Abs,
-            _ => drape_forces::Projection::Clamp,
-        },
-    }
-}
-
-/// Refuses an initial state that touches or passes through an obstacle (drape-contact's
-/// [`check_start`](drape_contact::check_start)), pointing at the obstacle's entry in the scene.
-pub(crate) fn check_start(
-    doc: &Doc<'_>,
-    mesh: &TriMesh,
-    x: &[Vector3<f64>],
-    obstacles: &[Obstacle],
-    params: &ContactSpec,
-) -> Result<(), SceneError> {
-    drape_contact::check_start(mesh, x, obstacles, params.thickness).map_err(|e| {
-        let index = match &e {
-            ContactError::Touching { obstacle, .. } => {
-                obstacles.iter().position(|o| &o.name == obstacle)
-            }
-            _ => None,
-        };
-        let (offset, key) = match index {
-            Some(i) => (
-                doc.offset_of(&["obstacle", &i.to_string()]),
-                format!("obstacle[{i}]"),
-            ),
-            None => (doc.offset_of(&["contact"]), "contact".to_string()),
-        };
-        doc.error_at(
-            offset,
-            SceneErrorKind::Contact {
-                key,
-                message: e.to_string(),
-            },
-        )
-    })
 }
