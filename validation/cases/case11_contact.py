@@ -400,11 +400,12 @@ def node_count(x: np.ndarray, boundary: np.ndarray, bins: int = 360) -> int:
 
 
 def cusick(material: str, rings: int = 14, duration: float = 2.0, dt: float = 1.0 / 100.0,
-           specimen: float = 0.30, support: float = 0.18, mu: float = 0.3) -> dict:
+           specimen: float = 0.30, support: float = 0.18, mu: float = 0.3, bending: str = "hinge") -> dict:
     """The Cusick drape test: a circular specimen (diameter `specimen`) laid on a support disk (diameter
     `support`, a mesh obstacle) and left to drape under gravity; drape coefficient DC = (A_shadow -
     A_disk) / (A_specimen - A_disk) and the node count. The specimen starts flat 1 mm above the disk with a
-    seeded random out-of-plane perturbation of 0.1 mm, which picks the folds' positions."""
+    seeded random out-of-plane perturbation of 0.1 mm, which picks the folds' positions. `bending` is the
+    bending term's kind (`"hinge"`, or `"midedge-bending"`, which converges under refinement)."""
     rho, h, young, nu = CIPC_MATERIALS[material]
     v, f = disk(specimen / 2, rings)
     rng = np.random.default_rng(7)
@@ -420,6 +421,7 @@ def cusick(material: str, rings: int = 14, duration: float = 2.0, dt: float = 1.
         material={"young": young, "poisson": nu, "thickness": h},
         output='[output]\nevery = 50\nfields = ["displacement"]\n',
     )
+    text = text.replace('kind = "hinge"', f'kind = "{bending}"')
     r = run(text, {"specimen.obj": (v, f), "support.obj": (sv, sf)})
     x = r.points
     a_shadow = shadow_area(x, r.triangles, specimen / 2 * 1.05)
@@ -428,6 +430,8 @@ def cusick(material: str, rings: int = 14, duration: float = 2.0, dt: float = 1.
     outer = np.arange(len(v) - 6 * rings, len(v))
     return {
         "material": material,
+        "bending": bending,
+        "rings": rings,
         "drape_coefficient": (a_shadow - a_disk) / (a_spec - a_disk),
         "nodes": node_count(x, outer),
         "min_distance": contact_record(r)["min_distance"],
