@@ -478,6 +478,11 @@ fn additive<const N: usize>(
     let mut x = x;
     for _ in 0..MAX_ITERATIONS {
         let step = eta * excess / ((d + xi) * l_p);
+        if toi == 0.0 && step > t_max {
+            // the first safe step already passes t_max: the answer below is None whatever the distance
+            // there (the stop needs toi > 0), so it is not computed (most candidate pairs end here)
+            return None;
+        }
         // the positions at toi + step from the start, not by summing the steps: a pair a few 1e-11 m
         // apart takes 1e5 and more steps, whose sum drifted the stencil by its own gap (ipctk sums)
         for ((xk, x0), dk) in x.iter_mut().zip(&start).zip(dx) {

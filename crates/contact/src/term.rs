@@ -2,6 +2,7 @@
 //! state, and the state-dependent side Newton asks (step bounds, the obstacles' motion, the stiffness,
 //! friction's lagging).
 
+use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex, RwLock};
 
 use drape_forces::{
@@ -576,54 +577,55 @@ impl ContactBarrier {
             Shape::Mesh(m) => m,
             _ => unreachable!("mesh candidates name mesh obstacles"),
         };
-        let t_vf = cand
-            .vf
+        // the smallest bound so far, shared by every pair as its t_max: a pair whose own time is later
+        // stops as soon as it passes it. The minimum is the same for any order and thread count (a pair's
+        // time does not depend on its t_max, only whether it is reported), so results stay bit-identical.
+        // Non-negative f64 order as their bits do.
+        let best = AtomicU64::new(1.0f64.to_bits());
+        let t_max = || f64::from_bits(best.load(AtomicOrdering::Relaxed));
+        let report = |t: Option<f64>| {
+            if let Some(t) = t {
+                best.fetch_min(t.max(0.0).to_bits(), AtomicOrdering::Relaxed);
+            }
+        };
+        cand.vf.par_iter().with_min_len(256).for_each(|&[v, k, f]| {
+            let tri = mesh_of(k).triangles()[f as usize];
+            let a: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s0));
+            let b: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s1));
+            report(ccd::point_triangle_closing(
+                &x[v as usize],
+                [&a[0], &a[1], &a[2]],
+                &end[v as usize],
+                [&b[0], &b[1], &b[2]],
+                xi,
+                t_max(),
+                eta,
+            ));
+        });
+        cand.ee
             .par_iter()
             .with_min_len(256)
-            .map(|&[v, k, f]| {
-                let tri = mesh_of(k).triangles()[f as usize];
-                let a: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s0));
-                let b: [Vector3<f64>; 3] = std::array::from_fn(|i| at(k, tri[i], s1));
-                ccd::point_triangle_closing(
-                    &x[v as usize],
-                    [&a[0], &a[1], &a[2]],
-                    &end[v as usize],
-                    [&b[0], &b[1], &b[2]],
-                    xi,
-                    1.0,
-                    eta,
-                )
-                .unwrap_or(1.0)
-            })
-            .reduce(|| 1.0, f64::min);
-        let t_ee = cand
-            .ee
-            .par_iter()
-            .with_min_len(256)
-            .map(|&[e, k, oe]| {
+            .for_each(|&[e, k, oe]| {
                 let ce = cloth.edges[e as usize];
                 let oev = mesh_of(k).edges()[oe as usize];
                 let (b0a, b0b) = (at(k, oev[0], s0), at(k, oev[1], s0));
                 let (b1a, b1b) = (at(k, oev[0], s1), at(k, oev[1], s1));
-                ccd::edge_edge_closing(
+                report(ccd::edge_edge_closing(
                     [&x[ce[0] as usize], &x[ce[1] as usize]],
                     [&b0a, &b0b],
                     [&end[ce[0] as usize], &end[ce[1] as usize]],
                     [&b1a, &b1b],
                     xi,
-                    1.0,
+                    t_max(),
                     eta,
-                )
-                .unwrap_or(1.0)
-            })
-            .reduce(|| 1.0, f64::min);
-        let t_fv = cand
-            .fv
+                ));
+            });
+        cand.fv
             .par_iter()
             .with_min_len(256)
-            .map(|&[f, k, ov]| {
+            .for_each(|&[f, k, ov]| {
                 let tri = cloth.faces[f as usize];
-                ccd::point_triangle_closing(
+                report(ccd::point_triangle_closing(
                     &at(k, ov, s0),
                     [
                         &x[tri[0] as usize],
@@ -637,14 +639,12 @@ impl ContactBarrier {
                         &end[tri[2] as usize],
                     ],
                     xi,
-                    1.0,
+                    t_max(),
                     eta,
-                )
-                .unwrap_or(1.0)
-            })
-            .reduce(|| 1.0, f64::min);
+                ));
+            });
         *self.cache.lock().expect("contact cache") = cand;
-        t_vf.min(t_ee).min(t_fv)
+        t_max()
     }
 
     /// Places every obstacle for a step from `t0` to `t1` (`s = 1` at once when nothing moves), with a
