@@ -21,7 +21,7 @@
 
 use drape_energy::Scalar;
 use nalgebra::{SMatrix, SVector, Vector3};
-use num_dual::Dual2SVec64;
+use num_dual::{Dual2SVec64, DualSVec64};
 
 use crate::barrier::BarrierParams;
 use crate::distance::{
@@ -280,6 +280,50 @@ pub fn derivatives(
         let mut out = Local::zero();
         out.energy = scale * unit_energy(c.kind, cloth, &o, obs.radius, c.eps_x, barrier);
         return out;
+    }
+    // the gradient alone by first-order duals: second-order ones cost it about four times as much
+    macro_rules! ad1 {
+        ($m:literal, $with_s:expr) => {{
+            let mut flat = SVector::<f64, $m>::zeros();
+            for a in 0..k {
+                for i in 0..3 {
+                    flat[3 * a + i] = cloth[a][i];
+                }
+            }
+            if $with_s {
+                flat[3 * k] = s;
+            }
+            let (value, g) = num_dual::gradient(
+                |y: SVector<DualSVec64<$m>, $m>| {
+                    let xs: [Vector3<DualSVec64<$m>>; 3] = std::array::from_fn(|a| {
+                        if a < k {
+                            Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
+                        } else {
+                            Vector3::zeros()
+                        }
+                    });
+                    let sv = if $with_s {
+                        y[3 * k]
+                    } else {
+                        DualSVec64::<$m>::from(s)
+                    };
+                    let o = obs.at(sv, n);
+                    unit_energy(c.kind, &xs, &o, obs.radius, c.eps_x, barrier) * scale
+                },
+                &flat,
+            );
+            collect::<$m>(value, &g, &SMatrix::<f64, $m, $m>::zeros(), 3 * k, $with_s)
+        }};
+    }
+    if order == 1 {
+        return match (k, motion) {
+            (1, false) => ad1!(3, false),
+            (1, true) => ad1!(4, true),
+            (2, false) => ad1!(6, false),
+            (2, true) => ad1!(7, true),
+            (3, false) => ad1!(9, false),
+            _ => ad1!(10, true),
+        };
     }
     macro_rules! ad {
         ($m:literal, $with_s:expr) => {{
