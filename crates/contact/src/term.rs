@@ -1495,8 +1495,25 @@ impl Energy for ContactBarrier {
             Projection::OutOfPlane => Projection::Abs,
             p => p,
         };
+        // each collision's blocks, checked and projected on rayon's pool (the projection is about 40%
+        // of a mesh pair's cost); the errors, sums and scatter below stay in collision order
+        let prepared: Vec<([[Matrix3<f64>; 3]; 3], bool, bool)> = cols
+            .par_iter()
+            .zip(locals.par_iter())
+            .with_min_len(64)
+            .map(|(c, l)| {
+                let k = c.kind.cloth_len();
+                let mut blocks = blocks_of(l, k);
+                let finite = blocks
+                    .iter()
+                    .flatten()
+                    .all(|b| b.iter().all(|v| v.is_finite()));
+                let projected = finite && project_blocks(&mut blocks, k, projection);
+                (blocks, finite, projected)
+            })
+            .collect();
         let mut stats = TermStats::default();
-        for (c, l) in cols.iter().zip(&locals) {
+        for ((c, l), (blocks, finite, projected)) in cols.iter().zip(&locals).zip(&prepared) {
             if !l.energy.is_finite() {
                 return Err(self.non_finite(c, Quantity::Energy));
             }
@@ -1504,12 +1521,7 @@ impl Energy for ContactBarrier {
             if l.gradient[..3 * k].iter().any(|v| !v.is_finite()) {
                 return Err(self.non_finite(c, Quantity::Gradient));
             }
-            let mut blocks = blocks_of(l, k);
-            if blocks
-                .iter()
-                .flatten()
-                .any(|b| b.iter().any(|v| !v.is_finite()))
-            {
+            if !finite {
                 return Err(self.non_finite(c, Quantity::Hessian));
             }
             stats.energy += l.energy;
@@ -1518,10 +1530,10 @@ impl Energy for ContactBarrier {
                     gradient[3 * c.cloth[a] as usize + i] += l.gradient[3 * a + i];
                 }
             }
-            if project_blocks(&mut blocks, k, projection) {
+            if *projected {
                 stats.projected += 1;
             }
-            scatter_into(&mut hessian, &self.cloth, c, &blocks);
+            scatter_into(&mut hessian, &self.cloth, c, blocks);
         }
         Ok(stats)
     }
