@@ -57,7 +57,9 @@ pub const MAX_ITERATIONS: u64 = 10_000_000;
 /// gap `(1 - eta) (d0 - xi)`; the time before that last step is returned (Li, Kaufman, Jiang 2021,
 /// additive CCD). `None` when the summed time passes `t_max` first, or when nothing moves relative to
 /// anything else. A start at or below the thickness (or one whose distance is not a number, such as a
-/// degenerate triangle) returns `Some(0.0)`; a negative `min_distance` counts as 0.
+/// degenerate triangle) returns `Some(0.0)`; a negative `min_distance` counts as 0. A triangle whose
+/// corners all move alike takes the exact path instead ([`point_static_triangle`]): the same stopping
+/// rule, reached exactly.
 pub fn point_triangle(
     p0: &Vector3<f64>,
     t0: [&Vector3<f64>; 3],

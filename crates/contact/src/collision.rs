@@ -281,50 +281,6 @@ pub fn derivatives(
         out.energy = scale * unit_energy(c.kind, cloth, &o, obs.radius, c.eps_x, barrier);
         return out;
     }
-    // the gradient alone by first-order duals: second-order ones cost it about four times as much
-    macro_rules! ad1 {
-        ($m:literal, $with_s:expr) => {{
-            let mut flat = SVector::<f64, $m>::zeros();
-            for a in 0..k {
-                for i in 0..3 {
-                    flat[3 * a + i] = cloth[a][i];
-                }
-            }
-            if $with_s {
-                flat[3 * k] = s;
-            }
-            let (value, g) = num_dual::gradient(
-                |y: SVector<DualSVec64<$m>, $m>| {
-                    let xs: [Vector3<DualSVec64<$m>>; 3] = std::array::from_fn(|a| {
-                        if a < k {
-                            Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
-                        } else {
-                            Vector3::zeros()
-                        }
-                    });
-                    let sv = if $with_s {
-                        y[3 * k]
-                    } else {
-                        DualSVec64::<$m>::from(s)
-                    };
-                    let o = obs.at(sv, n);
-                    unit_energy(c.kind, &xs, &o, obs.radius, c.eps_x, barrier) * scale
-                },
-                &flat,
-            );
-            collect::<$m>(value, &g, &SMatrix::<f64, $m, $m>::zeros(), 3 * k, $with_s)
-        }};
-    }
-    if order == 1 {
-        return match (k, motion) {
-            (1, false) => ad1!(3, false),
-            (1, true) => ad1!(4, true),
-            (2, false) => ad1!(6, false),
-            (2, true) => ad1!(7, true),
-            (3, false) => ad1!(9, false),
-            _ => ad1!(10, true),
-        };
-    }
     macro_rules! ad {
         ($m:literal, $with_s:expr) => {{
             let mut flat = SVector::<f64, $m>::zeros();
@@ -336,26 +292,25 @@ pub fn derivatives(
             if $with_s {
                 flat[3 * k] = s;
             }
-            let (value, g, h) = num_dual::hessian(
-                |y: SVector<Dual2SVec64<$m>, $m>| {
-                    let xs: [Vector3<Dual2SVec64<$m>>; 3] = std::array::from_fn(|a| {
-                        if a < k {
-                            Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
-                        } else {
-                            Vector3::zeros()
-                        }
-                    });
-                    let sv = if $with_s {
-                        y[3 * k]
-                    } else {
-                        Dual2SVec64::<$m>::from(s)
-                    };
-                    let o = obs.at(sv, n);
-                    unit_energy(c.kind, &xs, &o, obs.radius, c.eps_x, barrier) * scale
-                },
-                &flat,
-            );
-            collect::<$m>(value, &g, &h, 3 * k, $with_s)
+            if order == 1 {
+                // the gradient alone by first-order duals: second-order ones cost it about four times
+                // as much
+                let (value, g) = num_dual::gradient(
+                    |y: SVector<DualSVec64<$m>, $m>| {
+                        flat_energy(&y, c, obs, s, $with_s, scale, barrier)
+                    },
+                    &flat,
+                );
+                collect::<$m>(value, &g, &SMatrix::zeros(), 3 * k, $with_s)
+            } else {
+                let (value, g, h) = num_dual::hessian(
+                    |y: SVector<Dual2SVec64<$m>, $m>| {
+                        flat_energy(&y, c, obs, s, $with_s, scale, barrier)
+                    },
+                    &flat,
+                );
+                collect::<$m>(value, &g, &h, 3 * k, $with_s)
+            }
         }};
     }
     match (k, motion) {
@@ -366,6 +321,31 @@ pub fn derivatives(
         (3, false) => ad!(9, false),
         _ => ad!(10, true),
     }
+}
+
+/// `scale * unit_energy` as a function of a collision's flat local unknowns `y`: the cloth nodes'
+/// coordinates (node-major, `x y z` each), then, `with_s`, the obstacle's motion parameter (else `s`).
+#[allow(clippy::too_many_arguments)] // the collision, its obstacle side and the motion, as `derivatives` holds them
+fn flat_energy<T: Scalar, const M: usize>(
+    y: &SVector<T, M>,
+    c: &Collision,
+    obs: &ObstaclePoints,
+    s: f64,
+    with_s: bool,
+    scale: f64,
+    barrier: &BarrierParams,
+) -> T {
+    let k = c.kind.cloth_len();
+    let xs: [Vector3<T>; 3] = std::array::from_fn(|a| {
+        if a < k {
+            Vector3::new(y[3 * a], y[3 * a + 1], y[3 * a + 2])
+        } else {
+            Vector3::zeros()
+        }
+    });
+    let sv = if with_s { y[3 * k] } else { T::from(s) };
+    let o = obs.at(sv, c.kind.obstacle_len());
+    unit_energy(c.kind, &xs, &o, obs.radius, c.eps_x, barrier) * scale
 }
 
 fn collect<const M: usize>(

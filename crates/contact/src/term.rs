@@ -447,26 +447,10 @@ impl ContactBarrier {
         free: &[bool],
         carried: &mut [Option<(f64, Vector3<f64>)>],
     ) {
-        let n = self.cloth.num_vertices;
         let (xi, dhat) = (self.params.barrier.thickness, self.params.barrier.dhat);
         let (s0, s1) = (self.s, self.s_target);
-        let coverage: Vec<Aabb> = (0..n)
-            .map(|v| {
-                Aabb::point(&x_n[v])
-                    .union(&Aabb::point(&guess[v]))
-                    .inflated(dhat)
-            })
-            .collect();
-        let cand = self.build_candidates(coverage);
-        let at = |k: u32, v: u32, s: f64| -> Vector3<f64> {
-            match (&self.place[k as usize].start, &self.place[k as usize].end) {
-                (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
-                    let (a, b) = (a[v as usize], b[v as usize]);
-                    a + (b - a) * s
-                }
-                _ => unreachable!("mesh candidates name mesh obstacles"),
-            }
-        };
+        let cand = self.swept_candidates(x_n, guess);
+        let at = |k: u32, v: u32, s: f64| self.mesh_vertex_at(k, v, s);
         let meetings: Vec<Option<(u32, f64, Vector3<f64>)>> = cand
             .vf
             .par_iter()
@@ -525,11 +509,9 @@ impl ContactBarrier {
                 continue;
             }
             let pts = self.obstacle_points(&c);
-            let k = c.kind.obstacle_len();
             // the obstacle's displacement from s0 to s1 at its first point (rigid translation exactly;
             // a rotation to first order)
             let shift = (pts.end[0] - pts.start[0]) * (s1 - s0);
-            let _ = k;
             for &v in &c.cloth[..c.kind.cloth_len()] {
                 let v = v as usize;
                 if free[v] && carried[v].is_none_or(|(b, _)| b > 0.0) {
@@ -554,29 +536,9 @@ impl ContactBarrier {
         let xi = self.params.barrier.thickness;
         let (s0, s1) = (self.s, if moving { self.s_target } else { self.s });
         let end: Vec<Vector3<f64>> = (0..n).map(|v| x[v] + dx[v]).collect();
-        // candidates over the path: each vertex's swept box, plus a margin
-        let margin = self.params.barrier.dhat;
-        let coverage: Vec<Aabb> = (0..n)
-            .map(|v| {
-                Aabb::point(&x[v])
-                    .union(&Aabb::point(&end[v]))
-                    .inflated(margin)
-            })
-            .collect();
-        let cand = self.build_candidates(coverage);
-        let at = |k: u32, v: u32, s: f64| -> Vector3<f64> {
-            match (&self.place[k as usize].start, &self.place[k as usize].end) {
-                (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
-                    let (a, b) = (a[v as usize], b[v as usize]);
-                    a + (b - a) * s
-                }
-                _ => unreachable!("mesh candidates name mesh obstacles"),
-            }
-        };
-        let mesh_of = |k: u32| match &self.obstacles[k as usize].shape {
-            Shape::Mesh(m) => m,
-            _ => unreachable!("mesh candidates name mesh obstacles"),
-        };
+        let cand = self.swept_candidates(x, &end);
+        let at = |k: u32, v: u32, s: f64| self.mesh_vertex_at(k, v, s);
+        let mesh_of = |k: u32| self.mesh_of(k);
         // the smallest bound so far, shared by every pair as its t_max: a pair whose own time is later
         // stops as soon as it passes it. The minimum is the same for any order and thread count (a pair's
         // time does not depend on its t_max, only whether it is reported), so results stay bit-identical.
@@ -815,6 +777,39 @@ impl ContactBarrier {
         .0
     }
 
+    /// Vertex `v` of mesh obstacle `k` at the motion parameter `s` (between the step's two placements).
+    fn mesh_vertex_at(&self, k: u32, v: u32, s: f64) -> Vector3<f64> {
+        match (&self.place[k as usize].start, &self.place[k as usize].end) {
+            (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
+                let (a, b) = (a[v as usize], b[v as usize]);
+                a + (b - a) * s
+            }
+            _ => unreachable!("mesh candidates name mesh obstacles"),
+        }
+    }
+
+    /// Mesh obstacle `k`'s triangles, edges and vertices.
+    fn mesh_of(&self, k: u32) -> &crate::obstacle::ObstacleMesh {
+        match &self.obstacles[k as usize].shape {
+            Shape::Mesh(m) => m,
+            _ => unreachable!("mesh candidates name mesh obstacles"),
+        }
+    }
+
+    /// The candidates of the mesh obstacles over the cloth's straight paths `from -> to`: each vertex's
+    /// swept box inflated by the activation distance.
+    fn swept_candidates(&self, from: &[Vector3<f64>], to: &[Vector3<f64>]) -> Candidates {
+        let dhat = self.params.barrier.dhat;
+        let coverage = (0..self.cloth.num_vertices)
+            .map(|v| {
+                Aabb::point(&from[v])
+                    .union(&Aabb::point(&to[v]))
+                    .inflated(dhat)
+            })
+            .collect();
+        self.build_candidates(coverage)
+    }
+
     /// The candidates of the mesh obstacles for the cloth vertices' coverage boxes `coverage`.
     fn build_candidates(&self, coverage: Vec<Aabb>) -> Candidates {
         let cloth = &self.cloth;
@@ -1000,20 +995,8 @@ impl ContactBarrier {
         let cloth = &self.cloth;
         let barrier = self.params.barrier;
         let xi2 = barrier.thickness * barrier.thickness;
-        let at = |k: u32, v: u32| -> Vector3<f64> {
-            let p = &self.place[k as usize];
-            match (&p.start, &p.end) {
-                (Placed::Mesh { vertices: a }, Placed::Mesh { vertices: b }) => {
-                    let (a, b) = (a[v as usize], b[v as usize]);
-                    a + (b - a) * s
-                }
-                _ => unreachable!("mesh candidates name mesh obstacles"),
-            }
-        };
-        let mesh_of = |k: u32| match &self.obstacles[k as usize].shape {
-            Shape::Mesh(m) => m,
-            _ => unreachable!("mesh candidates name mesh obstacles"),
-        };
+        let at = |k: u32, v: u32| self.mesh_vertex_at(k, v, s);
+        let mesh_of = |k: u32| self.mesh_of(k);
         let base = |kind, k: u32, cloth_ids: [u32; 3], prim: [u32; 3]| Collision {
             kind,
             obstacle: k,
@@ -1407,7 +1390,10 @@ pub(crate) fn project_blocks(
     }
 }
 
-fn blocks_of(l: &Local, k: usize) -> [[Matrix3<f64>; 3]; 3] {
+/// A collision's Hessian as 3 x 3 blocks over its (up to three) cloth nodes.
+type Blocks = [[Matrix3<f64>; 3]; 3];
+
+fn blocks_of(l: &Local, k: usize) -> Blocks {
     std::array::from_fn(|a| {
         std::array::from_fn(|b| {
             if a < k && b < k {
@@ -1497,7 +1483,7 @@ impl Energy for ContactBarrier {
         };
         // each collision's blocks, checked and projected on rayon's pool (the projection is about 40%
         // of a mesh pair's cost); the errors, sums and scatter below stay in collision order
-        let prepared: Vec<([[Matrix3<f64>; 3]; 3], bool, bool)> = cols
+        let prepared: Vec<(Blocks, bool, bool)> = cols
             .par_iter()
             .zip(locals.par_iter())
             .with_min_len(64)
